@@ -1,0 +1,553 @@
+"""Propagators of the formation: a fast compiled one and a scipy reference one.
+
+Both integrate the internal state of :mod:`tether_gym.physics.eom` (parent
+position/velocity and each tether's unit vector u_i with u_i') through the one
+compiled right-hand side :func:`tether_gym.physics.eom.formation_rhs`, and both
+stop exactly at the switch times of the length law (:mod:`.laws`), so the jump
+of l'' when a tether reaches its final length is never stepped across.
+
+* :func:`propagate_reference`: scipy's DOP853 (``solve_ivp``), tolerances down
+  to rtol 1e-13, optional slack events; for reproductions and tests.
+* :func:`propagate_fast` / :func:`advance_batch`: an explicit Dormand–Prince
+  8(5,3) pair (the same tableau as scipy's DOP853) written in numba, with
+  scipy's error norm and step-size controller, run entirely in compiled code.
+  The step adapts to the spin: at 3000 n a step is ~100x shorter than at 30 n.
+  After every accepted step the tether unit vectors are projected back onto
+  |u| = 1, u.u' = 0 (the exact flow preserves both; projection removes
+  round-off drift over millions of steps).  :func:`advance_batch` advances B
+  independent formations over the same time interval in one call (threads via
+  numba ``prange``), which is what the vector environment uses.
+
+Accuracy of the fast propagator at its defaults (rtol 1e-12, atol 1e-14) is
+measured against the reference one by ``benchmarks/bench_physics.py``; see the
+README for the numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+from scipy.integrate import solve_ivp
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from . import eom
+from .laws import ConstantLength, LengthLaw, eval_segments
+
+DEFAULT_RTOL = 1e-12
+DEFAULT_ATOL = 1e-14
+
+_NS = _dop.N_STAGES  # 12
+_A = np.ascontiguousarray(_dop.A[:_NS, :_NS])
+_B = np.ascontiguousarray(_dop.B)
+_C = np.ascontiguousarray(_dop.C[:_NS])
+_E3 = np.ascontiguousarray(_dop.E3)
+_E5 = np.ascontiguousarray(_dop.E5)
+
+STATUS_MAX_STEPS = 10
+STATUS_STEP_UNDERFLOW = 11
+
+
+@njit(cache=True)
+def _f(t, y, seg, mu, fp, fsub, model, l, ld, ldd, out, tens):
+    eval_segments(seg, t, l, ld, ldd)
+    for i in range(l.shape[0]):
+        if not (l[i] > 0.0):
+            return eom.STATUS_NONFINITE
+    return eom.formation_rhs(y, l, ld, ldd, mu, fp, fsub, model, out, tens)
+
+
+@njit(cache=True)
+def _project(y, n_sub):
+    for i in range(n_sub):
+        b = 6 + 6 * i
+        nrm = math.sqrt(y[b] ** 2 + y[b + 1] ** 2 + y[b + 2] ** 2)
+        for k in range(3):
+            y[b + k] /= nrm
+        dot = y[b] * y[b + 3] + y[b + 1] * y[b + 4] + y[b + 2] * y[b + 5]
+        for k in range(3):
+            y[b + 3 + k] -= dot * y[b + k]
+
+
+@njit(cache=True)
+def _initial_step(y, n_sub, t_span):
+    """A first step of ~1/50 of a tether revolution (the controller refines it)."""
+    wmax = 0.0
+    for i in range(n_sub):
+        b = 6 + 6 * i
+        w = math.sqrt(y[b + 3] ** 2 + y[b + 4] ** 2 + y[b + 5] ** 2)
+        wmax = max(wmax, w)
+    return min(t_span, 0.1 / (1.0 + wmax))
+
+
+@njit(cache=True)
+def dop853_interval(
+    y, t0, t1, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, project, tens_min, tens_end
+):
+    """Advance y (in place) from t0 to t1 on one smooth piece of the length law.
+
+    Args:
+        y: internal state (6+6N), overwritten with the state at t1.
+        seg: length-law segments (N, 5) valid on [t0, t1] (see laws.py).
+        mu, fp, fsub, model: as in eom.formation_rhs.
+        rtol, atol: tolerances of scipy's DOP853 error norm.
+        h: suggested first step (<= 0: estimate from the spin).
+        max_steps: give up (status STATUS_MAX_STEPS) after this many steps.
+        project: renormalise u_i and u_i' after each accepted step.
+        tens_min: (N,) overwritten with the minimum tension at step ends.
+        tens_end: (N,) overwritten with the tensions at t1.
+
+    Returns:
+        (h_next, n_steps, n_rejected, status); status 0 is success.
+    """
+    n = y.shape[0]
+    n_sub = mu.shape[0]
+    K = np.empty((_NS + 1, n))
+    ytmp = np.empty(n)
+    ynew = np.empty(n)
+    l = np.empty(n_sub)
+    ld = np.empty(n_sub)
+    ldd = np.empty(n_sub)
+    tens = np.empty(n_sub)
+    span = t1 - t0
+    if span <= 0.0:
+        st = _f(t0, y, seg, mu, fp, fsub, model, l, ld, ldd, K[0], tens)
+        for i in range(n_sub):
+            tens_min[i] = tens[i]
+            tens_end[i] = tens[i]
+        return h, 0, 0, st
+    st = _f(t0, y, seg, mu, fp, fsub, model, l, ld, ldd, K[0], tens)
+    if st != 0:
+        return h, 0, 0, st
+    for i in range(n_sub):
+        tens_min[i] = tens[i]
+        tens_end[i] = tens[i]
+    if not (h > 0.0):
+        h = _initial_step(y, n_sub, span)
+    t = t0
+    n_steps = 0
+    n_rej = 0
+    rejected_last = False
+    while t < t1:
+        if n_steps >= max_steps:
+            return h, n_steps, n_rej, STATUS_MAX_STEPS
+        if h < 1e-14 * max(1.0, abs(t)):
+            return h, n_steps, n_rej, STATUS_STEP_UNDERFLOW
+        last = False
+        if t + h >= t1 or t + 1.0001 * h >= t1:
+            h_try = t1 - t
+            last = True
+        else:
+            h_try = h
+        # stages
+        for s in range(1, _NS):
+            for k in range(n):
+                acc = 0.0
+                for j in range(s):
+                    acc += _A[s, j] * K[j, k]
+                ytmp[k] = y[k] + h_try * acc
+            st = _f(t + _C[s] * h_try, ytmp, seg, mu, fp, fsub, model, l, ld, ldd, K[s], tens)
+            if st != 0:
+                break
+        if st == 0:
+            for k in range(n):
+                acc = 0.0
+                for j in range(_NS):
+                    acc += _B[j] * K[j, k]
+                ynew[k] = y[k] + h_try * acc
+            st = _f(t + h_try, ynew, seg, mu, fp, fsub, model, l, ld, ldd, K[_NS], tens)
+        if st != 0:
+            # a failed stage (non-finite): shrink and retry
+            h = 0.25 * h_try
+            n_rej += 1
+            rejected_last = True
+            continue
+        # scipy's DOP853 error norm
+        e5 = 0.0
+        e3 = 0.0
+        for k in range(n):
+            sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+            a5 = 0.0
+            a3 = 0.0
+            for j in range(_NS + 1):
+                a5 += _E5[j] * K[j, k]
+                a3 += _E3[j] * K[j, k]
+            a5 /= sc
+            a3 /= sc
+            e5 += a5 * a5
+            e3 += a3 * a3
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
+        else:
+            err = abs(h_try) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+        if err < 1.0:
+            if err == 0.0:
+                factor = 10.0
+            else:
+                factor = min(10.0, 0.9 * err ** (-1.0 / 8.0))
+            if rejected_last:
+                factor = min(1.0, factor)
+            t = t1 if last else t + h_try
+            for k in range(n):
+                y[k] = ynew[k]
+            if project:
+                _project(y, n_sub)
+                st = _f(t, y, seg, mu, fp, fsub, model, l, ld, ldd, K[_NS], tens)
+                if st != 0:
+                    return h, n_steps, n_rej, st
+            for k in range(n):
+                K[0, k] = K[_NS, k]
+            for i in range(n_sub):
+                tens_min[i] = min(tens_min[i], tens[i])
+                tens_end[i] = tens[i]
+            n_steps += 1
+            if last and h_try < h:
+                # a step shortened to land on t1 says little about the next one
+                h = max(h, h_try * factor)
+            else:
+                h = h_try * factor
+            rejected_last = False
+        else:
+            h = h_try * max(0.2, 0.9 * err ** (-1.0 / 8.0))
+            n_rej += 1
+            rejected_last = True
+    return h, n_steps, n_rej, 0
+
+
+@njit(cache=True, parallel=True)
+def dop853_batch(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps, project,
+                 tens_min, tens_end, n_steps, status):
+    """:func:`dop853_interval` for B formations at once (threads over formations).
+
+    ys (B, 6+6N), segs (B, N, 5), mus (B, N), fps (B, 3), fsubs (B, N, 3),
+    hs (B,) step estimates (updated), tens_min/tens_end (B, N),
+    n_steps/status (B,) int64 outputs.
+    """
+    nb = ys.shape[0]
+    for b in prange(nb):
+        h, ns, _, st = dop853_interval(
+            ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
+            max_steps, project, tens_min[b], tens_end[b],
+        )
+        hs[b] = h
+        n_steps[b] = ns
+        status[b] = st
+
+
+# ----------------------------------------------------------------------------
+# Python-level API
+# ----------------------------------------------------------------------------
+
+
+@dataclass
+class Trajectory:
+    """Result of a propagation (nondimensional).
+
+    t: (T,) times tau; y: (T, 6+6N) internal states (see eom's state table);
+    tension: (T, N) tensions T_i/(m_i n^2 eps ell) at those times;
+    slack_times: times at which some tether's tension crossed zero (reference
+    propagator with ``detect_slack``); n_steps: accepted steps (fast) or
+    right-hand-side calls (reference); cpu_s: CPU time.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    tension: np.ndarray
+    mass_ratios: np.ndarray
+    law: LengthLaw
+    slack_times: list = field(default_factory=list)
+    n_steps: int = 0
+    cpu_s: float = 0.0
+    equations: str = "corrected"
+
+    def angles(self):
+        """(q, qd) in the paper's angles at every output time."""
+        return eom.unpack_state(self.y)
+
+    def lengths(self):
+        """(l, l', l'') at every output time, (T, N) each."""
+        out = [self.law.evaluate(t) for t in self.t]
+        return tuple(np.array(v) for v in zip(*out, strict=True))
+
+    def spin_rate(self):
+        """theta_i' (units of n), (T, N)."""
+        _, qd = self.angles()
+        n = self.mass_ratios.size
+        return qd[:, 3 : 3 + n]
+
+
+def _check_y0(y0, n_sub: int) -> np.ndarray:
+    y0 = np.array(y0, dtype=np.float64)
+    if y0.shape != (6 + 6 * n_sub,):
+        raise ValueError(f"y0 must have length 6 + 6N = {6 + 6 * n_sub}, got shape {y0.shape}")
+    if not np.all(np.isfinite(y0)):
+        raise ValueError(f"y0 must be finite, got {y0}")
+    u = y0[6:].reshape(n_sub, 6)[:, :3]
+    if np.any(np.abs(np.linalg.norm(u, axis=1) - 1.0) > 1e-9):
+        raise ValueError("y0: tether unit vectors u_i must have |u_i| = 1 (use eom.pack_state)")
+    return y0
+
+
+def _check_law(law: LengthLaw, n_sub: int) -> None:
+    if not isinstance(law, LengthLaw):
+        raise ValueError(f"law must be a LengthLaw (see tether_gym.physics.laws), got {law!r}")
+    if law.n_tethers != n_sub:
+        raise ValueError(f"law has {law.n_tethers} tethers but mass_ratios has N = {n_sub}")
+
+
+def _check_parent_force(parent_force):
+    if parent_force is None:
+        return np.zeros(3)
+    if callable(parent_force):
+        return parent_force
+    fp = np.asarray(parent_force, dtype=np.float64)
+    if fp.shape != (3,) or not np.all(np.isfinite(fp)):
+        raise ValueError(f"parent_force must be 3 finite numbers or a callable, got {parent_force}")
+    return fp
+
+
+def _output_times(t0, t1, t_eval):
+    if t_eval is None:
+        return np.array([t0, t1])
+    te = np.asarray(t_eval, dtype=np.float64)
+    if te.ndim != 1 or te.size == 0 or np.any(np.diff(te) < 0) or te[0] < t0 or te[-1] > t1:
+        raise ValueError(f"t_eval must be sorted and inside [{t0}, {t1}]")
+    return te
+
+
+def propagate_fast(
+    y0,
+    t_span,
+    law: LengthLaw,
+    mass_ratios,
+    parent_force=None,
+    equations: str = "corrected",
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    t_eval=None,
+    max_steps: int = 50_000_000,
+    progress: Callable[[float], None] | None = None,
+) -> Trajectory:
+    """Integrate the formation with the compiled DOP853 (see module docstring).
+
+    Args:
+        y0: internal initial state (eom.pack_state).
+        t_span: (t0, t1) in tau.
+        law: a compiled length law (ConstantLength, LinearLaw, ExponentialLaw).
+        mass_ratios: mu_i, length N.
+        parent_force: constant force on the parent per unit total mass (3,).
+        equations: "corrected", "paper" or "paper-errata".
+        rtol, atol: DOP853 tolerances.
+        t_eval: output times (default: t0 and t1).
+        progress: optional callback progress(fraction_done).
+    """
+    mu = eom.validate_mass_ratios(mass_ratios)
+    n_sub = mu.size
+    y = _check_y0(y0, n_sub)
+    _check_law(law, n_sub)
+    if not law.compiled:
+        raise ValueError("propagate_fast needs a compiled law; use propagate_reference for callables")
+    fp = _check_parent_force(parent_force)
+    if callable(fp):
+        raise ValueError("propagate_fast takes a constant parent_force; use propagate_reference")
+    model = eom._equation_model(equations)
+    t0, t1 = (float(v) for v in t_span)
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 >= t0):
+        raise ValueError(f"t_span must be finite with t1 >= t0, got {t_span}")
+    if not (0 < rtol < 1 and 0 < atol < 1):
+        raise ValueError(f"rtol and atol must be in (0, 1), got {rtol}, {atol}")
+    t_out = _output_times(t0, t1, t_eval)
+    fsub = np.zeros((n_sub, 3))
+    tmin = np.empty(n_sub)
+    tend = np.empty(n_sub)
+    # break points: law switches and output times
+    pieces = law.pieces(t0, t1)
+    ys = [None] * t_out.size
+    tens = np.empty((t_out.size, n_sub))
+    h = -1.0
+    steps = 0
+    cpu0 = time.process_time()
+    k = 0
+    while k < t_out.size and t_out[k] <= t0:
+        _, tens[k] = eom.internal_rhs(y, *law.evaluate(t0), mu, fp, equations=equations)
+        ys[k] = y.copy()
+        k += 1
+    for ta, tb, seg in pieces:
+        cuts = [ta] + [t for t in t_out[k:] if ta < t < tb] + [tb]
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            h, ns, _, st = dop853_interval(
+                y, a, b, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, True, tmin, tend
+            )
+            steps += ns
+            if st != 0:
+                raise FloatingPointError(
+                    f"fast propagator failed at tau={a:.6g} with status {st} "
+                    "(1: printed equations singular at a pole, 2: non-finite, "
+                    "10: too many steps, 11: step size underflow)"
+                )
+            while k < t_out.size and t_out[k] <= b:
+                ys[k] = y.copy()
+                tens[k] = tend
+                k += 1
+            if progress is not None:
+                progress((b - t0) / max(t1 - t0, 1e-300))
+    return Trajectory(
+        t=t_out,
+        y=np.array(ys),
+        tension=tens,
+        mass_ratios=mu,
+        law=law,
+        n_steps=steps,
+        cpu_s=time.process_time() - cpu0,
+        equations=equations,
+    )
+
+
+def advance_batch(ys, t0, t1, segs, mass_ratios, parent_forces, hs, equations="corrected",
+                  rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_steps=5_000_000):
+    """Advance B formations in place from t0 to t1 (one smooth law piece each).
+
+    ys (B, 6+6N) float64 C-contiguous, segs (B, N, 5), mass_ratios (B, N),
+    parent_forces (B, 3), hs (B,) step estimates (updated in place; start
+    with -1).  Returns (tension_min (B, N), tension_end (B, N), n_steps (B,),
+    status (B,)); status != 0 marks a formation whose step failed (its state
+    is then undefined and the caller must reset it).  No validation here: the
+    environment validates once at reset and this sits in the step loop.
+    """
+    nb, n_sub = mass_ratios.shape
+    tmin = np.empty((nb, n_sub))
+    tend = np.empty((nb, n_sub))
+    nsteps = np.zeros(nb, dtype=np.int64)
+    status = np.zeros(nb, dtype=np.int64)
+    fsubs = np.zeros((nb, n_sub, 3))
+    dop853_batch(ys, float(t0), float(t1), segs, mass_ratios, parent_forces, fsubs,
+                 eom._equation_model(equations), rtol, atol, hs, max_steps, True,
+                 tmin, tend, nsteps, status)
+    return tmin, tend, nsteps, status
+
+
+def propagate_reference(
+    y0,
+    t_span,
+    law: LengthLaw,
+    mass_ratios,
+    parent_force=None,
+    equations: str = "corrected",
+    rtol: float = 1e-13,
+    atol: float = 1e-15,
+    t_eval=None,
+    detect_slack: bool = True,
+    progress: Callable[[float], None] | None = None,
+) -> Trajectory:
+    """Integrate the formation with scipy's DOP853, stopping at law switches.
+
+    Args:
+        y0: internal initial state (eom.pack_state).
+        t_span: (t0, t1) in tau.
+        law: any LengthLaw, including CallableLaw.
+        mass_ratios: mu_i.
+        parent_force: None, a constant (3,), or a callable f(tau, y) -> (3,),
+            force on the parent per unit total mass.
+        equations: "corrected", "paper" or "paper-errata".
+        rtol, atol: solve_ivp tolerances (the paper used 1e-13 / 1e-16).
+        t_eval: output times (default: t0 and t1).
+        detect_slack: record times where a tension crosses zero.
+        progress: optional callback progress(fraction_done).
+    """
+    mu = eom.validate_mass_ratios(mass_ratios)
+    n_sub = mu.size
+    y = _check_y0(y0, n_sub)
+    _check_law(law, n_sub)
+    fp_arg = _check_parent_force(parent_force)
+    model = eom._equation_model(equations)
+    t0, t1 = (float(v) for v in t_span)
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 >= t0):
+        raise ValueError(f"t_span must be finite with t1 >= t0, got {t_span}")
+    t_out = _output_times(t0, t1, t_eval)
+    fsub = np.zeros((n_sub, 3))
+    l = np.empty(n_sub)
+    ld = np.empty(n_sub)
+    ldd = np.empty(n_sub)
+    tens = np.empty(n_sub)
+    nfev = [0]
+
+    def lengths(t, seg):
+        if seg is None:
+            return law.evaluate(t)
+        eval_segments(seg, t, l, ld, ldd)
+        return l, ld, ldd
+
+    def force(t, yy):
+        return np.asarray(fp_arg(t, yy), dtype=np.float64) if callable(fp_arg) else fp_arg
+
+    def make_rhs(seg):
+        def rhs(t, yy):
+            nfev[0] += 1
+            dy = np.empty_like(yy)
+            st = eom.formation_rhs(yy, *lengths(t, seg), mu, force(t, yy), fsub, model, dy, tens)
+            if st != 0:
+                raise FloatingPointError(
+                    f"right-hand side failed at tau={t:.6g} with status {st} "
+                    "(1: printed equations singular at a pole, 2: non-finite)"
+                )
+            return dy
+
+        return rhs
+
+    def make_slack(seg):
+        def slack(t, yy):
+            dy = np.empty_like(yy)
+            eom.formation_rhs(yy, *lengths(t, seg), mu, force(t, yy), fsub, model, dy, tens)
+            return float(tens.min())
+
+        return slack
+
+    cpu0 = time.process_time()
+    ys_out = np.empty((t_out.size, y.size))
+    tens_out = np.empty((t_out.size, n_sub))
+    slack_times: list[float] = []
+    for ta, tb, seg in law.pieces(t0, t1):
+        sel = (t_out >= ta) & (t_out <= tb)
+        events = [make_slack(seg)] if detect_slack else None
+        if tb > ta:
+            sol = solve_ivp(
+                make_rhs(seg), (ta, tb), y, method="DOP853", rtol=rtol, atol=atol,
+                dense_output=bool(np.any(sel)), events=events,
+            )
+            if sol.status != 0:
+                raise FloatingPointError(f"reference propagator failed: {sol.message}")
+            if detect_slack:
+                slack_times.extend(float(v) for v in sol.t_events[0])
+            if np.any(sel):
+                ys_out[sel] = sol.sol(t_out[sel]).T
+                ys_out[sel & (t_out == tb)] = sol.y[:, -1]
+            y = sol.y[:, -1].copy()
+        else:
+            ys_out[sel] = y
+        for k in np.flatnonzero(sel):
+            dy = np.empty(y.size)
+            eom.formation_rhs(ys_out[k], *lengths(t_out[k], seg), mu, force(t_out[k], ys_out[k]),
+                              fsub, model, dy, tens)
+            tens_out[k] = tens
+        if progress is not None:
+            progress((tb - t0) / max(t1 - t0, 1e-300))
+    return Trajectory(
+        t=t_out,
+        y=ys_out,
+        tension=tens_out,
+        mass_ratios=mu,
+        law=law,
+        slack_times=sorted(set(slack_times)),
+        n_steps=nfev[0],
+        cpu_s=time.process_time() - cpu0,
+        equations=equations,
+    )
+
+
+def constant_law(lengths) -> ConstantLength:
+    """Shorthand for :class:`ConstantLength`."""
+    return ConstantLength(lengths)
