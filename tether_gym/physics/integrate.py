@@ -347,8 +347,8 @@ def propagate_fast(
     """
     mu = eom.validate_mass_ratios(mass_ratios)
     n_sub = mu.size
-    y = _check_y0(y0, n_sub)
     _check_law(law, n_sub)
+    y = _check_y0(y0, n_sub)
     if not law.compiled:
         raise ValueError("propagate_fast needs a compiled law; use propagate_reference for callables")
     fp = _check_parent_force(parent_force)
@@ -460,8 +460,8 @@ def propagate_reference(
     """
     mu = eom.validate_mass_ratios(mass_ratios)
     n_sub = mu.size
-    y = _check_y0(y0, n_sub)
     _check_law(law, n_sub)
+    y = _check_y0(y0, n_sub)
     fp_arg = _check_parent_force(parent_force)
     model = eom._equation_model(equations)
     t0, t1 = (float(v) for v in t_span)
