@@ -45,8 +45,8 @@ fixed** and corrects ``x(0)`` and ``y'(0)`` until the half-period crossing of ``
 Families follow the paper: an orbit started at the Earth-side crossing (``x(0) < 0``) is
 *northern* if ``z(0) > 0`` and *southern* if ``z(0) < 0``; the two are mirror images in z.
 (Beware: part of the CR3BP literature names the classes the other way round, after the sign of
-the largest z excursion, which is at the far crossing and has the opposite sign of ``z(0)``
-for small halos.)
+the largest z excursion, which is at the far crossing ``t = T/2`` and has the opposite sign of
+``z(0)`` for every orbit of this module.)
 
 The orbits are violently unstable (largest monodromy eigenvalue of order 1e3 per period), so a
 corrected initial condition propagated in double precision leaves the orbit after a few periods.
@@ -69,6 +69,7 @@ from scipy.optimize import minimize_scalar
 from tether_gym.physics import units
 
 __all__ = [
+    "AZ_KM_RANGE",
     "GENESIS_NORTH",
     "GENESIS_SOUTH",
     "PAPER_HALOS",
@@ -99,8 +100,10 @@ SYMMETRY: np.ndarray = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 SYMMETRY.setflags(write=False)
 
 _FAMILIES = ("northern", "southern")
-#: Allowed Richardson amplitude parameter of :func:`halo_orbit` [km].
-AZ_KM_RANGE: tuple[float, float] = (100e3, 1e6)
+#: Allowed Richardson amplitude parameter of :func:`halo_orbit` [km].  The family's z0 peaks at
+#: ~0.50208 (751,400 km, x0 ~ -0.662); Richardson's z0 passes that at A_z ~ 886,000 km, beyond
+#: which no z0-fixed halo exists, so the range stops short of it.
+AZ_KM_RANGE: tuple[float, float] = (100e3, 850e3)
 # Earth radius in eps * ell units is ~4.3e-3; stop an escaping trajectory well before it.
 _COLLISION_RADIUS = 1e-2
 
@@ -341,7 +344,9 @@ def _extremum(sol, index, t_lo, t_hi, n_grid=1025):
     best = vals[k]
     if hi > lo:
         res = minimize_scalar(
-            lambda t: -abs(sol.sol(t)[index]), bounds=(lo, hi), method="bounded",
+            lambda t: -abs(sol.sol(t)[index]),
+            bounds=(lo, hi),
+            method="bounded",
             options={"xatol": 1e-12},
         )
         best = max(best, -float(res.fun))
@@ -357,7 +362,9 @@ def _range(sol, index, t_lo, t_hi, n_grid=1025):
         k = int(np.argmax(sign * vals))
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, n_grid - 1)]
         res = minimize_scalar(
-            lambda t, sgn=sign: -sgn * sol.sol(t)[index], bounds=(lo, hi), method="bounded",
+            lambda t, sgn=sign: -sgn * sol.sol(t)[index],
+            bounds=(lo, hi),
+            method="bounded",
             options={"xatol": 1e-12},
         )
         out.append(max(sign * vals[k], -float(res.fun)) * sign)
@@ -464,10 +471,20 @@ class HaloOrbit:
         mono = flip @ self.monodromy @ flip
         mono.setflags(write=False)
         return HaloOrbit(
-            x0=self.x0, z0=-self.z0, vy0=self.vy0, period=self.period, monodromy=mono,
-            eigenvalues=self.eigenvalues, az_km=self.az_km, ay_km=self.ay_km,
-            ax_km=self.ax_km, x_range_km=self.x_range_km, z_half=-self.z_half,
-            x_half=self.x_half, residual=self.residual, iterations=self.iterations,
+            x0=self.x0,
+            z0=-self.z0,
+            vy0=self.vy0,
+            period=self.period,
+            monodromy=mono,
+            eigenvalues=self.eigenvalues,
+            az_km=self.az_km,
+            ay_km=self.ay_km,
+            ax_km=self.ax_km,
+            x_range_km=self.x_range_km,
+            z_half=-self.z_half,
+            x_half=self.x_half,
+            residual=self.residual,
+            iterations=self.iterations,
             label=f"mirror of {self.label}" if self.label else "mirror",
         )
 
@@ -476,10 +493,10 @@ def _build_orbit(solution: _Solution, *, rtol, atol, label) -> HaloOrbit:
     t_half = solution.t_half
     sol = solution.sol
     # Monodromy from a full-period STM integration of the corrected state.
-    s0 = np.concatenate([_initial_state(solution.x0, solution.z0, solution.vy0),
-                         np.eye(6).ravel()])
-    full = solve_ivp(hill_variational_rhs, (0.0, 2.0 * t_half), s0, method="DOP853",
-                     rtol=rtol, atol=atol)
+    s0 = np.concatenate([_initial_state(solution.x0, solution.z0, solution.vy0), np.eye(6).ravel()])
+    full = solve_ivp(
+        hill_variational_rhs, (0.0, 2.0 * t_half), s0, method="DOP853", rtol=rtol, atol=atol
+    )
     mono = full.y[6:, -1].reshape(6, 6).copy()
     mono.setflags(write=False)
     eigs = _sort_eigenvalues(np.linalg.eigvals(mono))
@@ -561,8 +578,16 @@ def correct_halo(
     if int(max_iter) != max_iter or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
     solution = _solve_symmetric(
-        x0, z0, vy0, rtol=rtol, atol=atol, tol=tol, max_iter=int(max_iter),
-        max_step=max_step, t_max=t_max, dense=True,
+        x0,
+        z0,
+        vy0,
+        rtol=rtol,
+        atol=atol,
+        tol=tol,
+        max_iter=int(max_iter),
+        max_step=max_step,
+        t_max=t_max,
+        dense=True,
     )
     return _build_orbit(solution, rtol=rtol, atol=atol, label=label)
 
@@ -603,9 +628,7 @@ GENESIS_NORTH = PrintedHalo("genesis_north", None, 178.85, -0.198127, 0.179589, 
 #: Genesis/SOHO-like orbit of Sec. IV.A, southern (z0 < 0).
 GENESIS_SOUTH = PrintedHalo("genesis_south", None, 178.85, -0.198127, -0.179589, 1.088221)
 #: All printed orbits by name.
-PAPER_HALOS: dict[str, PrintedHalo] = {
-    p.name: p for p in (*TABLE1, GENESIS_NORTH, GENESIS_SOUTH)
-}
+PAPER_HALOS: dict[str, PrintedHalo] = {p.name: p for p in (*TABLE1, GENESIS_NORTH, GENESIS_SOUTH)}
 
 
 @functools.lru_cache(maxsize=16)
@@ -682,17 +705,29 @@ def richardson_coefficients() -> RichardsonCoefficients:
     a31 = -9.0 * lam / (4.0 * d2) * (4.0 * c3 * (k * a23 - b21) + k * c4 * (4.0 + k**2)) + (
         9.0 * lam**2 + 1.0 - c2
     ) / (2.0 * d2) * (3.0 * c3 * (2.0 * a23 - k * b21) + c4 * (2.0 + 3.0 * k**2))
-    a32 = -1.0 / d2 * (
-        9.0 * lam / 4.0 * (4.0 * c3 * (k * a24 - b22) + k * c4)
-        + 1.5 * (9.0 * lam**2 + 1.0 - c2) * (c3 * (k * b22 + d21 - 2.0 * a24) - c4)
+    a32 = (
+        -1.0
+        / d2
+        * (
+            9.0 * lam / 4.0 * (4.0 * c3 * (k * a24 - b22) + k * c4)
+            + 1.5 * (9.0 * lam**2 + 1.0 - c2) * (c3 * (k * b22 + d21 - 2.0 * a24) - c4)
+        )
     )
-    b31 = 3.0 / (8.0 * d2) * (
-        8.0 * lam * (3.0 * c3 * (k * b21 - 2.0 * a23) - c4 * (2.0 + 3.0 * k**2))
-        + (9.0 * lam**2 + 1.0 + 2.0 * c2) * (4.0 * c3 * (k * a23 - b21) + k * c4 * (4.0 + k**2))
+    b31 = (
+        3.0
+        / (8.0 * d2)
+        * (
+            8.0 * lam * (3.0 * c3 * (k * b21 - 2.0 * a23) - c4 * (2.0 + 3.0 * k**2))
+            + (9.0 * lam**2 + 1.0 + 2.0 * c2) * (4.0 * c3 * (k * a23 - b21) + k * c4 * (4.0 + k**2))
+        )
     )
-    b32 = 1.0 / d2 * (
-        9.0 * lam * (c3 * (k * b22 + d21 - 2.0 * a24) - c4)
-        + 3.0 / 8.0 * (9.0 * lam**2 + 1.0 + 2.0 * c2) * (4.0 * c3 * (k * a24 - b22) + k * c4)
+    b32 = (
+        1.0
+        / d2
+        * (
+            9.0 * lam * (c3 * (k * b22 + d21 - 2.0 * a24) - c4)
+            + 3.0 / 8.0 * (9.0 * lam**2 + 1.0 + 2.0 * c2) * (4.0 * c3 * (k * a24 - b22) + k * c4)
+        )
     )
     d31 = 3.0 / (64.0 * lam**2) * (4.0 * c3 * a24 + c4)
     d32 = 3.0 / (64.0 * lam**2) * (4.0 * c3 * (a23 - d21) + c4 * (4.0 + k**2))
@@ -709,9 +744,29 @@ def richardson_coefficients() -> RichardsonCoefficients:
     l1 += 2.0 * lam**2 * s1
     l2 = 1.5 * c3 * (a24 - 2.0 * a22) + 9.0 / 8.0 * c4 + 2.0 * lam**2 * s2
     return RichardsonCoefficients(
-        c2=c2, c3=c3, c4=c4, lam=lam, k=k, delta=delta, a21=a21, a22=a22, a23=a23, a24=a24,
-        a31=a31, a32=a32, b21=b21, b22=b22, b31=b31, b32=b32, d21=d21, d31=d31, d32=d32,
-        s1=s1, s2=s2, l1=l1, l2=l2,
+        c2=c2,
+        c3=c3,
+        c4=c4,
+        lam=lam,
+        k=k,
+        delta=delta,
+        a21=a21,
+        a22=a22,
+        a23=a23,
+        a24=a24,
+        a31=a31,
+        a32=a32,
+        b21=b21,
+        b22=b22,
+        b31=b31,
+        b32=b32,
+        d21=d21,
+        d31=d31,
+        d32=d32,
+        s1=s1,
+        s2=s2,
+        l1=l1,
+        l2=l2,
     )
 
 
@@ -762,13 +817,16 @@ class RichardsonGuess:
         x = rc.a21 * ax2 + rc.a22 * az2 - ax * np.cos(t1) + cx2 * np.cos(2 * t1)
         x = x + cx3 * np.cos(3 * t1)
         y = rc.k * ax * np.sin(t1) + cy2 * np.sin(2 * t1) + cy3 * np.sin(3 * t1)
-        z = dm * (az * np.cos(t1) + rc.d21 * ax * az * (np.cos(2 * t1) - 3.0)
-                  + cz3 * np.cos(3 * t1))
+        z = dm * (
+            az * np.cos(t1) + rc.d21 * ax * az * (np.cos(2 * t1) - 3.0) + cz3 * np.cos(3 * t1)
+        )
         vx = rate * (ax * np.sin(t1) - 2 * cx2 * np.sin(2 * t1) - 3 * cx3 * np.sin(3 * t1))
-        vy = rate * (rc.k * ax * np.cos(t1) + 2 * cy2 * np.cos(2 * t1)
-                     + 3 * cy3 * np.cos(3 * t1))
-        vz = dm * rate * (-az * np.sin(t1) - 2 * rc.d21 * ax * az * np.sin(2 * t1)
-                          - 3 * cz3 * np.sin(3 * t1))
+        vy = rate * (rc.k * ax * np.cos(t1) + 2 * cy2 * np.cos(2 * t1) + 3 * cy3 * np.cos(3 * t1))
+        vz = (
+            dm
+            * rate
+            * (-az * np.sin(t1) - 2 * rc.d21 * ax * az * np.sin(2 * t1) - 3 * cz3 * np.sin(3 * t1))
+        )
         return np.stack(np.broadcast_arrays(x, y, z, vx, vy, vz), axis=-1)
 
 
@@ -784,29 +842,40 @@ def richardson_guess(az_km: float, family: str = "northern") -> RichardsonGuess:
         family: ``"northern"`` (z0 > 0) or ``"southern"`` (z0 < 0).
     """
     az_km = _check_finite("az_km", az_km)
-    if not 0.0 < az_km <= AZ_KM_RANGE[1]:
-        raise ValueError(f"az_km must be in (0, {AZ_KM_RANGE[1]:g}] km, got {az_km!r}")
+    if not 0.0 < az_km <= 1e6:
+        raise ValueError(f"az_km must be in (0, 1e6] km, got {az_km!r}")
     family = _check_family(family)
     rc = richardson_coefficients()
     az = units.km_to_nd(az_km)
     ax = math.sqrt(-(rc.l2 * az * az + rc.delta) / rc.l1)
     nu = 1.0 + rc.s1 * ax**2 + rc.s2 * az**2
     guess = RichardsonGuess(
-        az_km=az_km, ax_km=float(units.nd_to_km(ax)), family=family, x0=math.nan,
-        z0=math.nan, vy0=math.nan, period=2.0 * math.pi / (rc.lam * nu),
+        az_km=az_km,
+        ax_km=float(units.nd_to_km(ax)),
+        family=family,
+        x0=math.nan,
+        z0=math.nan,
+        vy0=math.nan,
+        period=2.0 * math.pi / (rc.lam * nu),
     )
     s0 = guess.state_at(0.0)
     return RichardsonGuess(
-        az_km=guess.az_km, ax_km=guess.ax_km, family=family, x0=float(s0[0]),
-        z0=float(s0[2]), vy0=float(s0[4]), period=guess.period,
+        az_km=guess.az_km,
+        ax_km=guess.ax_km,
+        family=family,
+        x0=float(s0[0]),
+        z0=float(s0[2]),
+        vy0=float(s0[4]),
+        period=guess.period,
     )
 
 
 # --------------------------------------------------------------------------------------------
 # Continuation and the A_z-parametrised family
 # --------------------------------------------------------------------------------------------
-_CONTINUATION_OPTIONS = dict(rtol=1e-13, atol=1e-15, tol=1e-12, max_iter=25, max_step=0.02,
-                             t_max=6.0)
+_CONTINUATION_OPTIONS = dict(
+    rtol=1e-13, atol=1e-15, tol=1e-12, max_iter=25, max_step=0.02, t_max=6.0
+)
 
 
 def _march(x0, z0_start, vy0, z0_targets, *, dz_max, min_dz, dense_last):
@@ -833,7 +902,10 @@ def _march(x0, z0_start, vy0, z0_targets, *, dz_max, min_dz, dense_last):
                 guess = (cur[1] + frac * (cur[1] - prev[1]), cur[2] + frac * (cur[2] - prev[2]))
             try:
                 solution = _solve_symmetric(
-                    guess[0], z_new, guess[1], dense=dense_last and reached,
+                    guess[0],
+                    z_new,
+                    guess[1],
+                    dense=dense_last and reached,
                     **_CONTINUATION_OPTIONS,
                 )
             except HaloConvergenceError:
@@ -875,11 +947,17 @@ def continue_family(
     targets = [_check_finite("z0_values", z) for z in z0_values]
     dz_max = _check_positive("dz_max", dz_max)
     out = []
-    for solution in _march(orbit.x0, orbit.z0, orbit.vy0, targets, dz_max=dz_max,
-                           min_dz=1e-6, dense_last=True):
-        out.append(_build_orbit(solution, rtol=_CONTINUATION_OPTIONS["rtol"],
-                                atol=_CONTINUATION_OPTIONS["atol"],
-                                label=f"continued from {orbit.label or 'orbit'}"))
+    for solution in _march(
+        orbit.x0, orbit.z0, orbit.vy0, targets, dz_max=dz_max, min_dz=1e-6, dense_last=True
+    ):
+        out.append(
+            _build_orbit(
+                solution,
+                rtol=_CONTINUATION_OPTIONS["rtol"],
+                atol=_CONTINUATION_OPTIONS["atol"],
+                label=f"continued from {orbit.label or 'orbit'}",
+            )
+        )
     return out
 
 
@@ -897,7 +975,7 @@ def _plausible(solution: _Solution, guess: RichardsonGuess) -> bool:
 def _halo_orbit_cached(az_km: float, family: str) -> HaloOrbit:
     guess = richardson_guess(az_km, family)
     label = f"richardson A_z={az_km:.6g} km {family}"
-    opts = dict(_CONTINUATION_OPTIONS, max_iter=50)
+    opts = dict(_CONTINUATION_OPTIONS, max_iter=80)
     try:
         solution = _solve_symmetric(guess.x0, guess.z0, guess.vy0, dense=True, **opts)
         if _plausible(solution, guess):
@@ -907,10 +985,12 @@ def _halo_orbit_cached(az_km: float, family: str) -> HaloOrbit:
     # Fallback: continue in z0 from a converged smaller Richardson orbit to this z0.
     seed_guess = richardson_guess(min(_SEED_AZ_KM, az_km), family)
     seed = _solve_symmetric(seed_guess.x0, seed_guess.z0, seed_guess.vy0, dense=False, **opts)
-    (solution,) = _march(seed.x0, seed.z0, seed.vy0, [guess.z0], dz_max=0.02, min_dz=1e-6,
-                         dense_last=True)
-    return _build_orbit(solution, rtol=opts["rtol"], atol=opts["atol"],
-                        label=label + " (z0 continuation)")
+    (solution,) = _march(
+        seed.x0, seed.z0, seed.vy0, [guess.z0], dz_max=0.02, min_dz=1e-6, dense_last=True
+    )
+    return _build_orbit(
+        solution, rtol=opts["rtol"], atol=opts["atol"], label=label + " (z0 continuation)"
+    )
 
 
 def halo_orbit(az_km: float, family: str = "northern") -> HaloOrbit:
@@ -920,11 +1000,14 @@ def halo_orbit(az_km: float, family: str = "northern") -> HaloOrbit:
     the first ``(x0, vy0)``; :func:`correct_halo`'s damped Newton corrects them.  If that fails
     (or lands on an orbit whose period is more than 5 % from Richardson's), the orbit is
     instead reached by z0 continuation from the corrected Richardson orbit of
-    A_z = 300,000 km.  Verified for A_z from 100,000 to 1,000,000 km in both families.
+    A_z = 300,000 km.  Verified for A_z from 100,000 to 850,000 km in both families (the direct
+    damped Newton converged everywhere on a 10,000 km grid; the continuation is a safety net).
+    Above ~886,000 km Richardson's z0 exceeds the family's largest z0 (~0.50208, a fold of the
+    family in z0), so no z0-fixed halo exists there.
 
     Args:
-        az_km: [km] Richardson's amplitude parameter A_z in [1e5, 1e6] (the true max |z| is
-            recorded in ``HaloOrbit.az_km`` and differs from it).
+        az_km: [km] Richardson's amplitude parameter A_z in ``AZ_KM_RANGE`` = [1e5, 8.5e5] (the
+            true max |z| is recorded in ``HaloOrbit.az_km`` and differs from it).
         family: ``"northern"`` (z0 > 0) or ``"southern"`` (z0 < 0).
     """
     az_km = _check_finite("az_km", az_km)
@@ -949,8 +1032,10 @@ class ReferenceHalo:
     the unstable mode, which a straight full-period propagation would amplify ~1e3-fold, never
     enters.  Between samples, positions are a cubic Hermite spline using the velocities and
     velocities a cubic Hermite spline using the accelerations (both C1 and periodic).  With the
-    default 4096 samples the interpolant matches a direct integration to ~1e-12 in position
-    and velocity (tested to be below 1e-9).
+    default 4096 samples the interpolant matches a direct integration of the first half period
+    to ~1e-13 in position and velocity even midway between samples (1024 samples: ~1e-11,
+    256: ~1e-8); over the second half it differs from a straight full-period propagation by
+    ~1e-12, which is that propagation's own error growth.  Tested to be below 1e-9.
 
     Args:
         orbit: a corrected :class:`HaloOrbit`.
@@ -958,8 +1043,9 @@ class ReferenceHalo:
         rtol, atol: tolerances of the half-period integration.
     """
 
-    def __init__(self, orbit: HaloOrbit, n_samples: int = 4096, *, rtol: float = 1e-13,
-                 atol: float = 1e-15) -> None:
+    def __init__(
+        self, orbit: HaloOrbit, n_samples: int = 4096, *, rtol: float = 1e-13, atol: float = 1e-15
+    ) -> None:
         if not isinstance(orbit, HaloOrbit):
             raise ValueError(f"orbit must be a HaloOrbit, got {type(orbit).__name__}")
         if int(n_samples) != n_samples or n_samples < 64 or n_samples % 2:
@@ -971,8 +1057,15 @@ class ReferenceHalo:
         half = n_samples // 2
         t_half = 0.5 * self.period
         times_half = np.linspace(0.0, t_half, half + 1)
-        sol = solve_ivp(hill_rhs, (0.0, t_half), orbit.initial_state, method="DOP853",
-                        rtol=rtol, atol=atol, t_eval=times_half)
+        sol = solve_ivp(
+            hill_rhs,
+            (0.0, t_half),
+            orbit.initial_state,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            t_eval=times_half,
+        )
         first = sol.y.T  # (half + 1, 6)
         second = first[half - 1 :: -1] * SYMMETRY  # s(T - t_k) = G s(t_k), k = half-1 .. 0
         states = np.concatenate([first, second], axis=0)  # n_samples + 1 rows, t in [0, T]
@@ -1037,7 +1130,9 @@ class ReferenceHalo:
             t_k = self.times[k]
             res = minimize_scalar(
                 lambda t, p=p: float(np.sum((self._pos(np.mod(t, self.period)) - p) ** 2)),
-                bounds=(t_k - dt, t_k + dt), method="bounded", options={"xatol": 1e-13},
+                bounds=(t_k - dt, t_k + dt),
+                method="bounded",
+                options={"xatol": 1e-13},
             )
             t_best = res.x if res.fun <= np.sum((samples[k] - p) ** 2) else t_k
             out[i] = np.mod(t_best / self.period, 1.0)
@@ -1054,6 +1149,8 @@ def reference_halo(name_or_orbit: str | HaloOrbit, n_samples: int = 4096) -> Ref
     """Cached :class:`ReferenceHalo` of a paper orbit name (see :func:`paper_orbit`) or orbit."""
     orbit = paper_orbit(name_or_orbit) if isinstance(name_or_orbit, str) else name_or_orbit
     if not isinstance(orbit, HaloOrbit):
-        raise ValueError(f"name_or_orbit must be a paper orbit name or a HaloOrbit, "
-                         f"got {type(name_or_orbit).__name__}")
+        raise ValueError(
+            f"name_or_orbit must be a paper orbit name or a HaloOrbit, "
+            f"got {type(name_or_orbit).__name__}"
+        )
     return _reference_cached(orbit, int(n_samples))
