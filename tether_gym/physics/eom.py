@@ -283,7 +283,6 @@ def _paper_system(q, qd, l, ld, ldd, mu, fp, qth, qph, ql, printed, acc, tens):
     z = q[2]
     xd = qd[0]
     yd = qd[1]
-    zd = qd[2]
     X = 1.0 + x
     Rn = math.sqrt(X * X + yy * yy + z * z)
     rp = EPS * Rn

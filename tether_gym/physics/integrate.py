@@ -350,7 +350,9 @@ def propagate_fast(
     _check_law(law, n_sub)
     y = _check_y0(y0, n_sub)
     if not law.compiled:
-        raise ValueError("propagate_fast needs a compiled law; use propagate_reference for callables")
+        raise ValueError(
+            "propagate_fast needs a compiled law; use propagate_reference for callables"
+        )
     fp = _check_parent_force(parent_force)
     if callable(fp):
         raise ValueError("propagate_fast takes a constant parent_force; use propagate_reference")

@@ -128,7 +128,7 @@ def rad_s_to_rate_n(rate_rad_s):
 
 
 def linear_law_duration_tau(l0, l1, rate):
-    """Duration of the linear law (Eq. 26) from l0 to l1 at dl/dtau = rate (any consistent units)."""
+    """Duration of the linear law (Eq. 26) from l0 to l1 at dl/dtau = rate (consistent units)."""
     return (l1 - l0) / rate
 
 
