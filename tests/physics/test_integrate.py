@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from scipy.integrate import simpson
 
-from tether_gym.physics import eom, integrate, invariants, laws, units
+from tether_gym.physics import eom, halo, integrate, invariants, laws, units
 
-# Southern Genesis halo as printed in the paper (Sec. IV.A); the corrected orbit
-# is in halo.py, the printed digits suffice for these tests.
-GENESIS_SOUTH = (-0.198127, -0.179589, 1.088221)
-GENESIS_PERIOD_TAU = units.days_to_tau(178.85)
+# Southern Genesis halo (Sec. IV.A), corrected from the printed digits.
+_GENESIS = halo.paper_orbit("genesis_south")
+GENESIS_SOUTH = (_GENESIS.x0, _GENESIS.z0, _GENESIS.vy0)
+GENESIS_PERIOD_TAU = _GENESIS.period
 
 
 def formation_state(l_unused=None, spin=10.0, phi_deg=(85.0, 95.0), orbit=GENESIS_SOUTH):
