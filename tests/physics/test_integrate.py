@@ -127,12 +127,14 @@ def test_batch_equals_single():
     for b in range(5):
         tr = integrate.propagate_fast(ys[b], (0.0, 0.05), law, MU, parent_force=fps[b])
         singles.append(tr.y[-1])
-    batch = ys.copy()
-    hs = -np.ones(5)
-    tmin, tend, nsteps, status = integrate.advance_batch(batch, 0.0, 0.05, segs, mus, fps, hs)
-    assert np.all(status == 0) and np.all(nsteps > 0)
-    np.testing.assert_array_equal(batch, np.array(singles))
-    assert np.all(tmin > 0) and np.all(tend >= tmin)
+    for parallel in (False, True):
+        batch = ys.copy()
+        hs = -np.ones(5)
+        tmin, tend, nsteps, status = integrate.advance_batch(batch, 0.0, 0.05, segs, mus, fps, hs,
+                                                             parallel=parallel)
+        assert np.all(status == 0) and np.all(nsteps > 0)
+        np.testing.assert_array_equal(batch, np.array(singles))
+        assert np.all(tmin > 0) and np.all(tend >= tmin)
 
 
 def test_exponential_retrieval_spin_up_fast_propagator():

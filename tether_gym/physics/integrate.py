@@ -218,6 +218,20 @@ def dop853_interval(
     return h, n_steps, n_rej, 0
 
 
+@njit(cache=True)
+def dop853_batch_serial(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
+                        project, tens_min, tens_end, n_steps, status):
+    """:func:`dop853_batch` on the calling thread only (no parallel region)."""
+    for b in range(ys.shape[0]):
+        h, ns, _, st = dop853_interval(
+            ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
+            max_steps, project, tens_min[b], tens_end[b],
+        )
+        hs[b] = h
+        n_steps[b] = ns
+        status[b] = st
+
+
 @njit(cache=True, parallel=True)
 def dop853_batch(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps, project,
                  tens_min, tens_end, n_steps, status):
@@ -409,9 +423,20 @@ def propagate_fast(
     )
 
 
+#: Below this batch size advance_batch runs on one thread: a parallel region costs
+#: ~10 us per call on a quiet machine and a scheduler time slice (~10 ms) when
+#: another process holds a core (benchmarks/bench_physics.py, part 3).
+PARALLEL_MIN_BATCH = 64
+
+
 def advance_batch(ys, t0, t1, segs, mass_ratios, parent_forces, hs, equations="corrected",
-                  rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_steps=5_000_000):
+                  rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_steps=5_000_000,
+                  parallel: bool | None = None):
     """Advance B formations in place from t0 to t1 (one smooth law piece each).
+
+    ``parallel``: True uses numba threads over formations, False the calling
+    thread only, None (default) threads only when B >= PARALLEL_MIN_BATCH.
+    Results are identical either way.
 
     ys (B, 6+6N) float64 C-contiguous, segs (B, N, 5), mass_ratios (B, N),
     parent_forces (B, 3), hs (B,) step estimates (updated in place; start
@@ -426,9 +451,12 @@ def advance_batch(ys, t0, t1, segs, mass_ratios, parent_forces, hs, equations="c
     nsteps = np.zeros(nb, dtype=np.int64)
     status = np.zeros(nb, dtype=np.int64)
     fsubs = np.zeros((nb, n_sub, 3))
-    dop853_batch(ys, float(t0), float(t1), segs, mass_ratios, parent_forces, fsubs,
-                 eom._equation_model(equations), rtol, atol, hs, max_steps, True,
-                 tmin, tend, nsteps, status)
+    if parallel is None:
+        parallel = nb >= PARALLEL_MIN_BATCH
+    kernel = dop853_batch if parallel else dop853_batch_serial
+    kernel(ys, float(t0), float(t1), segs, mass_ratios, parent_forces, fsubs,
+           eom._equation_model(equations), rtol, atol, hs, max_steps, True,
+           tmin, tend, nsteps, status)
     return tmin, tend, nsteps, status
 
 

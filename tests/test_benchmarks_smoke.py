@@ -1,0 +1,47 @@
+"""Smoke test of benchmarks/bench_physics.py: its plain-numpy RHS equals the compiled kernel.
+
+The numpy transcription of the corrected equations is written independently
+of the numba kernel (vectorised over a batch, different summation order), so
+agreement to ~1e-15 on random states is a check of both.  Nothing is timed.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tether_gym.physics import eom
+
+_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_physics.py"
+
+
+def _load_bench():
+    spec = importlib.util.spec_from_file_location("bench_physics", _PATH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("n_sub", [1, 2, 3, 4])
+def test_numpy_rhs_equals_compiled_kernel(n_sub):
+    bench = _load_bench()
+    rng = np.random.default_rng(100 + n_sub)
+    ys, ls, lds, ldds, mus, fps, fsubs = bench.random_formations(rng, 200, n_sub)
+    dy_np, tens_np = bench.rhs_numpy(ys, ls, lds, ldds, mus, fps, fsubs)
+    # the compiled kernel, one formation at a time through the public entry point
+    dy_k = np.empty_like(ys)
+    tens_k = np.empty_like(ls)
+    for b in range(ys.shape[0]):
+        status = eom.formation_rhs(ys[b], ls[b], lds[b], ldds[b], mus[b], fps[b], fsubs[b],
+                                   eom.MODEL_CORRECTED, dy_k[b], tens_k[b])
+        assert status == eom.STATUS_OK
+    assert np.all(np.isfinite(dy_np)) and np.all(np.isfinite(tens_np))
+    err = bench.match_errors(dy_np, tens_np, dy_k, tens_k)
+    assert err["rel_dy"] <= 1e-12, err
+    assert err["rel_tension"] <= 1e-12, err
+    # the batched kernel agrees with the single one exactly
+    dy_b, tens_b, status_b = bench.kernel_batch(ys, ls, lds, ldds, mus, fps, fsubs)
+    assert np.all(status_b == eom.STATUS_OK)
+    np.testing.assert_array_equal(dy_b, dy_k)
+    np.testing.assert_array_equal(tens_b, tens_k)
