@@ -54,12 +54,14 @@ def _zero(n_sub):
     return np.zeros(n_sub)
 
 
-def equilibrium(lengths, mass_ratios) -> float:
+def equilibrium(lengths, mass_ratios, equations: str = "corrected") -> float:
     """x_e (S_L units) of the collinear static formation from the full equations.
 
     Args:
         lengths: tether lengths l_i (units eps*ell), length N.
         mass_ratios: mu_i = m_i/m, length N.
+        equations: "corrected" (default) or "paper" (the printed Eq. 12, whose
+            own root differs from both closed forms for unequal tethers).
     """
     l, mu = _validate(lengths, mass_ratios)
     n_sub = mu.size
@@ -67,7 +69,7 @@ def equilibrium(lengths, mass_ratios) -> float:
 
     def xdd(x):
         q = equilibrium_q(x, n_sub)
-        return eom.accelerations(q, np.zeros_like(q), l, z, z, mu)[0]
+        return eom.accelerations(q, np.zeros_like(q), l, z, z, mu, equations=equations)[0]
 
     guess = x_e_closed_form(l, mu, "corrected")
     width = max(10.0 * abs(guess), 10.0 * float(np.max(l)) ** 2, 1e-12)
@@ -107,7 +109,8 @@ def x_e_closed_form(lengths, mass_ratios, form: str = "corrected") -> float:
     raise ValueError(f"form must be 'corrected', 'printed' or 'symmetric', got {form!r}")
 
 
-def jacobian(lengths, mass_ratios, x_e: float | None = None) -> np.ndarray:
+def jacobian(lengths, mass_ratios, x_e: float | None = None,
+             equations: str = "corrected") -> np.ndarray:
     """Jacobian of (q, q') -> (q', q'') of the full equations at the equilibrium.
 
     Fourth-order central differences of :func:`eom.accelerations`; the step of
@@ -117,7 +120,7 @@ def jacobian(lengths, mass_ratios, x_e: float | None = None) -> np.ndarray:
     l, mu = _validate(lengths, mass_ratios)
     n_sub = mu.size
     if x_e is None:
-        x_e = equilibrium(l, mu)
+        x_e = equilibrium(l, mu, equations)
     z = _zero(n_sub)
     q0 = equilibrium_q(x_e, n_sub)
     nq = q0.size
@@ -126,7 +129,7 @@ def jacobian(lengths, mass_ratios, x_e: float | None = None) -> np.ndarray:
     steps = np.concatenate([steps, steps])
 
     def f(state):
-        qdd = eom.accelerations(state[:nq], state[nq:], l, z, z, mu)
+        qdd = eom.accelerations(state[:nq], state[nq:], l, z, z, mu, equations=equations)
         return np.concatenate([state[nq:], qdd])
 
     jac = np.empty((2 * nq, 2 * nq))
@@ -150,9 +153,14 @@ class NormalModes(NamedTuple):
     real_eigenvalues: np.ndarray
 
 
-def normal_modes(lengths, mass_ratios, x_e: float | None = None) -> NormalModes:
-    """All normal-mode frequencies (units of n) and real eigenvalues at the equilibrium."""
-    eig = np.linalg.eigvals(jacobian(lengths, mass_ratios, x_e))
+def normal_modes(lengths, mass_ratios, x_e: float | None = None,
+                 equations: str = "corrected") -> NormalModes:
+    """All normal-mode frequencies (units of n) and real eigenvalues at the equilibrium.
+
+    ``equations="paper"`` linearises the printed equations instead (about their
+    own equilibrium), which shifts the modes in which the parent recoils.
+    """
+    eig = np.linalg.eigvals(jacobian(lengths, mass_ratios, x_e, equations))
     scale = np.max(np.abs(eig))
     is_real = np.abs(eig.imag) < 1e-6 * scale
     is_osc = (eig.imag > 1e-6 * scale) & (np.abs(eig.real) < 1e-6 * scale)
