@@ -64,7 +64,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .units import EPS
+from .units import EPS, force_nd_to_n
 
 #: 1/eps^3 = 3 (Hill's problem in S_L units), computed as the paper does.
 K_GRAV: float = 1.0 / EPS**3
@@ -798,8 +798,6 @@ def tensions(
 
 def tensions_newton(tension_nd, sub_masses_kg) -> np.ndarray:
     """Nondimensional tensions -> newtons: T_i = tau_i * m_i * n^2 * eps * ell."""
-    from .units import force_nd_to_n
-
     return force_nd_to_n(np.asarray(tension_nd), np.asarray(sub_masses_kg, dtype=np.float64))
 
 
@@ -824,6 +822,10 @@ def internal_rhs(y, l, ld, ldd, mass_ratios, parent_force=None, sub_force=None,
     l, ld, ldd = validate_lengths(l, ld, ldd, n_sub)
     fp = np.zeros(3) if parent_force is None else _as_float_array(parent_force, "parent_force")
     fsub = np.zeros((n_sub, 3)) if sub_force is None else _as_float_array(sub_force, "sub_force", 2)
+    if fsub.shape != (n_sub, 3):
+        raise ValueError(f"sub_force must have shape (N, 3) = ({n_sub}, 3), got {fsub.shape}")
+    if fp.shape != (3,):
+        raise ValueError(f"parent_force must have 3 components, got shape {fp.shape}")
     dy = np.empty_like(y)
     tens = np.empty(n_sub)
     status = formation_rhs(y, l, ld, ldd, mu, fp, fsub, _equation_model(equations), dy, tens)

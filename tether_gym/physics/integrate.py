@@ -36,7 +36,7 @@ from scipy.integrate import solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from . import eom
-from .laws import ConstantLength, LengthLaw, eval_segments
+from .laws import LengthLaw, eval_segments
 
 DEFAULT_RTOL = 1e-12
 DEFAULT_ATOL = 1e-14
@@ -577,7 +577,3 @@ def propagate_reference(
         equations=equations,
     )
 
-
-def constant_law(lengths) -> ConstantLength:
-    """Shorthand for :class:`ConstantLength`."""
-    return ConstantLength(lengths)
