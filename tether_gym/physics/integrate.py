@@ -219,17 +219,25 @@ def dop853_interval(
 
 
 @njit(cache=True)
+def _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
+                    project, tens_min, tens_end, n_steps, status):
+    """Formation b of a batch: one :func:`dop853_interval` call, results stored at b."""
+    h, ns, _, st = dop853_interval(
+        ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
+        max_steps, project, tens_min[b], tens_end[b],
+    )
+    hs[b] = h
+    n_steps[b] = ns
+    status[b] = st
+
+
+@njit(cache=True)
 def dop853_batch_serial(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
                         project, tens_min, tens_end, n_steps, status):
     """:func:`dop853_batch` on the calling thread only (no parallel region)."""
     for b in range(ys.shape[0]):
-        h, ns, _, st = dop853_interval(
-            ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
-            max_steps, project, tens_min[b], tens_end[b],
-        )
-        hs[b] = h
-        n_steps[b] = ns
-        status[b] = st
+        _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
+                        project, tens_min, tens_end, n_steps, status)
 
 
 @njit(cache=True, parallel=True)
@@ -241,15 +249,9 @@ def dop853_batch(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_s
     hs (B,) step estimates (updated), tens_min/tens_end (B, N),
     n_steps/status (B,) int64 outputs.
     """
-    nb = ys.shape[0]
-    for b in prange(nb):
-        h, ns, _, st = dop853_interval(
-            ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
-            max_steps, project, tens_min[b], tens_end[b],
-        )
-        hs[b] = h
-        n_steps[b] = ns
-        status[b] = st
+    for b in prange(ys.shape[0]):
+        _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
+                        project, tens_min, tens_end, n_steps, status)
 
 
 # ----------------------------------------------------------------------------
