@@ -62,6 +62,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import minimize_scalar
@@ -1074,6 +1075,9 @@ class ReferenceHalo:
         self.times = times
         self.states = states
         self.states.setflags(write=False)
+        #: (n_samples + 1, 3) accelerations at the samples (the velocity spline's slopes).
+        self.accelerations = accel
+        self.accelerations.setflags(write=False)
         self._pos = CubicHermiteSpline(times, states[:, :3], states[:, 3:], axis=0)
         self._vel = CubicHermiteSpline(times, states[:, 3:], accel, axis=0)
 
@@ -1154,3 +1158,34 @@ def reference_halo(name_or_orbit: str | HaloOrbit, n_samples: int = 4096) -> Ref
             f"got {type(name_or_orbit).__name__}"
         )
     return _reference_cached(orbit, int(n_samples))
+
+
+@njit(cache=True)
+def hermite_reference_state(states, accelerations, period, tau, out):
+    """Compiled twin of :meth:`ReferenceHalo.state_at_time` (``t0 = 0``) for step loops.
+
+    ``states`` (K+1, 6) and ``accelerations`` (K+1, 3) are a :class:`ReferenceHalo`'s samples
+    on a uniform grid over one ``period`` [tau]; the state at ``tau`` (wrapped mod the period)
+    is written to ``out`` (6,) with the same cubic Hermite splines (positions with the
+    velocities as slopes, velocities with the accelerations).
+    """
+    k = states.shape[0] - 1
+    h = period / k
+    t = tau - period * math.floor(tau / period)
+    j = int(t / h)
+    if j > k - 1:
+        j = k - 1
+    if j < 0:
+        j = 0
+    s = (t - j * h) / h
+    s2 = s * s
+    s3 = s2 * s
+    h00 = 2.0 * s3 - 3.0 * s2 + 1.0
+    h10 = (s3 - 2.0 * s2 + s) * h
+    h01 = -2.0 * s3 + 3.0 * s2
+    h11 = (s3 - s2) * h
+    for c in range(3):
+        out[c] = (h00 * states[j, c] + h10 * states[j, 3 + c]
+                  + h01 * states[j + 1, c] + h11 * states[j + 1, 3 + c])
+        out[3 + c] = (h00 * states[j, 3 + c] + h10 * accelerations[j, c]
+                      + h01 * states[j + 1, 3 + c] + h11 * accelerations[j + 1, c])

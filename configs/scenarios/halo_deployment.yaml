@@ -1,0 +1,42 @@
+# Exponential deployment 50 m -> 500 m on the southern Genesis halo at 30 n (paper Sec. IV.C,
+# Fig. 11).  The schedule is the paper's law, Eq. 27 with lambda_e = 0.3: ln(10)/0.3 tau =
+# 446.18 days.  Reeling out alone conserves angular momentum, so the spin falls as 1/l^2 and
+# crosses zero (297 days with the paper's law, then slack at 424 days): keeping the spin needs
+# a torque, which the parent's thrust gives once the formation is asymmetric (see README).
+name: halo_deployment
+description: deploy 50 m -> 500 m on the schedule of Eq. 27 while keeping spin and plane
+formation:
+  parent_mass_kg: 100.0
+  sub_masses_kg: [100.0, 100.0]
+  tether_length_m: 50.0
+  theta_deg: [0.0, 180.0]
+  phi_deg: [85.0, 95.0]
+  spin_n: 30.0
+orbit:
+  reference: genesis_south
+task:
+  length_schedule: [[0.0, 50.0], [446.18, 500.0]]
+  interpolation: exponential
+  horizon_days: 460.0
+  control_interval_days: 1.0
+  target_spin_n: 10.0          # the mission needs some spin at 500 m, not the initial 30 n
+actuators:
+  max_reel_rate_m_s: 1.0e-4    # the law needs up to 3.0e-5 m/s at 500 m
+  max_reel_accel_m_s2: 1.0e-8
+  min_tether_length_m: 10.0
+  max_tether_length_m: 600.0
+  max_thrust_n: 1.0e-7
+reward:
+  length_scale_m: 50.0
+  spin_floor_n: 2.0
+termination:
+  min_separation_m: 5.0
+  max_halo_deviation_km: 10000.0
+randomization:
+  injection_position_km: 0.0   # as in the paper: no injection error
+  injection_velocity_m_s: 0.0
+  theta_noise_deg: 5.0
+  phi_noise_deg: 2.0
+  theta_rate_noise_n: 0.5
+  phi_rate_noise_n: 0.2
+  spin_range_n: [28.0, 32.0]

@@ -1,0 +1,37 @@
+# Exponential retrieval 500 m -> 50 m on the southern Genesis halo at 30 n (paper Sec. IV.C,
+# Fig. 12): Eq. 27 with lambda_e = -0.3 (446.18 days).  Angular momentum spins the formation
+# up to about 3000 n; the paper's law keeps the plane within +-6 deg.
+name: halo_retrieval
+description: retrieve 500 m -> 50 m on the schedule of Eq. 27, keeping plane and spacing
+formation:
+  parent_mass_kg: 100.0
+  sub_masses_kg: [100.0, 100.0]
+  tether_length_m: 500.0
+  theta_deg: [0.0, 180.0]
+  phi_deg: [85.0, 95.0]
+  spin_n: 30.0
+orbit:
+  reference: genesis_south
+task:
+  length_schedule: [[0.0, 500.0], [446.18, 50.0]]
+  interpolation: exponential
+  horizon_days: 460.0
+  control_interval_days: 1.0
+  target_spin_n: 30.0          # a floor: retrieval spins up by itself
+actuators:
+  max_reel_rate_m_s: 1.0e-4
+  max_reel_accel_m_s2: 1.0e-8
+  min_tether_length_m: 10.0
+  max_tether_length_m: 600.0
+  max_thrust_n: 1.0e-7
+reward:
+  length_scale_m: 50.0
+termination:
+  min_separation_m: 5.0
+  max_halo_deviation_km: 10000.0
+randomization:
+  theta_noise_deg: 5.0
+  phi_noise_deg: 2.0
+  theta_rate_noise_n: 0.5
+  phi_rate_noise_n: 0.2
+  spin_range_n: [28.0, 32.0]

@@ -1,0 +1,46 @@
+# Station-keeping of the spinning three-satellite formation on the southern Genesis halo
+# (paper Sec. IV.B, Figs. 8-9): constant 200 m tethers, mu_i = 1/3, spin 10 n, phi = 85/95 deg.
+# Unlike the paper (no injection error, no control), the parent is injected with small errors:
+# the halo's unstable mode (x1502 per period, an e-folding every 24.5 days) then leaves the
+# orbit within a period unless the thruster keeps it there.  The thrust bound is set by the
+# tethers: 1e-7 N on 300 kg (3.3e-10 m/s^2) already changes each tension (~1e-7 N) by a third.
+name: halo_stationkeeping
+description: keep spin, plane and orbit for two halo periods with constant 200 m tethers
+formation:
+  parent_mass_kg: 100.0
+  sub_masses_kg: [100.0, 100.0]
+  tether_length_m: 200.0
+  theta_deg: [0.0, 180.0]
+  phi_deg: [85.0, 95.0]
+  spin_n: 10.0
+orbit:
+  reference: genesis_south
+  start_phase: 0.0
+task:
+  length_schedule: [[0.0, 200.0]]
+  interpolation: linear
+  horizon_days: 360.0          # two periods of 178.86 days
+  control_interval_days: 1.0
+  target_spin_n: 10.0
+actuators:
+  max_reel_rate_m_s: 1.0e-4
+  max_reel_accel_m_s2: 1.0e-8
+  min_tether_length_m: 150.0
+  max_tether_length_m: 250.0
+  max_thrust_n: 1.0e-7
+reward:
+  length_scale_m: 20.0
+  halo_scale_km: 100.0
+termination:
+  slack_tension_n: 0.0
+  min_separation_m: 5.0
+  max_halo_deviation_km: 10000.0
+randomization:
+  injection_position_km: 1.0      # per axis; controllable with 3.3e-10 m/s^2 (see README)
+  injection_velocity_m_s: 1.0e-4
+  theta_noise_deg: 5.0
+  phi_noise_deg: 2.0
+  theta_rate_noise_n: 0.5
+  phi_rate_noise_n: 0.2
+  spin_range_n: [9.0, 11.0]
+  mass_ratio_range: null

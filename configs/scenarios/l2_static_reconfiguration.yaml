@@ -1,0 +1,40 @@
+# Static (non-spinning) formation at its equilibrium near L2 (paper Sec. III, Figs. 4-6):
+# mu_i = 1/3, tethers along the x axis held by the tidal field, deployed 10 km -> 50 km at the
+# paper's linear rate lambda_C = 3e-5 (Eq. 26: 51.79 days) and retrieved back.  The parent sits
+# at x_e (a few nanometres from L2 for these lengths); L2 itself is unstable (2.53 n).
+name: l2_static_reconfiguration
+description: deploy 10 km -> 50 km and retrieve back on the linear schedule of Eq. 26 at L2
+formation:
+  parent_mass_kg: 100.0
+  sub_masses_kg: [100.0, 100.0]
+  tether_length_m: 10000.0
+  theta_deg: [5.0, 185.0]
+  phi_deg: [85.0, 95.0]
+  spin_n: 0.0
+orbit:
+  reference: l2_point
+task:
+  length_schedule: [[0.0, 10000.0], [51.79, 50000.0], [103.58, 10000.0]]
+  interpolation: linear
+  horizon_days: 110.0
+  control_interval_days: 0.5
+  target_spin_n: 0.0
+actuators:
+  max_reel_rate_m_s: 0.02      # the law reels at 3e-5 eps*ell*n = 8.9e-3 m/s
+  max_reel_accel_m_s2: 1.0e-5
+  min_tether_length_m: 1000.0
+  max_tether_length_m: 60000.0
+  max_thrust_n: 1.0e-7
+reward:
+  spin_weight: 0.0
+  spin_floor_weight: 0.0
+  length_scale_m: 2000.0
+  halo_scale_km: 10.0
+termination:
+  min_separation_m: 1000.0
+  max_halo_deviation_km: 1000.0
+randomization:
+  injection_position_km: 0.01
+  injection_velocity_m_s: 1.0e-6
+  theta_noise_deg: 2.0
+  phi_noise_deg: 2.0

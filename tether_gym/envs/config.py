@@ -1,0 +1,640 @@
+"""Scenario configuration: the typed, validated description of one environment.
+
+A scenario is seven sections of SI-unit settings, each a frozen dataclass whose fields carry
+their type, unit, allowed range and meaning.  YAML files in ``configs/scenarios/`` set any
+subset of them; missing keys keep the defaults below.  Keyword overrides (``gymnasium.make(id,
+horizon_days=30, spin_weight=2.0)``) name a leaf key directly (every leaf name is unique across
+sections) or pass a whole section as a dict (``reward={"spin_weight": 2.0}``).
+
+Everything is validated when the configuration is built: an unknown key, a wrong type or a
+value out of range raises :class:`ConfigError` naming the key, the value and the allowed range.
+
+=================  ==========================================================================
+section            sets
+=================  ==========================================================================
+``formation``      N, masses [kg], initial tether lengths [m], angles [deg] and rates [n]
+``orbit``          the parent's reference orbit: a Table 1 row, Genesis north/south, any
+                   A_z of a family, or the L2 point; the starting phase
+``task``           the length schedule (waypoints [days, m]), horizon and control interval
+                   [days], the target spin [n]
+``actuators``      reel rate [m/s] and acceleration [m/s^2] limits, length limits [m],
+                   maximum parent thrust [N]
+``reward``         the weights and scales of the reward terms (see the env's docstring)
+``termination``    slack tension [N], minimum subsatellite separation [m], halo limit [km]
+``randomization``  reset-time injection errors [km, m/s], angle and rate perturbations,
+                   initial-spin and mass-ratio ranges
+``physics``        equations (``corrected`` or as printed), integrator tolerances
+=================  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: Directory of the shipped scenario files (``configs/scenarios`` at the repository root).
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
+
+MAX_TETHERS = 8
+
+
+class ConfigError(ValueError):
+    """A scenario setting is unknown, of the wrong type or out of range."""
+
+
+def _spec(default, kind: str, lo=None, hi=None, *, lo_open=False, hi_open=False, choices=None,
+          unit: str = "", doc: str = "", per_tether: bool = False, optional: bool = False):
+    """A dataclass field with its validation metadata.
+
+    kind: "float", "int", "str", "floats" (a number or a list of N numbers, broadcast to N),
+    "range" (a pair [lo, hi] with lo <= hi, or null when ``optional``), "waypoints".
+    """
+    meta = dict(kind=kind, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
+                unit=unit, doc=doc, per_tether=per_tether, optional=optional)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class FormationConfig:
+    """The hub-and-spoke formation at the start of an episode (before randomisation)."""
+
+    parent_mass_kg: float = _spec(100.0, "float", 0.0, 1e6, lo_open=True, unit="kg",
+                                  doc="mass of the parent satellite")
+    sub_masses_kg: tuple = _spec((100.0, 100.0), "floats", 0.0, 1e6, lo_open=True, unit="kg",
+                                 doc="masses of the N subsatellites (N = length of this list, "
+                                     f"1..{MAX_TETHERS}); the paper's mu_i = 1/3 is 100/100/100")
+    tether_length_m: tuple = _spec(200.0, "floats", 0.0, 1e9, lo_open=True, unit="m",
+                                   doc="initial tether lengths (one number for all)",
+                                   per_tether=True)
+    theta_deg: tuple | None = _spec(None, "floats", -360.0, 360.0, unit="deg", per_tether=True,
+                                    optional=True,
+                                    doc="initial in-plane angles theta_i (Eq. 1); null spaces "
+                                        "them evenly, 360 (i-1)/N")
+    phi_deg: tuple = _spec(90.0, "floats", 0.0, 180.0, lo_open=True, hi_open=True,
+                           unit="deg", per_tether=True,
+                           doc="initial out-of-plane angles phi_i (90 = in the x-y plane); "
+                               "the paper starts at 85 and 95 deg (Sec. IV.B)")
+    spin_n: float = _spec(10.0, "float", -1e4, 1e4, unit="n",
+                          doc="initial in-plane rate theta_i' of every tether")
+    phi_rate_n: tuple = _spec(0.0, "floats", -1e4, 1e4, unit="n", per_tether=True,
+                              doc="initial out-of-plane rates phi_i'")
+
+
+ORBITS = ("table1_200000", "table1_400000", "table1_600000", "genesis_north",
+          "genesis_south", "family", "l2_point")
+
+
+@dataclass(frozen=True)
+class OrbitConfig:
+    """The parent's reference orbit (its centre of mass starts on it)."""
+
+    reference: str = _spec("genesis_south", "str", choices=ORBITS,
+                       doc="a corrected Table 1 row, the Genesis northern/southern halo (Fig. "
+                           "8a), any A_z of a family ('family', with az_km and family), or "
+                           "the static equilibrium at L2 ('l2_point', Sec. III)")
+    family: str = _spec("southern", "str", choices=("northern", "southern"),
+                        doc="halo family when reference = 'family'")
+    az_km: float = _spec(400_000.0, "float", 100_000.0, 850_000.0, unit="km",
+                         doc="Richardson amplitude A_z when reference = 'family'")
+    start_phase: float = _spec(0.0, "float", 0.0, 1.0, hi_open=True, unit="periods",
+                               doc="phase of the reference orbit at t = 0 (0: the x-z plane "
+                                   "crossing of the printed initial conditions)")
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """What the agent is asked to do, and for how long."""
+
+    length_schedule: tuple = _spec(((0.0, 200.0),), "waypoints", 0.0, 1e9, unit="days, m",
+                                   doc="waypoints [[t_days, length_m or [N lengths]], ...] of "
+                                       "the scheduled tether lengths, t strictly increasing "
+                                       "from 0; constant after the last one")
+    interpolation: str = _spec("linear", "str", choices=("linear", "exponential"),
+                               doc="between waypoints: linear (Eq. 26) or exponential "
+                                   "(log-linear, Eq. 27)")
+    horizon_days: float = _spec(360.0, "float", 0.0, 10_000.0, lo_open=True, unit="days",
+                                doc="episode length; truncated afterwards")
+    control_interval_days: float = _spec(1.0, "float", 0.0, 30.0, lo_open=True, unit="days",
+                                         doc="time between actions (zero-order hold)")
+    target_spin_n: float = _spec(10.0, "float", 0.0, 1e4, unit="n",
+                                 doc="the spin theta' the reward asks for (0: none)")
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Reels and the parent's thruster."""
+
+    max_reel_rate_m_s: float = _spec(1e-4, "float", 0.0, 100.0, lo_open=True, unit="m/s",
+                                     doc="reel rate at action +-1")
+    max_reel_accel_m_s2: float = _spec(1e-8, "float", 0.0, 10.0, lo_open=True, unit="m/s^2",
+                                       doc="bound on |l''|: the reel ramps to the commanded "
+                                           "rate at this acceleration")
+    min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
+                                       doc="the reel stops paying in at this length")
+    max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",
+                                       doc="the reel stops paying out at this length")
+    max_thrust_n: float = _spec(1e-7, "float", 0.0, 10.0, unit="N",
+                                doc="maximum parent thrust (|F| at |action| = 1); it must stay "
+                                    "well below the tether tensions, ~1e-7 N at 200 m, 10 n")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights (dimensionless, per step) and scales of the reward terms.
+
+    Every term is bounded: each penalty lies in [-weight, 0], the alive bonus is +alive_reward
+    while the episode continues, and termination costs -termination_penalty once.
+    """
+
+    spin_weight: float = _spec(1.0, "float", 0.0, 1e3,
+                               doc="shortfall of the mean spin below target_spin_n")
+    spin_floor_weight: float = _spec(1.0, "float", 0.0, 1e3,
+                                     doc="barrier as the slowest tether's spin falls toward "
+                                         "spin_floor_n")
+    spin_floor_n: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
+                                doc="spin below which the tidal field can unload a tether "
+                                    "(the barrier ramps from 2x this to 1x)")
+    plane_weight: float = _spec(1.0, "float", 0.0, 1e3, doc="out-of-plane angle phi_i - 90 deg")
+    plane_scale_deg: float = _spec(10.0, "float", 0.0, 90.0, lo_open=True, unit="deg",
+                                   doc="|phi - 90| at which the plane term saturates")
+    config_weight: float = _spec(1.0, "float", 0.0, 1e3,
+                                 doc="in-plane spacing against 360/N deg")
+    spacing_scale_deg: float = _spec(10.0, "float", 0.0, 180.0, lo_open=True, unit="deg",
+                                     doc="spacing error at which the term saturates")
+    halo_weight: float = _spec(1.0, "float", 0.0, 1e3, doc="parent deviation from the halo")
+    halo_scale_km: float = _spec(100.0, "float", 0.0, 1e7, lo_open=True, unit="km",
+                                 doc="deviation at which the halo term is half its weight")
+    length_weight: float = _spec(1.0, "float", 0.0, 1e3,
+                                 doc="length error against the schedule")
+    length_scale_m: float = _spec(20.0, "float", 0.0, 1e9, lo_open=True, unit="m",
+                                  doc="length error at which the length term saturates")
+    thrust_weight: float = _spec(0.1, "float", 0.0, 1e3,
+                                 doc="thrust used this step as a fraction of the maximum "
+                                     "(i.e. Delta-v against the most the thruster can give)")
+    reel_power_weight: float = _spec(0.01, "float", 0.0, 1e3,
+                                     doc="reel power |T_i l_i'| against max tension x max rate")
+    alive_reward: float = _spec(1.0, "float", 0.0, 1e3,
+                                doc="bonus per step while the episode continues")
+    termination_penalty: float = _spec(100.0, "float", 0.0, 1e6,
+                                       doc="cost of a terminating failure (slack, collision, "
+                                           "halo limit, numerical failure)")
+
+
+@dataclass(frozen=True)
+class TerminationConfig:
+    """Limits whose violation ends the episode (``terminated``)."""
+
+    slack_tension_n: float = _spec(0.0, "float", 0.0, 1e3, unit="N",
+                                   doc="a tether whose tension falls to or below this is slack")
+    min_separation_m: float = _spec(5.0, "float", 0.0, 1e9, unit="m",
+                                    doc="subsatellites closer than this have collided")
+    max_halo_deviation_km: float = _spec(10_000.0, "float", 0.0, 1e7, lo_open=True, unit="km",
+                                         doc="parent farther than this from the reference at "
+                                             "the same phase has left the orbit")
+
+
+@dataclass(frozen=True)
+class RandomizationConfig:
+    """Reset-time draws (uniform); ``reset(options=...)`` overrides any of them for one episode.
+
+    Half-widths draw +-value independently per axis or per tether; a range [lo, hi] draws one
+    value for the episode (a single number in ``options`` fixes it).
+    """
+
+    injection_position_km: float = _spec(0.0, "float", 0.0, 1e5, unit="km",
+                                         doc="half-width of the parent's position error per axis")
+    injection_velocity_m_s: float = _spec(0.0, "float", 0.0, 100.0, unit="m/s",
+                                          doc="half-width of the parent's velocity error per axis")
+    theta_noise_deg: float = _spec(0.0, "float", 0.0, 180.0, unit="deg",
+                                   doc="half-width of the in-plane angle perturbation")
+    phi_noise_deg: float = _spec(0.0, "float", 0.0, 45.0, unit="deg",
+                                 doc="half-width of the out-of-plane angle perturbation")
+    theta_rate_noise_n: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
+                                      doc="half-width of the in-plane rate perturbation")
+    phi_rate_noise_n: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
+                                    doc="half-width of the out-of-plane rate perturbation")
+    spin_range_n: tuple | None = _spec(None, "range", -1e4, 1e4, unit="n", optional=True,
+                                       doc="initial spin drawn from [lo, hi] (null: spin_n)")
+    mass_ratio_range: tuple | None = _spec(None, "range", 0.0, 1.0, lo_open=True, hi_open=True,
+                                           optional=True,
+                                           doc="every subsatellite's mu_i = m_i/m drawn (one "
+                                               "value) from [lo, hi], total mass kept; null: "
+                                               "from the masses")
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Model and integrator."""
+
+    equations: str = _spec("corrected", "str", choices=("corrected", "paper", "paper-errata"),
+                           doc="'corrected' (default), or Eq. 12 with Appendix A exactly as "
+                               "printed ('paper'); see docs/physics.md")
+    rtol: float = _spec(1e-10, "float", 1e-14, 1e-3, doc="DOP853 relative tolerance")
+    atol: float = _spec(1e-13, "float", 1e-18, 1e-3, doc="DOP853 absolute tolerance")
+    max_steps_per_interval: int = _spec(2_000_000, "int", 10, 100_000_000,
+                                        doc="integrator steps allowed in one control interval "
+                                            "before the step fails (numerical failure)")
+
+
+SECTIONS: dict[str, type] = {
+    "formation": FormationConfig,
+    "orbit": OrbitConfig,
+    "task": TaskConfig,
+    "actuators": ActuatorConfig,
+    "reward": RewardConfig,
+    "termination": TerminationConfig,
+    "randomization": RandomizationConfig,
+    "physics": PhysicsConfig,
+}
+#: Top-level keys allowed besides the sections.
+META_KEYS = ("name", "description")
+
+#: leaf name -> section name (leaf names are unique across sections).
+LEAF_SECTION: dict[str, str] = {}
+for _sec, _cls in SECTIONS.items():
+    for _f in fields(_cls):
+        assert _f.name not in LEAF_SECTION, _f.name
+        LEAF_SECTION[_f.name] = _sec
+
+
+def _range_text(meta) -> str:
+    if meta["choices"] is not None:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta["lo_open"] else "["
+    right = ")" if meta["hi_open"] else "]"
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return f"{left}{lo:g}, {hi:g}{right}{unit}"
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_number(key: str, v, meta, integer: bool = False) -> float | int:
+    if integer:
+        if not (isinstance(v, int) and not isinstance(v, bool)):
+            if _is_number(v) and float(v).is_integer():
+                v = int(v)
+            else:
+                raise ConfigError(f"{key} = {v!r} has the wrong type: expected an integer in "
+                                  f"{_range_text(meta)}")
+    elif not _is_number(v):
+        raise ConfigError(f"{key} = {v!r} has the wrong type: expected a number in "
+                          f"{_range_text(meta)}")
+    x = float(v)
+    lo, hi = meta["lo"], meta["hi"]
+    ok = math.isfinite(x)
+    if ok and lo is not None:
+        ok = x > lo if meta["lo_open"] else x >= lo
+    if ok and hi is not None:
+        ok = x < hi if meta["hi_open"] else x <= hi
+    if not ok:
+        raise ConfigError(f"{key} = {v!r} is out of range: allowed {_range_text(meta)}")
+    return int(v) if integer else x
+
+
+def _check_value(key: str, v, meta):
+    kind = meta["kind"]
+    if v is None:
+        if meta["optional"]:
+            return None
+        raise ConfigError(f"{key} = null is not allowed: expected {kind} in {_range_text(meta)}")
+    if kind == "float":
+        return _check_number(key, v, meta)
+    if kind == "int":
+        return _check_number(key, v, meta, integer=True)
+    if kind == "str":
+        if not isinstance(v, str):
+            raise ConfigError(f"{key} = {v!r} has the wrong type: expected a string, "
+                              f"{_range_text(meta)}")
+        if v not in meta["choices"]:
+            raise ConfigError(f"{key} = {v!r} is not allowed: expected {_range_text(meta)}")
+        return v
+    if kind == "floats":
+        items = list(v) if isinstance(v, list | tuple) else [v]
+        if not items:
+            raise ConfigError(f"{key} = {v!r} is empty: expected a number or a list of numbers "
+                              f"in {_range_text(meta)}")
+        return tuple(_check_number(f"{key}[{i}]", x, meta) for i, x in enumerate(items))
+    if kind == "range":
+        if not (isinstance(v, list | tuple) and len(v) == 2):
+            raise ConfigError(f"{key} = {v!r} has the wrong type: expected [lo, hi] within "
+                              f"{_range_text(meta)} or null")
+        lo = _check_number(f"{key}[0]", v[0], meta)
+        hi = _check_number(f"{key}[1]", v[1], meta)
+        if lo > hi:
+            raise ConfigError(f"{key} = {v!r} is not a range: expected lo <= hi")
+        return (lo, hi)
+    if kind == "waypoints":
+        if not (isinstance(v, list | tuple) and len(v) >= 1):
+            raise ConfigError(f"{key} = {v!r} has the wrong type: expected a list of "
+                              "[t_days, length_m] pairs")
+        out = []
+        for i, wp in enumerate(v):
+            if not (isinstance(wp, list | tuple) and len(wp) == 2):
+                raise ConfigError(f"{key}[{i}] = {wp!r} has the wrong type: expected "
+                                  "[t_days, length_m or [lengths_m]]")
+            t = _check_number(f"{key}[{i}][0]", wp[0],
+                              dict(meta, lo=0.0, hi=1e5, unit="days", lo_open=False))
+            lengths = wp[1] if isinstance(wp[1], list | tuple) else [wp[1]]
+            if not lengths:
+                raise ConfigError(f"{key}[{i}][1] = {wp[1]!r} is empty")
+            ls = tuple(_check_number(f"{key}[{i}][1]", x, dict(meta, unit="m", lo_open=True))
+                       for x in lengths)
+            out.append((t, ls))
+        times = [t for t, _ in out]
+        if times[0] != 0.0:
+            raise ConfigError(f"{key}[0][0] = {times[0]!r} must be 0 (the schedule starts at "
+                              "the start of the episode)")
+        if any(b <= a for a, b in zip(times[:-1], times[1:], strict=True)):
+            raise ConfigError(f"{key} times {times} must be strictly increasing")
+        return tuple(out)
+    raise AssertionError(kind)
+
+
+def _suggest(key: str, allowed) -> str:
+    close = difflib.get_close_matches(key, list(allowed), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """A complete, validated scenario.  Build it with :func:`load_scenario`."""
+
+    name: str = "formation"
+    description: str = ""
+    formation: FormationConfig = field(default_factory=FormationConfig)
+    orbit: OrbitConfig = field(default_factory=OrbitConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    actuators: ActuatorConfig = field(default_factory=ActuatorConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    termination: TerminationConfig = field(default_factory=TerminationConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+
+    @property
+    def n_tethers(self) -> int:
+        return len(self.formation.sub_masses_kg)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict (lists, floats, strings) that :func:`load_scenario` reads back."""
+
+        def plain(v, collapse=False):
+            if isinstance(v, tuple):
+                if collapse and len(v) > 1 and all(_is_number(x) for x in v) \
+                        and len(set(v)) == 1:
+                    return v[0]  # equal per-tether values: one number broadcasts to any N
+                return [plain(x, collapse) for x in v]
+            return v
+
+        out: dict[str, Any] = {"name": self.name, "description": self.description}
+        for sec in SECTIONS:
+            obj = getattr(self, sec)
+            body = {}
+            for f in fields(obj):
+                v = getattr(obj, f.name)
+                if f.metadata["kind"] == "waypoints":
+                    body[f.name] = [[t, plain(ls, True)] for t, ls in v]
+                else:
+                    body[f.name] = plain(v, f.metadata["per_tether"])
+            out[sec] = body
+        return out
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.to_dict(), sort_keys=False)
+
+    def replace(self, **overrides) -> ScenarioConfig:
+        """A new validated config with leaf-key or section overrides applied."""
+        return build_config(self.to_dict(), overrides)
+
+
+def scenario_names() -> list[str]:
+    """Names of the shipped scenario files (without ``.yaml``)."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc}") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{str(path)!r} is not valid YAML: {exc}") from exc
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{str(path)!r} must hold a mapping of sections, got "
+                          f"{type(data).__name__}")
+    return data
+
+
+def _merge(base: dict, data: Mapping, origin: str) -> None:
+    """Merge a nested mapping of sections into ``base`` (checking section and key names)."""
+    for sec, body in data.items():
+        if sec in META_KEYS:
+            if not isinstance(body, str):
+                raise ConfigError(f"{sec} = {body!r} has the wrong type: expected a string")
+            base[sec] = body
+            continue
+        if sec not in SECTIONS:
+            hint = _suggest(sec, list(SECTIONS) + list(META_KEYS))
+            raise ConfigError(f"unknown section {sec!r} in {origin}{hint}; allowed: "
+                              f"{', '.join(list(SECTIONS) + list(META_KEYS))}")
+        if not isinstance(body, Mapping):
+            raise ConfigError(f"section {sec!r} in {origin} must be a mapping, got {body!r}")
+        allowed = [f.name for f in fields(SECTIONS[sec])]
+        for key, value in body.items():
+            if key not in allowed:
+                raise ConfigError(f"unknown key {sec}.{key} in {origin}{_suggest(key, allowed)}"
+                                  f"; allowed keys of {sec!r}: {', '.join(allowed)}")
+            base.setdefault(sec, {})[key] = value
+
+
+def _overrides_to_sections(overrides: Mapping) -> dict:
+    nested: dict = {}
+    for key, value in overrides.items():
+        if key in SECTIONS:
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"override {key}={value!r} must be a dict of {key} keys")
+            nested.setdefault(key, {}).update(value)
+        elif key in META_KEYS:
+            nested[key] = value
+        elif key in LEAF_SECTION:
+            nested.setdefault(LEAF_SECTION[key], {})[key] = value
+        else:
+            raise ConfigError(f"unknown setting {key!r}{_suggest(key, LEAF_SECTION)}; "
+                              "settings are the leaf keys of the sections "
+                              f"{', '.join(SECTIONS)} (see tether_gym.envs.config)")
+    return nested
+
+
+def build_config(data: Mapping | None = None, overrides: Mapping | None = None,
+                 origin: str = "config") -> ScenarioConfig:
+    """Validate nested ``data`` (as in a YAML file) plus flat/section ``overrides``."""
+    merged: dict = {}
+    _merge(merged, data or {}, origin)
+    _merge(merged, _overrides_to_sections(overrides or {}), "keyword overrides")
+    kwargs: dict[str, Any] = {k: merged[k] for k in META_KEYS if k in merged}
+    for sec, cls in SECTIONS.items():
+        body = merged.get(sec, {})
+        values = {}
+        for f in fields(cls):
+            raw = body.get(f.name, f.default)
+            values[f.name] = _check_value(f"{sec}.{f.name}", raw, f.metadata)
+        kwargs[sec] = cls(**values)
+    cfg = ScenarioConfig(**kwargs)
+    _cross_check(cfg)
+    return cfg
+
+
+def _broadcast(key: str, values, n: int):
+    if values is None:
+        return None
+    if len(values) == 1:
+        return tuple(values) * n
+    if len(values) != n:
+        raise ConfigError(f"{key} has {len(values)} entries but the formation has N = {n} "
+                          "tethers (len(formation.sub_masses_kg)); give 1 or N values")
+    return tuple(values)
+
+
+def _cross_check(cfg: ScenarioConfig) -> None:
+    """Checks that involve several keys; also broadcasts per-tether values to N."""
+    n = cfg.n_tethers
+    if n > MAX_TETHERS:
+        raise ConfigError(f"formation.sub_masses_kg has {n} entries: allowed 1..{MAX_TETHERS} "
+                          "subsatellites")
+    f = cfg.formation
+    object.__setattr__(f, "tether_length_m",
+                       _broadcast("formation.tether_length_m", f.tether_length_m, n))
+    object.__setattr__(f, "theta_deg", _broadcast("formation.theta_deg", f.theta_deg, n))
+    object.__setattr__(f, "phi_deg", _broadcast("formation.phi_deg", f.phi_deg, n))
+    object.__setattr__(f, "phi_rate_n", _broadcast("formation.phi_rate_n", f.phi_rate_n, n))
+    a = cfg.actuators
+    if a.min_tether_length_m >= a.max_tether_length_m:
+        raise ConfigError(f"actuators.min_tether_length_m = {a.min_tether_length_m!r} must be "
+                          f"below actuators.max_tether_length_m = {a.max_tether_length_m!r}")
+    lim = f"[{a.min_tether_length_m:g}, {a.max_tether_length_m:g}] m (actuators.min/max_" \
+          "tether_length_m)"
+    for i, length in enumerate(f.tether_length_m):
+        if not a.min_tether_length_m <= length <= a.max_tether_length_m:
+            raise ConfigError(f"formation.tether_length_m[{i}] = {length!r} is out of range: "
+                              f"allowed {lim}")
+    wps = []
+    for i, (t, ls) in enumerate(cfg.task.length_schedule):
+        ls = _broadcast(f"task.length_schedule[{i}][1]", ls, n)
+        for j, length in enumerate(ls):
+            if not a.min_tether_length_m <= length <= a.max_tether_length_m:
+                raise ConfigError(f"task.length_schedule[{i}][1][{j}] = {length!r} is out of "
+                                  f"range: allowed {lim}")
+        wps.append((t, ls))
+    object.__setattr__(cfg.task, "length_schedule", tuple(wps))
+    steps = cfg.task.horizon_days / cfg.task.control_interval_days
+    if steps > 1_000_000:
+        raise ConfigError(f"task.horizon_days / task.control_interval_days = {steps:.0f} steps: "
+                          "allowed at most 1,000,000 steps per episode")
+    mrr = cfg.randomization.mass_ratio_range
+    if mrr is not None and mrr[1] * n >= 1.0:
+        raise ConfigError(f"randomization.mass_ratio_range = {list(mrr)!r} is out of range: with "
+                          f"N = {n} subsatellites allowed mu_i < 1/N = {1.0 / n:.4g} (the "
+                          "parent keeps some mass)")
+    if cfg.orbit.reference == "l2_point" and cfg.orbit.start_phase != 0.0:
+        raise ConfigError(f"orbit.start_phase = {cfg.orbit.start_phase!r} is not allowed with "
+                          "orbit.reference = 'l2_point' (a fixed point has no phase): allowed 0")
+
+
+def resolve_scenario_path(scenario: str | os.PathLike) -> Path:
+    """A shipped scenario name (``halo_deployment``) or a path to a YAML file."""
+    s = str(scenario)
+    if s.endswith((".yaml", ".yml")) or os.sep in s or "/" in s:
+        return Path(s)
+    path = SCENARIO_DIR / f"{s}.yaml"
+    if not path.exists():
+        raise ConfigError(f"unknown scenario {s!r}{_suggest(s, scenario_names())}; shipped "
+                          f"scenarios: {', '.join(scenario_names())}, or give a .yaml path")
+    return path
+
+
+def load_scenario(scenario: str | os.PathLike | None = None,
+                  config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
+                  **overrides) -> ScenarioConfig:
+    """Build a validated :class:`ScenarioConfig`.
+
+    Args:
+        scenario: a shipped scenario name (see :func:`scenario_names`) or a YAML path; its
+            settings are applied first.
+        config: a YAML path, a nested dict or a ScenarioConfig applied on top of ``scenario``
+            (what ``gymnasium.make("TetherGym/Formation-v0", config="my.yaml")`` passes).
+        **overrides: leaf keys (``horizon_days=30``) or whole sections (``reward={...}``).
+    """
+    merged: dict = {}
+    if scenario is not None:
+        path = resolve_scenario_path(scenario)
+        _merge(merged, _read_yaml(path), repr(str(path)))
+    if config is not None:
+        if isinstance(config, ScenarioConfig):
+            data, origin = config.to_dict(), "config object"
+        elif isinstance(config, Mapping):
+            data, origin = config, "config dict"
+        elif isinstance(config, str | os.PathLike):
+            path = resolve_scenario_path(config)
+            data, origin = _read_yaml(path), repr(str(path))
+        else:
+            raise ConfigError(f"config = {config!r} has the wrong type: expected a YAML path, "
+                              "a dict or a ScenarioConfig")
+        _merge(merged, data, origin)
+    return build_config(merged, overrides, origin="scenario")
+
+
+def template_yaml() -> str:
+    """``configs/scenarios/formation.yaml``: every key with its default and its meaning."""
+    d = build_config({}).to_dict()
+    lines = [
+        "# TetherGym/Formation-v0: every setting with its default, generated by",
+        "# tether_gym.envs.config.template_yaml() (a test keeps this file equal to it).",
+        "# Copy it, change what you need, and pass it:",
+        "#   gymnasium.make('TetherGym/Formation-v0', config='my.yaml')",
+        "# A file may set any subset of these keys; the others keep these defaults.",
+        "name: formation",
+        "description: everything from a config file or keyword arguments",
+    ]
+    for sec, cls in SECTIONS.items():
+        lines.append(f"{sec}:")
+        for f in fields(cls):
+            unit = f.metadata["unit"]
+            lines.append(f"  # {f.metadata['doc']}" + (f" [{unit}]" if unit else ""))
+            val = yaml.safe_dump(d[sec][f.name], default_flow_style=True).strip()
+            val = val.removesuffix("...").strip()
+            lines.append(f"  {f.name}: {val}")
+    return "\n".join(lines) + "\n"
+
+
+def describe() -> str:
+    """Markdown table of every setting: key, default, allowed range, meaning."""
+    lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
+    for sec, cls in SECTIONS.items():
+        for f in fields(cls):
+            m = f.metadata
+            allowed = _range_text(m) if m["kind"] not in ("waypoints",) else "see doc"
+            lines.append(f"| `{sec}.{f.name}` | `{f.default!r}` | {allowed} | {m['doc']} |")
+    return "\n".join(lines)
+
+
+__all__ = [
+    "ConfigError", "ScenarioConfig", "load_scenario", "build_config", "scenario_names",
+    "describe", "template_yaml", "SECTIONS", *[c.__name__ for c in SECTIONS.values()],
+]
+
+
+if __name__ == "__main__":
+    print(describe())

@@ -1,0 +1,265 @@
+"""The scalar Gymnasium environment of a tethered formation on its halo orbit."""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from tether_gym.physics import units
+
+from . import core
+from .config import ScenarioConfig, load_scenario
+
+
+def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
+    """float64 copy of ``action`` with the expected shape; NaN or infinite entries raise."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"action must be numeric with shape {shape}, got {action!r}") from exc
+    if a.shape != shape:
+        raise ValueError(f"action has shape {a.shape}, expected {shape} "
+                         "(N reel rates, then the parent thrust x, y, z), each in [-1, 1]")
+    if not np.isfinite(a).all():
+        bad = ~np.isfinite(a)
+        idx = [tuple(int(i) for i in ix) for ix in np.argwhere(bad)][:5]
+        raise ValueError(f"action contains NaN or infinite entries at {idx}: actions must be "
+                         "finite (values outside [-1, 1] are clipped, non-finite ones are not)")
+    return a
+
+
+class TetherFormationEnv(gym.Env):
+    r"""Reconfigure a spinning hub-and-spoke tethered formation while its parent flies a halo.
+
+    ## Description
+
+    A parent satellite and N subsatellites joined by massless, inextensible, taut tethers of
+    variable length fly near the Sun–Earth L2 point in Hill's restricted three-body problem
+    (Zhao & Cai's model, corrected; see ``docs/physics.md``).  The parent's centre of mass
+    starts on a large periodic halo orbit (a corrected Table 1 row, the Genesis halos of Fig.
+    8a, any A_z of a family) or at the static equilibrium near L2.  The agent drives the tether
+    reels and a small thruster on the parent so that the formation keeps its spin and its
+    planar, evenly spaced configuration, follows the scenario's length schedule (station-
+    keeping, deployment, retrieval) and stays on the halo.  Between actions the full
+    nonlinear equations are integrated with an adaptive DOP853 (``rtol`` 1e-10 by default).
+
+    Registered scenarios (``configs/scenarios/*.yaml``): ``TetherGym/HaloStationkeeping-v0``,
+    ``TetherGym/HaloDeployment-v0``, ``TetherGym/HaloRetrieval-v0``,
+    ``TetherGym/L2StaticReconfiguration-v0`` and ``TetherGym/Formation-v0`` (anything, from
+    a config file or keywords).
+
+    ## Action Space
+
+    ``Box(-1, 1, (N + 3,), float32)``; values outside are clipped, NaN or inf raise.
+
+    | Num      | Action                                     | Min | Max | Unit (at +-1)           |
+    |----------|--------------------------------------------|-----|-----|-------------------------|
+    | 0..N-1   | commanded reel rate l_i' of tether i       | -1  | 1   | ``max_reel_rate_m_s``   |
+    | N..N+2   | parent thrust along x, y, z (rotating S_L) | -1  | 1   | ``max_thrust_n``        |
+
+    The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_n``).  Reel actuator:
+    each reel's rate ramps toward its command at ``max_reel_accel_m_s2`` and then holds it, so
+    l and l' are continuous and l'' is bounded; commands are also limited so the reel can stop
+    within [``min_tether_length_m``, ``max_tether_length_m``].  Both are held for one control
+    interval (``control_interval_days``).
+
+    ## Observation Space
+
+    ``Box(-inf, inf, (19 + 10 N,), float32)``, each component of order one:
+
+    | Index         | Observation                                         | Scaling                   |
+    |---------------|-----------------------------------------------------|---------------------------|
+    | 0..2          | parent position minus reference at this phase       | asinh(d/1 km)/asinh(D/1 km), D = ``max_halo_deviation_km`` |
+    | 3..5          | parent velocity minus reference                     | asinh(v/0.1 mm/s)/asinh(1 m/s / 0.1 mm/s) |
+    | 6, 7          | sin, cos of the halo phase 2 pi (t - t_0)/T         | (0, 1) at the L2 point    |
+    | 8 + 10 i + 0  | sin theta_i (in-plane angle, Eq. 1)                 |                           |
+    | 8 + 10 i + 1  | cos theta_i                                         |                           |
+    | 8 + 10 i + 2  | spacing theta_{i+1} - theta_i - 2 pi/N, wrapped     | / pi                      |
+    | 8 + 10 i + 3  | phi_i - 90 deg (out-of-plane angle)                 | / 90 deg                  |
+    | 8 + 10 i + 4  | theta_i' (units of n)                               | asinh(theta'/S), S = max spin of the scenario (>= 1 n) |
+    | 8 + 10 i + 5  | phi_i' (units of n)                                 | asinh(phi'/S)             |
+    | 8 + 10 i + 6  | length minus target (next waypoint)                 | / L_i (largest leg of the schedule, >= 10 % of the longest length) |
+    | 8 + 10 i + 7  | length minus scheduled length now                   | / L_i                     |
+    | 8 + 10 i + 8  | length rate l_i'                                    | / ``max_reel_rate_m_s``   |
+    | 8 + 10 i + 9  | tension T_i (per m_i)                               | asinh(T/T_ref), T_ref = l_max (S+1)^2 n^2 |
+    | 8 + 10 N      | fraction of the horizon left                        | 1 -> 0                    |
+
+    ## Rewards
+
+    ``reward = spin + plane + config + halo + length + effort + alive + termination``, each term
+    in ``info["reward_<term>"]``, with the weights of ``configs/scenarios/*.yaml`` (``reward``
+    section, all typed keyword arguments of the env, see :class:`~tether_gym.envs.config.RewardConfig`):
+
+    - spin = -w_spin clip((Omega* - mean theta')/Omega*, 0, 1) - w_floor clip((2 Omega_f -
+      min theta')/Omega_f, 0, 1): shortfall below the target spin Omega* (``target_spin_n``;
+      spinning faster is not penalised, retrieval spins up by itself) and a barrier as the
+      slowest tether nears ``spin_floor_n``, below which the tidal field can unload a tether;
+    - plane = -w_plane mean_i min(1, ((phi_i - 90 deg)/``plane_scale_deg``)^2);
+    - config = -w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
+    - halo = -w_halo d/(d + ``halo_scale_km``), d the parent's distance [km] from the reference
+      at the same phase;
+    - length = -w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``);
+    - effort = -w_thrust |F|/F_max - w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
+    - alive = +``alive_reward`` on every step that does not terminate;
+    - termination = -``termination_penalty`` on the step that terminates.
+
+    Each step's reward lies in [-(sum of the weights) - termination_penalty, alive_reward].
+
+    ## Starting State
+
+    The formation's centre of mass is placed on the reference at ``start_phase`` plus an
+    injection error drawn uniformly within +-``injection_position_km`` and
+    +-``injection_velocity_m_s`` per axis; the tether angles and rates are the scenario's
+    (``theta_deg``, ``phi_deg``, ``spin_n``, ``phi_rate_n``) plus uniform perturbations; the
+    spin and the mass ratio may be drawn from ``spin_range_n`` and ``mass_ratio_range``;
+    reels start at the initial lengths at rest.  ``reset(options={...})`` overrides any
+    ``randomization`` key for one episode (a single number fixes a range).
+
+    ## Episode End
+
+    ``terminated`` (with ``info["termination_reason"]``): ``"slack_tether"`` (a tension at or
+    below ``slack_tension_n`` at any integrator step of the interval), ``"subsatellite_collision"``
+    (two subsatellites closer than ``min_separation_m`` at a control instant),
+    ``"halo_deviation"`` (parent farther than ``max_halo_deviation_km`` from the reference) or
+    ``"numerical_failure"`` (the integrator failed; the last good state is returned).
+    ``truncated`` after ``horizon_days`` (the env truncates itself: no ``TimeLimit`` wrapper,
+    so a changed horizon takes effect; the observation carries the fraction left).
+
+    ``info`` carries the reward terms and the mission metrics in SI: ``halo_deviation_km``,
+    ``min_tension_n`` (over the interval), ``max_phi_deviation_deg``,
+    ``max_spacing_error_deg``, ``spin_n``, ``delta_v_m_s`` (parent, cumulative), ``thrust_n``,
+    ``min_separation_m``, their ``episode_*`` extremes, ``time_days`` and per-tether arrays
+    ``tether_length_m``, ``tether_rate_m_s``, ``tension_n``, ``tether_spin_n``,
+    ``phi_deviation_deg``, ``spacing_error_deg``, ``scheduled_length_m``.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import tether_gym  # registers the ids
+    env = gym.make("TetherGym/HaloDeployment-v0", spin_weight=2.0, horizon_days=100)
+    env = gym.make("TetherGym/Formation-v0", config="my_scenario.yaml")
+    envs = gym.make_vec("TetherGym/HaloRetrieval-v0", num_envs=16,
+                        vectorization_mode="vector_entry_point")
+    ```
+
+    - ``scenario``: a shipped scenario name or a YAML path (set by the registered ids);
+    - ``config``: a YAML path, dict or :class:`~tether_gym.envs.config.ScenarioConfig`
+      applied on top;
+    - ``render_mode``: ``None`` or ``"rgb_array"`` (the formation in its spin plane with an
+      orbit inset; ``RecordVideo`` works with it);
+    - ``**overrides``: any leaf key of the config (``horizon_days=30``, ``spin_weight=2.0``,
+      ``max_thrust_n=2e-7``) or a section dict (``reward={...}``); validated, with an error
+      naming the key, the value and the allowed range.
+
+    ## Version History
+
+    - v0: initial release (corrected equations, reel actuator with bounded acceleration,
+      parent thrust, CoM injection on the reference halo).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(self, scenario: str | os.PathLike | None = None,
+                 config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
+                 render_mode: str | None = None, **overrides: Any):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r} is not supported: allowed None or "
+                             f"{self.metadata['render_modes']}")
+        self.config = load_scenario(scenario, config, **overrides)
+        self.render_mode = render_mode
+        self._batch = core.FormationBatch(self.config, 1, parallel=False)
+        n = self.config.n_tethers
+        self.n_tethers = n
+        self.action_space = spaces.Box(-1.0, 1.0, (n + 3,), np.float32)
+        self.observation_space = spaces.Box(self._batch.obs_low, self._batch.obs_high,
+                                            dtype=np.float32)
+        self._action_shape = (n + 3,)
+        self._actions = np.zeros((1, n + 3))
+        self._done_reason: str | None = None
+        self._trail: deque = deque(maxlen=200)
+        self._reset_called = False
+
+    # ---------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._batch.reset_member(0, self.np_random, options)
+        self._done_reason = None
+        self._reset_called = True
+        self._trail.clear()
+        if self.render_mode is not None:
+            self._trail.append(self.parent_position_km)
+        return self._batch.obs[0].copy(), self._batch.info(0)
+
+    def step(self, action):
+        if not self._reset_called:
+            raise RuntimeError("call reset() before step()")
+        if self._done_reason is not None:
+            raise RuntimeError(f"the episode has ended ({self._done_reason}); call reset()")
+        self._actions[0] = validate_actions(action, self._action_shape)
+        batch = self._batch
+        batch.step(self._actions)
+        info = batch.info(0)
+        reward = 0.0
+        for key in core.REWARD_KEYS:  # the same sum, in the same order, as the info terms
+            reward += info[key]
+        terminated = bool(batch.reason[0] != core.REASON_NONE)
+        truncated = bool(batch.steps[0] >= batch.horizon_steps) and not terminated
+        if terminated:
+            self._done_reason = info["termination_reason"]
+        elif truncated:
+            self._done_reason = "truncated at the horizon"
+        if self.render_mode is not None:
+            self._trail.append(self.parent_position_km)
+        return batch.obs[0].copy(), reward, terminated, truncated, info
+
+    # ---------------------------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """Copy of the internal physics state y (eom's layout, S_L units)."""
+        return self._batch.y[0].copy()
+
+    @property
+    def tether_length_m(self) -> np.ndarray:
+        return units.nd_to_m(self._batch.l[0])
+
+    @property
+    def tether_rate_m_s(self) -> np.ndarray:
+        return units.nd_to_m_s(self._batch.ld[0])
+
+    @property
+    def time_days(self) -> float:
+        return float(units.tau_to_days(self._batch.steps[0] * self._batch.dt))
+
+    @property
+    def parent_position_km(self) -> np.ndarray:
+        return self._batch.y[0, :3] * units.LENGTH_UNIT_M / 1000.0
+
+    def reel_action(self, rate_m_s) -> np.ndarray:
+        """Action components (before clipping) commanding reel rates ``rate_m_s`` [m/s]."""
+        return self._batch.reel_action(rate_m_s)
+
+    def thrust_action(self, force_n) -> np.ndarray:
+        """Action components commanding a parent thrust ``force_n`` [N] (x, y, z)."""
+        return self._batch.thrust_action(force_n)
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; "
+                            "use gym.make(..., render_mode='rgb_array')")
+            return None
+        from .render import render_frame
+
+        n = self.n_tethers
+        y = self._batch.y[0]
+        u = y[6:].reshape(n, 6)[:, :3]
+        vectors = u * self.tether_length_m[:, None]
+        taut = self._batch.tens[0] > 0.0
+        return render_frame(vectors, taut, self._batch.reference.track_km(256),
+                            self.parent_position_km, np.array(self._trail))
