@@ -45,3 +45,34 @@ def test_numpy_rhs_equals_compiled_kernel(n_sub):
     assert np.all(status_b == eom.STATUS_OK)
     np.testing.assert_array_equal(dy_b, dy_k)
     np.testing.assert_array_equal(tens_b, tens_k)
+
+
+def test_bench_envs_quick_runs(tmp_path):
+    """benchmarks/bench_envs.py --quick with tiny step counts: table, ratio lines, JSON."""
+    import json
+    import subprocess
+    import sys
+
+    from tether_gym.envs import SCENARIOS
+
+    path = _PATH.with_name("bench_envs.py")
+    out_json = tmp_path / "envs.json"
+    proc = subprocess.run(
+        [sys.executable, str(path), "--quick", "--steps", "40", "--vec-calls", "3",
+         "--repeats", "1", "--json", str(out_json)],
+        capture_output=True, text=True, timeout=120, cwd=_PATH.parents[1],
+    )
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert "env / mode" in text and "env-steps/s" in text
+    for line in ("ratio HaloStationkeeping single / CartPole-v1",
+                 "ratio vector B=256 / HaloStationkeeping single",
+                 "ratio vector B=16 / HaloStationkeeping single"):
+        assert line in text, text
+    assert "(goal >= 0.25)" in text and "(goal >= 5)" in text
+    res = json.loads(out_json.read_text(encoding="utf-8"))
+    assert set(res["single"]) == set(SCENARIOS)
+    assert [r["num_envs"] for r in res["vector"]][:3] == [1, 16, 256]
+    assert all(r["steps_per_s"] > 0 for r in [*res["single"].values(), *res["vector"]])
+    assert res["cartpole"]["steps_per_s"] > 0 and res["sb3"]["steps_per_s"] > 0
+    assert [p.name for p in tmp_path.iterdir()] == ["envs.json"]  # no temp file left over

@@ -43,8 +43,8 @@ task:
 actuators:
   # reel rate at action +-1 [m/s]
   max_reel_rate_m_s: 0.0001
-  # bound on |l''|: the reel ramps to the commanded rate at this acceleration [m/s^2]
-  max_reel_accel_m_s2: 1.0e-08
+  # bound on |l''|: the reel ramps to the commanded rate at this acceleration; keep it below the tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, 10 n), since T = m (l w^2 - l'') slackens a tether reeled out faster [m/s^2]
+  max_reel_accel_m_s2: 2.0e-10
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0
   # the reel stops paying out at this length [m]
@@ -56,7 +56,7 @@ reward:
   spin_weight: 1.0
   # barrier as the slowest tether's spin falls toward spin_floor_n
   spin_floor_weight: 1.0
-  # spin below which the tidal field can unload a tether (the barrier ramps from 2x this to 1x) [n]
+  # spin floor of the barrier (which ramps from 2x this to 1x); at theta = 90 deg the tension is m l n^2 ((theta'+1)^2 - 4), zero at theta' = 1 n [n]
   spin_floor_n: 2.0
   # out-of-plane angle phi_i - 90 deg
   plane_weight: 1.0

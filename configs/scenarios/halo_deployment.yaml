@@ -22,7 +22,7 @@ task:
   target_spin_n: 10.0          # the mission needs some spin at 500 m, not the initial 30 n
 actuators:
   max_reel_rate_m_s: 1.0e-4    # the law needs up to 3.0e-5 m/s at 500 m
-  max_reel_accel_m_s2: 1.0e-8
+  max_reel_accel_m_s2: 2.0e-10   # T = m (l w^2 - l''): reeling out faster than ~1e-9 m/s^2 slackens the tether
   min_tether_length_m: 10.0
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7

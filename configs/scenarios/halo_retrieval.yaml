@@ -20,7 +20,7 @@ task:
   target_spin_n: 30.0          # a floor: retrieval spins up by itself
 actuators:
   max_reel_rate_m_s: 1.0e-4
-  max_reel_accel_m_s2: 1.0e-8
+  max_reel_accel_m_s2: 2.0e-9    # 10 % of the 1.9e-8 m/s^2 centripetal acceleration at 500 m, 31 n
   min_tether_length_m: 10.0
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7

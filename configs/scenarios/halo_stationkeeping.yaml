@@ -24,7 +24,7 @@ task:
   target_spin_n: 10.0
 actuators:
   max_reel_rate_m_s: 1.0e-4
-  max_reel_accel_m_s2: 1.0e-8
+  max_reel_accel_m_s2: 2.0e-10   # T = m (l w^2 - l''): reeling out faster than ~1e-9 m/s^2 slackens the tether
   min_tether_length_m: 150.0
   max_tether_length_m: 250.0
   max_thrust_n: 1.0e-7

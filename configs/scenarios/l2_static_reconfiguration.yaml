@@ -2,6 +2,11 @@
 # mu_i = 1/3, tethers along the x axis held by the tidal field, deployed 10 km -> 50 km at the
 # paper's linear rate lambda_C = 3e-5 (Eq. 26: 51.79 days) and retrieved back.  The parent sits
 # at x_e (a few nanometres from L2 for these lengths); L2 itself is unstable (2.53 n).
+# The tidal field holds a static tether with only T = m_i (9 n^2 l - l''), 3.6e-9 m/s^2 per kg
+# at 10 km: a reel that accelerates outward faster than that slackens its tether.  So the
+# reel ramps at most at 2e-9 m/s^2 and takes ~50 days to reach the paper's 8.9 mm/s: the
+# paper's impulsive start (and stop) of Eq. 26 cannot be flown, and the schedule below is a
+# target the agent lags behind; the horizon leaves time to finish.
 name: l2_static_reconfiguration
 description: deploy 10 km -> 50 km and retrieve back on the linear schedule of Eq. 26 at L2
 formation:
@@ -16,12 +21,12 @@ orbit:
 task:
   length_schedule: [[0.0, 10000.0], [51.79, 50000.0], [103.58, 10000.0]]
   interpolation: linear
-  horizon_days: 110.0
+  horizon_days: 200.0
   control_interval_days: 0.5
   target_spin_n: 0.0
 actuators:
   max_reel_rate_m_s: 0.02      # the law reels at 3e-5 eps*ell*n = 8.9e-3 m/s
-  max_reel_accel_m_s2: 1.0e-5
+  max_reel_accel_m_s2: 2.0e-9
   min_tether_length_m: 1000.0
   max_tether_length_m: 60000.0
   max_thrust_n: 1.0e-7

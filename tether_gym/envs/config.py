@@ -133,9 +133,13 @@ class ActuatorConfig:
 
     max_reel_rate_m_s: float = _spec(1e-4, "float", 0.0, 100.0, lo_open=True, unit="m/s",
                                      doc="reel rate at action +-1")
-    max_reel_accel_m_s2: float = _spec(1e-8, "float", 0.0, 10.0, lo_open=True, unit="m/s^2",
+    max_reel_accel_m_s2: float = _spec(2e-10, "float", 0.0, 10.0, lo_open=True,
+                                       unit="m/s^2",
                                        doc="bound on |l''|: the reel ramps to the commanded "
-                                           "rate at this acceleration")
+                                           "rate at this acceleration; keep it below the "
+                                           "tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, "
+                                           "10 n), since T = m (l w^2 - l'') slackens a "
+                                           "tether reeled out faster")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",
@@ -159,8 +163,9 @@ class RewardConfig:
                                      doc="barrier as the slowest tether's spin falls toward "
                                          "spin_floor_n")
     spin_floor_n: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
-                                doc="spin below which the tidal field can unload a tether "
-                                    "(the barrier ramps from 2x this to 1x)")
+                                doc="spin floor of the barrier (which ramps from 2x this to "
+                                    "1x); at theta = 90 deg the tension is m l n^2 "
+                                    "((theta'+1)^2 - 4), zero at theta' = 1 n")
     plane_weight: float = _spec(1.0, "float", 0.0, 1e3, doc="out-of-plane angle phi_i - 90 deg")
     plane_scale_deg: float = _spec(10.0, "float", 0.0, 90.0, lo_open=True, unit="deg",
                                    doc="|phi - 90| at which the plane term saturates")

@@ -598,8 +598,8 @@ class FormationBatch:
         prm[P_HORIZON] = self.horizon_steps
         prm[P_TARGET_SPIN] = task.target_spin_n
         prm[P_SPIN_SCALE] = max(spin_hi, 1.0)
-        # nominal tension per unit m_i: centrifugal l (theta'+1)^2 or the tidal 3 l at rest
-        prm[P_TENSION_REF] = l_ref * max((spin_hi + 1.0) ** 2, 3.0)
+        # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9 at L2)
+        prm[P_TENSION_REF] = l_ref * ((spin_hi + 1.0) ** 2 + 8.0)
         prm[P_MTOT] = self.total_mass_kg
         prm[P_W_SPIN] = rw.spin_weight
         prm[P_W_FLOOR] = rw.spin_floor_weight

@@ -71,30 +71,34 @@ class TetherFormationEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(-inf, inf, (19 + 10 N,), float32)``, each component of order one:
+    ``Box(low, high, (19 + 10 N,), float32)``, each component of order one; ``low``/``high``
+    are bounds no state can reach (``core.observation_bounds``).  Tether block i starts at
+    index 8 + 10 i.
 
-    | Index         | Observation                                         | Scaling                   |
-    |---------------|-----------------------------------------------------|---------------------------|
-    | 0..2          | parent position minus reference at this phase       | asinh(d/1 km)/asinh(D/1 km), D = ``max_halo_deviation_km`` |
-    | 3..5          | parent velocity minus reference                     | asinh(v/0.1 mm/s)/asinh(1 m/s / 0.1 mm/s) |
-    | 6, 7          | sin, cos of the halo phase 2 pi (t - t_0)/T         | (0, 1) at the L2 point    |
-    | 8 + 10 i + 0  | sin theta_i (in-plane angle, Eq. 1)                 |                           |
-    | 8 + 10 i + 1  | cos theta_i                                         |                           |
-    | 8 + 10 i + 2  | spacing theta_{i+1} - theta_i - 2 pi/N, wrapped     | / pi                      |
-    | 8 + 10 i + 3  | phi_i - 90 deg (out-of-plane angle)                 | / 90 deg                  |
-    | 8 + 10 i + 4  | theta_i' (units of n)                               | asinh(theta'/S), S = max spin of the scenario (>= 1 n) |
-    | 8 + 10 i + 5  | phi_i' (units of n)                                 | asinh(phi'/S)             |
-    | 8 + 10 i + 6  | length minus target (next waypoint)                 | / L_i (largest leg of the schedule, >= 10 % of the longest length) |
-    | 8 + 10 i + 7  | length minus scheduled length now                   | / L_i                     |
-    | 8 + 10 i + 8  | length rate l_i'                                    | / ``max_reel_rate_m_s``   |
-    | 8 + 10 i + 9  | tension T_i (per m_i)                               | asinh(T/T_ref), T_ref = l_max (S+1)^2 n^2 |
-    | 8 + 10 N      | fraction of the horizon left                        | 1 -> 0                    |
+    | Index    | Observation                                     | Scaling                    |
+    |----------|-------------------------------------------------|----------------------------|
+    | 0..2     | parent position - reference at this phase [km]  | asinh(d/1 km)/asinh(D/1 km) |
+    | 3..5     | parent velocity - reference [m/s]               | asinh(v/1e-4)/asinh(1e4)   |
+    | 6, 7     | sin, cos of the halo phase 2 pi (t - t_0)/T     | (0, 1) at the L2 point     |
+    | +0, +1   | sin theta_i, cos theta_i (in-plane angle, Eq. 1) |                           |
+    | +2       | spacing theta_{i+1} - theta_i - 2 pi/N, wrapped | / pi                       |
+    | +3       | phi_i - 90 deg (out-of-plane angle)             | / 90 deg                   |
+    | +4, +5   | theta_i', phi_i' [n]                            | asinh(rate/S)              |
+    | +6       | l_i - target (next waypoint) [m]                | / L_i                      |
+    | +7       | l_i - scheduled length now [m]                  | / L_i                      |
+    | +8       | l_i' [m/s]                                      | / ``max_reel_rate_m_s``    |
+    | +9       | tension T_i (per m_i)                           | asinh(T/T_ref)             |
+    | 8 + 10 N | fraction of the horizon left                    | 1 -> 0                     |
+
+    D = ``max_halo_deviation_km``; S = the largest spin of the scenario (>= 1 n); L_i = the
+    largest leg of the schedule (>= 10 % of the longest length); T_ref = l_max ((S+1)^2 + 8)
+    n^2, the tension of a tether along x in Hill's field (U_xx = 9 at L2).
 
     ## Rewards
 
-    ``reward = spin + plane + config + halo + length + effort + alive + termination``, each term
-    in ``info["reward_<term>"]``, with the weights of ``configs/scenarios/*.yaml`` (``reward``
-    section, all typed keyword arguments of the env, see :class:`~tether_gym.envs.config.RewardConfig`):
+    ``reward = spin + plane + config + halo + length + effort + alive + termination``, each
+    term in ``info["reward_<term>"]``; the weights are the ``reward`` section of the scenario,
+    each a typed keyword argument of the env (:class:`~tether_gym.envs.config.RewardConfig`):
 
     - spin = -w_spin clip((Omega* - mean theta')/Omega*, 0, 1) - w_floor clip((2 Omega_f -
       min theta')/Omega_f, 0, 1): shortfall below the target spin Omega* (``target_spin_n``;

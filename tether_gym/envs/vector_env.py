@@ -17,6 +17,8 @@ from . import core
 from .config import ScenarioConfig, load_scenario
 from .formation_env import validate_actions
 
+_REASONS = np.array(core.TERMINATION_REASONS, dtype=object)
+
 
 class TetherFormationVectorEnv(VectorEnv):
     """``num_envs`` independent formations of one scenario, stepped together.
@@ -82,6 +84,8 @@ class TetherFormationVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = [seeding.np_random()[0]
                                                  for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._ones = np.ones(self.num_envs, dtype=bool)
+        self._ones.setflags(write=False)
         self._reset_done = False
         self._action_shape = (self.num_envs, n + 3)
         self._last_options: list[Mapping | None] = [None] * self.num_envs
@@ -181,20 +185,21 @@ class TetherFormationVectorEnv(VectorEnv):
 
     def _infos(self) -> dict[str, Any]:
         b = self._batch
-        ones = np.ones(self.num_envs, dtype=bool)
+        ones = self._ones
+        terms = b.terms.copy()
+        metrics = b.metrics.copy()
+        tm = b.tm.copy()
         info: dict[str, Any] = {}
         for k, key in enumerate(core.REWARD_KEYS):
-            info[key] = b.terms[:, k].copy()
+            info[key] = terms[:, k]
             info[f"_{key}"] = ones
         for k, key in enumerate(core.METRICS):
-            info[key] = b.metrics[:, k].copy()
+            info[key] = metrics[:, k]
             info[f"_{key}"] = ones
         for k, key in enumerate(core.TETHER_METRICS):
-            info[key] = b.tm[:, k, :].copy()
+            info[key] = tm[:, k, :]
             info[f"_{key}"] = ones
-        reasons = np.empty(self.num_envs, dtype=object)
-        reasons[:] = [core.TERMINATION_REASONS[r] for r in b.reason]
-        info["termination_reason"] = reasons
+        info["termination_reason"] = _REASONS[b.reason]
         info["_termination_reason"] = ones
         return info
 

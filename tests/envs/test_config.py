@@ -1,0 +1,112 @@
+"""Scenario configs: shipped files load, bad settings give errors naming key, value, range."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+import yaml
+
+from tether_gym.envs import config as C
+from tether_gym.envs.config import ConfigError, load_scenario
+
+
+def test_every_shipped_scenario_loads_and_round_trips():
+    for name in C.scenario_names():
+        cfg = load_scenario(name)
+        assert cfg.n_tethers == 2
+        assert load_scenario(config=cfg.to_dict()) == cfg
+        assert load_scenario(config=yaml.safe_load(cfg.to_yaml())) == cfg
+
+
+def test_formation_yaml_is_the_generated_template():
+    assert (C.SCENARIO_DIR / "formation.yaml").read_text() == C.template_yaml()
+    assert load_scenario("formation").replace(description="") == C.build_config({})
+
+
+def test_paper_parameters_of_the_scenarios():
+    dep = load_scenario("halo_deployment")
+    assert dep.orbit.reference == "genesis_south"
+    assert dep.formation.spin_n == 30.0
+    # Eq. 27 with lambda_e = 0.3 from 50 to 500 m lasts ln(10)/0.3 tau = 446.18 days
+    (t0, l0), (t1, l1) = dep.task.length_schedule
+    assert (l0, l1) == ((50.0, 50.0), (500.0, 500.0))
+    assert t1 == pytest.approx(446.18, abs=0.01)
+    static = load_scenario("l2_static_reconfiguration")
+    # Eq. 26 with lambda_C = 3e-5: 40 km in 51.79 days (physics notes)
+    assert static.task.length_schedule[1][0] == pytest.approx(51.79, abs=0.01)
+    assert static.orbit.reference == "l2_point"
+
+
+@pytest.mark.parametrize(
+    "overrides, fragments",
+    [
+        (dict(horizon_days=-5.0), ["task.horizon_days", "-5.0", "(0, 10000] days"]),
+        (dict(spin_wieght=1.0), ["spin_wieght", "did you mean 'spin_weight'"]),
+        (dict(max_thrust_n="big"), ["actuators.max_thrust_n", "'big'", "wrong type", "[0, 10] N"]),
+        (dict(reference="moon"), ["orbit.reference", "'moon'", "'genesis_south'"]),
+        (dict(tether_length_m=[100.0, 200.0, 300.0]), ["formation.tether_length_m", "N = 2"]),
+        (dict(tether_length_m=5000.0), ["formation.tether_length_m[0]", "5000.0",
+                                        "[150, 250] m"]),
+        (dict(phi_deg=180.0), ["formation.phi_deg[0]", "180.0", "(0, 180) deg"]),
+        (dict(length_schedule=[[0.0, 200.0], [0.0, 210.0]]), ["strictly increasing"]),
+        (dict(mass_ratio_range=[0.2, 0.6]), ["randomization.mass_ratio_range", "1/N"]),
+        (dict(max_steps_per_interval=1.5), ["physics.max_steps_per_interval", "1.5",
+                                            "integer"]),
+        (dict(equations="printed"), ["physics.equations", "'paper'"]),
+        (dict(reward={"alive": 1.0}), ["reward.alive", "alive_reward"]),
+        (dict(spin_range_n=[5.0, 1.0]), ["randomization.spin_range_n", "lo <= hi"]),
+    ],
+)
+def test_bad_settings_name_key_value_and_range(overrides, fragments):
+    with pytest.raises(ConfigError) as err:
+        load_scenario("halo_stationkeeping", **overrides)
+    for frag in fragments:
+        assert frag in str(err.value), (frag, str(err.value))
+
+
+def test_bad_yaml_file(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("task:\n  horizon_dayz: 10\n")
+    with pytest.raises(ConfigError, match=r"unknown key task\.horizon_dayz .*horizon_days"):
+        gym.make("TetherGym/Formation-v0", config=str(path))
+    path.write_text("tasks:\n  horizon_days: 10\n")
+    with pytest.raises(ConfigError, match=r"unknown section 'tasks'.*did you mean 'task'"):
+        load_scenario(config=path)
+    path.write_text("task: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_scenario(config=path)
+    with pytest.raises(ConfigError, match="unknown scenario 'halo_deploy'"):
+        load_scenario("halo_deploy")
+
+
+def test_user_file_through_formation_v0(tmp_path):
+    path = tmp_path / "three.yaml"
+    path.write_text(yaml.safe_dump({
+        "formation": {"sub_masses_kg": [50.0, 50.0, 50.0], "tether_length_m": 300.0},
+        "task": {"length_schedule": [[0.0, 300.0]], "horizon_days": 20.0},
+    }))
+    env = gym.make("TetherGym/Formation-v0", config=str(path), control_interval_days=2.0)
+    assert env.action_space.shape == (6,)
+    assert env.observation_space.shape == (6 + 2 + 10 * 3 + 1,)
+    cfg = env.unwrapped.config
+    assert cfg.task.control_interval_days == 2.0
+    assert cfg.formation.theta_deg is None  # evenly spaced
+    obs, info = env.reset(seed=0)
+    assert info["tether_length_m"].tolist() == pytest.approx([300.0] * 3)
+    # evenly spaced at 120 deg: spacing errors zero
+    assert max(abs(info["spacing_error_deg"])) < 1e-9
+
+
+def test_section_and_leaf_overrides_are_typed():
+    cfg = load_scenario("halo_deployment", reward={"spin_weight": 3}, horizon_days=10)
+    assert cfg.reward.spin_weight == 3.0 and isinstance(cfg.reward.spin_weight, float)
+    assert cfg.task.horizon_days == 10.0
+    with pytest.raises(ConfigError, match="wrong type"):
+        load_scenario("halo_deployment", spin_weight=True)
+
+
+def test_describe_lists_every_key():
+    table = C.describe()
+    for sec, cls in C.SECTIONS.items():
+        for f in C.fields(cls):
+            assert f"`{sec}.{f.name}`" in table
