@@ -110,3 +110,10 @@ def test_describe_lists_every_key():
     for sec, cls in C.SECTIONS.items():
         for f in C.fields(cls):
             assert f"`{sec}.{f.name}`" in table
+
+
+def test_docs_table_is_current():
+    from pathlib import Path
+
+    doc = (Path(C.__file__).resolve().parents[2] / "docs" / "environments.md").read_text()
+    assert C.describe() in doc

@@ -42,6 +42,21 @@ def test_check_env_with_rgb_array_rendering():
     assert frame.std() > 0
 
 
+def test_record_video_writes_an_mp4(tmp_path):
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make("TetherGym/HaloDeployment-v0", render_mode="rgb_array", horizon_days=10.0)
+    env = RecordVideo(env, str(tmp_path), episode_trigger=lambda ep: True, name_prefix="deploy")
+    env.reset(seed=0)
+    done = False
+    while not done:
+        *_, term, trunc, _ = env.step(np.zeros(5, np.float32))
+        done = term or trunc
+    env.close()
+    video = tmp_path / "deploy-episode-0.mp4"
+    assert video.exists() and video.stat().st_size > 1000
+
+
 def rollout(env, seed, n_steps, action_seed=0):
     rng = np.random.default_rng(action_seed)
     obs, info = env.reset(seed=seed)

@@ -1,5 +1,3 @@
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -33,14 +31,29 @@ def test_bad_masses(parent, subs, match):
 
 
 def test_physics_core_imports_no_env_stack():
-    """The layering rule: tether_gym.physics imports no gymnasium, torch or rerun."""
-    code = (
-        "import sys\n"
-        "import tether_gym.physics.eom, tether_gym.physics.integrate, tether_gym.physics.halo\n"
-        "import tether_gym.physics.statics, tether_gym.physics.invariants\n"
-        "import tether_gym.physics.formation, tether_gym.physics.laws\n"
-        "bad = [m for m in ('gymnasium', 'torch', 'rerun', 'stable_baselines3') "
-        "if m in sys.modules]\n"
-        "assert not bad, bad\n"
-    )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    """The layering rule (as import-linter would check it): no module of tether_gym.physics
+    imports gymnasium, torch, rerun, SB3 or any other part of tether_gym.
+
+    (``import tether_gym`` itself registers the environments and so imports gymnasium; the
+    rule is about the physics modules' own dependencies.)
+    """
+    import ast
+    from pathlib import Path
+
+    import tether_gym.physics as phys
+
+    forbidden = {"gymnasium", "torch", "rerun", "stable_baselines3", "yaml"}
+    for path in Path(phys.__file__).parent.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""] if node.level == 0 else []
+            else:
+                continue
+            for name in names:
+                top = name.split(".")[0]
+                assert top not in forbidden, (path.name, name)
+                assert not name.startswith("tether_gym.") or name.startswith(
+                    "tether_gym.physics"), (path.name, name)
