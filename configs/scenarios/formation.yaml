@@ -43,7 +43,7 @@ task:
 actuators:
   # reel rate at action +-1 [m/s]
   max_reel_rate_m_s: 0.0001
-  # bound on |l''|: the reel ramps to the commanded rate at this acceleration; keep it below the tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, 10 n), since T = m (l w^2 - l'') slackens a tether reeled out faster [m/s^2]
+  # bound on |l''|: over each interval the rate ramps linearly toward the command, at most this fast; keep it below the tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, 10 n), since T = m (l w^2 - l'') slackens a tether reeled out faster [m/s^2]
   max_reel_accel_m_s2: 2.0e-10
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0

@@ -207,14 +207,17 @@ def test_reel_actuator_tracks_commands_with_bounded_acceleration():
     env = gym.make("TetherGym/HaloDeployment-v0").unwrapped
     env.reset(seed=0)
     accel = env.config.actuators.max_reel_accel_m_s2
-    rate = 1e-5  # m/s; reached after rate/accel = 50,000 s, then held
+    rate = 1e-5  # m/s, reached at the end of the day: l'' = rate/86400 s < the bound
+    assert rate / 86400.0 < accel
     a = np.concatenate([env.reel_action([rate, -rate]), np.zeros(3)])
     env.step(a)  # float64 actions are accepted as they are
-    dt = 86400.0
-    ramp = rate / accel
-    expected = 50.0 + rate * (dt - ramp) + 0.5 * rate * ramp
+    expected = 50.0 + 0.5 * rate * 86400.0
     assert env.tether_length_m == pytest.approx([expected, 100.0 - expected], rel=1e-12)
     assert env.tether_rate_m_s == pytest.approx([rate, -rate], rel=1e-12)
+    # a command beyond what the bound allows in one day is reached at |l''| = bound
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0, 0, 0, 0]))
+    assert env.tether_rate_m_s[0] == pytest.approx(accel * 86400.0, rel=1e-12)
     # the reel stops at min_tether_length_m = 10 m however hard it is driven in
     for _ in range(30):
         *_, term, _, info = env.step(np.array([-1, -1, 0, 0, 0], np.float32))

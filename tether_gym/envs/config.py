@@ -135,8 +135,9 @@ class ActuatorConfig:
                                      doc="reel rate at action +-1")
     max_reel_accel_m_s2: float = _spec(2e-10, "float", 0.0, 10.0, lo_open=True,
                                        unit="m/s^2",
-                                       doc="bound on |l''|: the reel ramps to the commanded "
-                                           "rate at this acceleration; keep it below the "
+                                       doc="bound on |l''|: over each interval the rate ramps "
+                                           "linearly toward the command, at most this fast; "
+                                           "keep it below the "
                                            "tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, "
                                            "10 n), since T = m (l w^2 - l'') slackens a "
                                            "tether reeled out faster")

@@ -5,8 +5,9 @@
 compiled :func:`step_batch`, which for each formation
 
 1. scales the action to reel-rate commands and a parent thrust (clipping it),
-2. turns the commands into the reel actuator's length history (rate ramps at the bounded
-   acceleration, then holds; the piece boundaries are integration breakpoints),
+2. turns the commands into the reel actuator's length history: each rate ramps linearly
+   over the interval toward its command, with |l''| bounded (so l'' is constant within an
+   interval and jumps only at the control instants, which are integration breakpoints),
 3. integrates the full nonlinear formation equations (:mod:`tether_gym.physics`) over the
    control interval with the compiled DOP853 stepper, recording the minimum tension,
 4. computes the observation, every reward term, the SI mission metrics and the termination
@@ -344,14 +345,30 @@ def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, pr
     t0 = steps[b] * dt
     t1 = t0 + dt
     a = actions[b]
-    # 1. reel commands, clipped to the rate limit and to what lets the reel stop in time
-    cmd = np.empty(n)
+    # 1. reel commands, clipped to the rate limit and to what keeps the length in range: the
+    #    end-of-interval length, and a discrete braking curve (from the end of this interval
+    #    the reel can still stop, one interval late, at the bounded deceleration:
+    #    s^2/(2a) + 1.5 s dt <= distance left, s the speed toward the limit)
+    seg = np.zeros((n, 5))
     for i in range(n):
         c = min(1.0, max(-1.0, a[i])) * vmax
         li = l[b, i]
-        lo = max(-math.sqrt(2.0 * amax * max(li - lmin, 0.0)), (lmin - li) / dt)
-        hi = min(math.sqrt(2.0 * amax * max(lmax - li, 0.0)), (lmax - li) / dt)
-        cmd[i] = min(max(c, lo), hi)
+        ldi = ld[b, i]
+        room_in = max(li - lmin + 0.5 * ldi * dt, 0.0)
+        room_out = max(lmax - li - 0.5 * ldi * dt, 0.0)
+        s_in = amax * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / amax) - 1.5 * dt)
+        s_out = amax * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / amax) - 1.5 * dt)
+        lo = max(-s_in, 2.0 * (lmin - li) / dt - ldi)
+        hi = min(s_out, 2.0 * (lmax - li) / dt - ldi)
+        c = max(min(c, hi), lo)
+        # 2. reel actuator: the rate ramps linearly over the interval toward the command,
+        #    |l''| <= amax (one smooth polynomial piece per interval: l'' is constant)
+        acc = min(amax, max(-amax, (c - ldi) / dt))
+        seg[i, 0] = SEG_POLY
+        seg[i, 1] = t0
+        seg[i, 2] = li
+        seg[i, 3] = ldi
+        seg[i, 4] = acc
     # parent thrust: the action's last three components, clipped to the unit ball
     fp = np.empty(3)
     nrm = 0.0
@@ -363,60 +380,18 @@ def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, pr
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
-    # 2. reel actuator: ramp each rate to its command at |l''| = amax, then hold
-    t_sw = np.empty(n)
-    acc = np.empty(n)
-    l_sw = np.empty(n)
-    for i in range(n):
-        dvel = cmd[i] - ld[b, i]
-        acc[i] = amax if dvel > 0.0 else (-amax if dvel < 0.0 else 0.0)
-        t_sw[i] = t0 + abs(dvel) / amax
-        tau = t_sw[i] - t0
-        l_sw[i] = l[b, i] + ld[b, i] * tau + 0.5 * acc[i] * tau * tau
-    edges = np.empty(n + 2)
-    edges[0] = t0
-    ne = 1
-    order = np.argsort(t_sw)
-    for k in range(n):
-        ts = t_sw[order[k]]
-        if ts > edges[ne - 1] and ts < t1:
-            edges[ne] = ts
-            ne += 1
-    edges[ne] = t1
-    ne += 1
-    # 3. integrate piece by piece
+    # 3. integrate the interval
     y_save = y[b].copy()
-    seg = np.zeros((n, 5))
     fsub = np.zeros((n, 3))
-    tmin_piece = np.empty(n)
     tend = np.empty(n)
-    for i in range(n):
-        tens_min[b, i] = math.inf
-    status = 0
-    for p in range(ne - 1):
-        ta = edges[p]
-        tb = edges[p + 1]
-        mid = 0.5 * (ta + tb)
-        for i in range(n):
-            seg[i, 0] = SEG_POLY
-            if t_sw[i] > mid:  # still ramping
-                seg[i, 1] = t0
-                seg[i, 2] = l[b, i]
-                seg[i, 3] = ld[b, i]
-                seg[i, 4] = acc[i]
-            else:
-                seg[i, 1] = t_sw[i]
-                seg[i, 2] = l_sw[i]
-                seg[i, 3] = cmd[i]
-                seg[i, 4] = 0.0
-        h, _, _, status = dop853_interval(y[b], ta, tb, seg, mu[b], fp, fsub, model, prm[P_RTOL],
-                                          prm[P_ATOL], hs[b], int(prm[P_MAX_STEPS]), True,
-                                          tmin_piece, tend)
-        if status != 0:
-            break
+    tmin_step = np.empty(n)
+    h, _, _, status = dop853_interval(y[b], t0, t1, seg, mu[b], fp, fsub, model, prm[P_RTOL],
+                                      prm[P_ATOL], hs[b], int(prm[P_MAX_STEPS]), True,
+                                      tmin_step, tend)
+    if status == 0:
         hs[b] = h
         for i in range(n):
-            tens_min[b, i] = min(tens_min[b, i], tmin_piece[i])
+            tens_min[b, i] = tmin_step[i]
     if status == 0:
         l1 = np.empty(n)
         ld1 = np.empty(n)

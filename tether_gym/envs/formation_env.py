@@ -64,10 +64,13 @@ class TetherFormationEnv(gym.Env):
     | N..N+2   | parent thrust along x, y, z (rotating S_L) | -1  | 1   | ``max_thrust_n``        |
 
     The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_n``).  Reel actuator:
-    each reel's rate ramps toward its command at ``max_reel_accel_m_s2`` and then holds it, so
-    l and l' are continuous and l'' is bounded; commands are also limited so the reel can stop
-    within [``min_tether_length_m``, ``max_tether_length_m``].  Both are held for one control
-    interval (``control_interval_days``).
+    over each control interval (``control_interval_days``) a reel's rate ramps linearly toward
+    its command, l'' = clip((command - l')/dt, +-``max_reel_accel_m_s2``), so l and l' are
+    continuous and l'' is bounded and constant within the interval; the command is first
+    limited so that the length stays in [``min_tether_length_m``, ``max_tether_length_m``]
+    (end of interval and braking curve).  The rate thus reaches a command one interval later;
+    a gentle ramp matters because reeling out at l'' > l w^2 slackens the tether.  The thrust
+    is held constant over the interval (in the rotating frame).
 
     ## Observation Space
 
