@@ -145,3 +145,19 @@ def test_reward_terms_match_info_in_vector_env():
         _, r, te, _, info = venv.step(a)
         total = sum(info[k] for k in core.REWARD_KEYS)
         assert r == pytest.approx(total, rel=1e-12, abs=1e-12)
+
+
+def test_disabled_autoreset_freezes_ended_sub_envs():
+    venv = TetherFormationVectorEnv(2, scenario="halo_stationkeeping",
+                                    autoreset_mode=AutoresetMode.DISABLED)
+    venv.reset(seed=0, options={"injection_velocity_m_s": 0.0})
+    # sub-env 1 ends after 2 steps (horizon via a reset option is not possible: use actions)
+    venv._batch.steps[1] = venv._batch.horizon_steps - 2
+    for _ in range(2):
+        _, _, _, tr, _ = venv.step(np.zeros((2, 5)))
+    assert tr.tolist() == [False, True]
+    frozen = venv.states[1].copy()
+    obs, r, te, tr, _ = venv.step(np.zeros((2, 5)))
+    assert np.array_equal(venv.states[1], frozen) and r[1] == 0.0 and not (te[1] or tr[1])
+    obs, _ = venv.reset(options={"reset_mask": np.array([False, True])})
+    assert obs[1, -1] == 1.0 and venv._batch.steps[0] == 3

@@ -37,7 +37,10 @@ class TetherFormationVectorEnv(VectorEnv):
       observation is the new episode's first, and ``info["final_obs"]`` / ``info["final_info"]``
       (masks ``info["_final_obs"]`` / ``info["_final_info"]``) hold the last one.  The SB3
       adapter (:class:`~tether_gym.envs.sb3.SB3VecEnv`) uses this mode.
-    - ``AutoresetMode.DISABLED``: no automatic reset; call ``reset(options={"reset_mask": m})``.
+    - ``AutoresetMode.DISABLED``: no automatic reset; an ended sub-env is frozen (not
+      stepped; its action is ignored, it returns its last observation with reward 0 and both
+      flags False) until ``reset(options={"reset_mask": m})``.  Batch evaluation uses this:
+      one episode per sub-env, stepped until all have ended.
 
     ``info`` is a dict of arrays over the sub-envs (with gymnasium's ``_key`` masks): every
     reward term, every SI metric, the per-tether arrays (B, N) and ``termination_reason``.
@@ -140,8 +143,8 @@ class TetherFormationVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP and resetting.any():
             active = ~resetting
         elif self.autoreset_mode == AutoresetMode.DISABLED and resetting.any():
-            raise RuntimeError(f"sub-envs {np.flatnonzero(resetting).tolist()} have ended; with "
-                               "AutoresetMode.DISABLED reset them with options['reset_mask']")
+            active = ~resetting  # ended sub-envs are frozen until reset
+            resetting[:] = False
         else:
             active = np.ones(self.num_envs, dtype=bool)
             resetting[:] = False
@@ -179,7 +182,8 @@ class TetherFormationVectorEnv(VectorEnv):
                 infos["final_info"] = final_info
                 infos["_final_info"] = done.copy()
         else:
-            self._autoreset = done
+            self._autoreset |= done
+            rewards[~active] = 0.0
             obs = batch.obs.copy()
         return obs, rewards, terminated, truncated, infos
 

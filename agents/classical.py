@@ -1,0 +1,343 @@
+"""A classical closed-loop controller of the formation: periodic LQR station-keeping plus a
+centre-of-mass-offset spin torque and the scenario's length schedule.
+
+Design
+------
+The controller reads only the observation (decoded to SI with the scenario's scales) and
+returns the env's action: N reel-rate commands and the parent thrust.
+
+1. **Halo station-keeping by parent thrust: periodic discrete-time LQR.**  The formation's
+   centre of mass obeys Hill's equations to O(l^2), so it is linearised about the periodic
+   reference (:class:`~tether_gym.physics.halo.ReferenceHalo`): over each control interval k
+   of one period the state-transition matrix Phi_k and the input matrix Gamma_k (response to
+   a constant acceleration held over the interval, the env's zero-order hold) come from the
+   variational equations along the reference.  The periodic Riccati recursion, iterated over
+   periods until it converges, gives the phase-indexed gains K_k; the acceleration command
+   is u = -K_k dx with dx the centre of mass's deviation (the parent's observed deviation plus
+   its offset -sum mu_i l_i u_i from the centre of mass).  At the L2 point the same with the
+   constant Jacobian (discrete algebraic Riccati equation).  Weights (Bryson's rule):
+   1/(``position_scale_km``)^2, 1/(``velocity_scale_m_s``)^2 and 1/(``thrust_share`` F_max/m)^2.
+2. **Spin by thrust torque about the centre of mass** (physics notes, "Control insights").
+   Thrust F on the parent, which sits at d = -sum mu_i l_i u_i from the centre of mass,
+   torques the formation by d x F.  With unequal tether lengths |d| > 0, so a thrust along
+   z x d adds spin.  When the mean spin is below ``target_spin_n`` the controller commands
+   f = clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1) of the thrust left after station-
+   keeping in that direction (rotated by the half-interval turn of the formation, since it
+   is held for the interval), and keeps the tether lengths asymmetric by +-``asymmetry`` of
+   the scheduled length, fading out over the last ``closeout_fraction`` of the schedule so
+   the final lengths are the targets.  All thrust is capped at ``tension_share`` of the
+   smallest tension divided by mu_i (a parent thrust F needs mu_i F of extra tension).
+3. **Lengths: the schedule, tracked.**  The reel command is the schedule's rate at the end of
+   the interval plus ``length_gain`` (l_sched - l)/dt (a proportional correction).
+
+Tuning: the gains were set by hand on HaloDeployment and HaloStationkeeping (seeds 0-9, not
+the evaluation seeds): ``spin_gain`` 2 keeps the spin near target without chattering,
+``asymmetry`` 0.15 gives |d| ~ 5 % of l (enough torque for the ~20x angular momentum the
+deployment needs at 1e-7 N), ``tension_share`` 0.3 keeps every tension above ~70 % of its
+unthrusted value.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import scipy.linalg
+from scipy.integrate import solve_ivp
+
+from tether_gym.envs import core
+from tether_gym.envs.config import ScenarioConfig
+from tether_gym.physics import halo, units
+
+
+@functools.lru_cache(maxsize=16)
+def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, q_vel: float,
+                       r_acc: float, n_periods: int = 6) -> tuple[np.ndarray, float]:
+    """Phase-indexed LQR gains (M, 3, 6) of the centre of mass about a periodic reference.
+
+    Args:
+        reference_key: ("halo", states bytes..., period) built by :func:`_reference_key`.
+        interval_tau: [tau] the control interval.
+        q_pos, q_vel, r_acc: Bryson weights (nondimensional units).
+    Returns:
+        (gains, bin_tau): M gains over one period, each for a bin of bin_tau = T/M.
+    """
+    kind = reference_key[0]
+    q = np.diag([q_pos] * 3 + [q_vel] * 3)
+    r = np.eye(3) * r_acc
+    b = np.zeros((6, 3))
+    b[3:, :] = np.eye(3)
+    if kind == "point":
+        x_e = reference_key[1]
+        a = halo.hill_jacobian(np.array([x_e, 0, 0, 0, 0, 0]))
+        # zero-order hold: [Phi Gamma] from the exponential of the augmented matrix
+        aug = np.zeros((9, 9))
+        aug[:6, :6] = a
+        aug[:6, 6:] = b
+        e = scipy.linalg.expm(aug * interval_tau)
+        phi, gam = e[:6, :6], e[:6, 6:]
+        p = scipy.linalg.solve_discrete_are(phi, gam, q, r)
+        k = np.linalg.solve(r + gam.T @ p @ gam, gam.T @ p @ phi)
+        return k[None], math.inf
+    _, orbit_name, period = reference_key
+    ref = _reference(orbit_name)
+    m = max(1, int(round(period / interval_tau)))
+    h = period / m
+    phis = np.empty((m, 6, 6))
+    gams = np.empty((m, 6, 3))
+
+    def rhs(t, s):
+        x = s[:6]
+        jac = halo.hill_jacobian(x)
+        phi = s[6:42].reshape(6, 6)
+        gam = s[42:].reshape(6, 3)
+        out = np.empty(60)
+        out[:6] = halo.hill_rhs(t, x)
+        out[6:42] = (jac @ phi).ravel()
+        out[42:] = (jac @ gam + b).ravel()
+        return out
+
+    for k in range(m):
+        s0 = np.concatenate([ref.state_at_phase(k / m), np.eye(6).ravel(), np.zeros(18)])
+        sol = solve_ivp(rhs, (0.0, h), s0, method="DOP853", rtol=1e-11, atol=1e-13)
+        phis[k] = sol.y[6:42, -1].reshape(6, 6)
+        gams[k] = sol.y[42:, -1].reshape(6, 3)
+    p = q.copy()
+    gains = np.zeros((m, 3, 6))
+    for _ in range(n_periods):  # backward over periods until periodic
+        for k in range(m - 1, -1, -1):
+            phi, gam = phis[k], gams[k]
+            s = r + gam.T @ p @ gam
+            kk = np.linalg.solve(s, gam.T @ p @ phi)
+            gains[k] = kk
+            p = q + phi.T @ p @ (phi - gam @ kk)
+            p = 0.5 * (p + p.T)
+    return gains, h
+
+
+def _reference(orbit_name: str) -> halo.ReferenceHalo:
+    kind, _, rest = orbit_name.partition(":")
+    if kind == "family":
+        family, az = rest.split("@")
+        return halo.reference_halo(halo.halo_orbit(float(az), family))
+    return halo.reference_halo(orbit_name)
+
+
+def _reference_key(cfg: ScenarioConfig, batch: core.FormationBatch) -> tuple:
+    o = cfg.orbit
+    if o.reference == "l2_point":
+        return ("point", float(batch.reference.states[0, 0]))
+    name = f"family:{o.family}@{o.az_km}" if o.reference == "family" else o.reference
+    return ("halo", name, float(batch.reference.period))
+
+
+class ClassicalController:
+    """Periodic-LQR station-keeping + thrust-torque spin control + schedule tracking.
+
+    Args:
+        cfg: the scenario (``env.unwrapped.config``).
+        position_scale_km, velocity_scale_m_s: Bryson scales of the halo state.
+        thrust_share: Bryson scale of the LQR acceleration, as a fraction of F_max/m.
+        spin_gain: spin-up fraction per relative spin shortfall.
+        asymmetry: +-fraction of the scheduled length kept between the tethers while spin is
+            needed (gives the thrust its lever arm).
+        closeout_fraction: the asymmetry fades out over this last fraction of the schedule.
+        tension_share: thrust capped at this share of min_i T_i / mu_i.
+        length_gain: proportional length correction per interval.
+    """
+
+    def __init__(self, cfg: ScenarioConfig, *, position_scale_km: float = 1.0,
+                 velocity_scale_m_s: float = 1e-4, thrust_share: float = 0.5,
+                 spin_gain: float = 2.0, asymmetry: float = 0.15,
+                 closeout_fraction: float = 0.15, tension_share: float = 0.3,
+                 length_gain: float = 0.5, pump_depth: float = 0.2,
+                 spin_margin_n: float = 2.0, closeout_days: float = 30.0,
+                 spin_limited_deployment: bool = True):
+        self.cfg = cfg
+        self.spin_gain = spin_gain
+        self.asymmetry = asymmetry
+        self.closeout_fraction = closeout_fraction
+        self.tension_share = tension_share
+        self.length_gain = length_gain
+        self.pump_depth = pump_depth
+        self.spin_margin_n = spin_margin_n
+        self.closeout_days = closeout_days
+        b = core.FormationBatch(cfg, 1)
+        self._batch = b
+        prm = b.prm
+        self.n = cfg.n_tethers
+        self.dt_days = cfg.task.control_interval_days
+        self.dt_tau = b.dt
+        self.horizon_days = cfg.task.horizon_days
+        self.mu = b.nominal_mass_ratios
+        self.total_mass = b.total_mass_kg
+        self.f_max = cfg.actuators.max_thrust_n
+        self.v_max = cfg.actuators.max_reel_rate_m_s
+        self.spin_scale = prm[core.P_SPIN_SCALE]
+        self.tension_ref = prm[core.P_TENSION_REF]
+        self.pos_den = prm[core.P_OBS_POS_DEN]
+        self.vel_den = math.asinh(core.OBS_VEL_MAX_M_S / core.OBS_VEL_SMALL_M_S)
+        self.lscale_m = units.nd_to_m(b.lscale)
+        self.target_spin = cfg.task.target_spin_n
+        self.has_phase = b.reference.has_phase
+        self.t_sched_end_days = units.tau_to_days(b.wt[-1])
+        self.l_final_m = units.nd_to_m(b.wl[-1])
+        self.deploying = (spin_limited_deployment and self.target_spin > 0
+                          and bool(np.any(b.wl[-1] > b.wl[0])))
+        acc_max = units.m_s2_to_nd(self.f_max / self.total_mass) if self.f_max > 0 else 1.0
+        r_acc = 1.0 / (thrust_share * acc_max) ** 2
+        q_pos = 1.0 / units.km_to_nd(position_scale_km) ** 2
+        q_vel = 1.0 / units.m_s_to_nd(velocity_scale_m_s) ** 2
+        self.gains, self.bin_tau = periodic_lqr_gains(_reference_key(cfg, b), b.dt, q_pos,
+                                                      q_vel, r_acc)
+
+    # ------------------------------------------------------------------------------------
+    def _schedule(self, t_days: float):
+        """Scheduled lengths [m] and rates [m/s] at t_days."""
+        sched = np.empty(self.n)
+        target = np.empty(self.n)
+        b = self._batch
+        t = units.days_to_tau(t_days)
+        core._schedule(b.wt, b.wl, int(b.prm[core.P_INTERP]), t, sched, target)
+        eps = 1e-6
+        sched2 = np.empty(self.n)
+        core._schedule(b.wt, b.wl, int(b.prm[core.P_INTERP]), t + eps, sched2, target)
+        return units.nd_to_m(sched), units.nd_to_m_s((sched2 - sched) / eps)
+
+    def _aim(self, t_days: float) -> np.ndarray:
+        """Lengths [m] aimed at: the schedule, +-asymmetry (fading out before its end)."""
+        sched, _ = self._schedule(t_days)
+        if self.target_spin <= 0 or self.n < 2 or self.t_sched_end_days <= 0:
+            return sched
+        close = self.closeout_fraction * self.t_sched_end_days
+        fade = float(np.clip((self.t_sched_end_days - t_days) / max(close, 1e-9), 0.0, 1.0))
+        signs = np.where(np.arange(self.n) % 2 == 0, 1.0, -1.0)
+        return sched * (1.0 + self.asymmetry * fade * signs)
+
+    def _one(self, o: np.ndarray) -> np.ndarray:
+        n = self.n
+        t_days = (1.0 - float(o[-1])) * self.horizon_days
+        blocks = o[8:8 + 10 * n].reshape(n, 10).astype(np.float64)
+        theta = np.arctan2(blocks[:, 0], blocks[:, 1])
+        phi = 0.5 * math.pi * (1.0 + blocks[:, 3])
+        thd = np.sinh(blocks[:, 4]) * self.spin_scale
+        phd = np.sinh(blocks[:, 5]) * self.spin_scale
+        sched_m, _ = self._schedule(t_days)
+        length_m = sched_m + blocks[:, 7] * self.lscale_m
+        rate_m_s = blocks[:, 8] * self.v_max
+        tension_n = np.sinh(blocks[:, 9]) * self.tension_ref * self.mu * self.total_mass \
+            * units.ACCELERATION_UNIT_M_S2
+        sp, cp = np.sin(phi), np.cos(phi)
+        u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, cp], axis=1)
+        n_rad = units.N_RAD_S
+        ud = (thd[:, None] * np.stack([-np.sin(theta) * sp, np.cos(theta) * sp,
+                                       np.zeros(n)], axis=1)
+              + phd[:, None] * np.stack([np.cos(theta) * cp, np.sin(theta) * cp, -sp], axis=1))
+        # centre of mass relative to the parent [m], [m/s]
+        com_m = (self.mu[:, None] * length_m[:, None] * u).sum(axis=0)
+        com_v = (self.mu[:, None] * (length_m[:, None] * ud * n_rad
+                                     + rate_m_s[:, None] * u)).sum(axis=0)
+        dpos_km = np.sinh(o[0:3].astype(np.float64) * self.pos_den)
+        dvel = np.sinh(o[3:6].astype(np.float64) * self.vel_den) * core.OBS_VEL_SMALL_M_S
+        dx = np.concatenate([units.km_to_nd(dpos_km + com_m / 1000.0),
+                             units.m_s_to_nd(dvel + com_v)])
+        # 1. station-keeping
+        if self.has_phase:
+            phase = (math.atan2(float(o[6]), float(o[7])) / (2 * math.pi)) % 1.0
+            k = int(phase * self.gains.shape[0]) % self.gains.shape[0]
+        else:
+            k = 0
+        acc_nd = -self.gains[k] @ dx
+        f_halo = units.nd_to_m_s2(acc_nd) * self.total_mass  # [N]
+        # every thrust is capped so that no tension drops by more than tension_share: a thrust
+        # F on the parent changes tether i's tension by -mu_i F.u_i (the subsatellite must be
+        # pulled along), so a thrust across the tether line costs almost none
+        ok = bool(np.all(tension_n > 0))
+
+        def capped(f):
+            if not ok:
+                return np.zeros(3)
+            toward = (u @ f) * self.mu
+            with np.errstate(divide="ignore", invalid="ignore"):
+                limits = np.where(toward > 0, self.tension_share * tension_n / toward, np.inf)
+            scale = min(1.0, float(limits.min()), self.f_max / max(float(np.linalg.norm(f)),
+                                                                   1e-300))
+            return f * scale
+
+        force = capped(f_halo)
+        # 2. spin torque with the lever arm d = -(centre of mass offset)
+        spin = float(thd.mean())
+        need = 0.0
+        if self.target_spin > 0:
+            need = float(np.clip(self.spin_gain * (self.target_spin - spin) / self.target_spin,
+                                 0.0, 1.0))
+        d = -com_m
+        d_xy = np.array([d[0], d[1], 0.0])
+        nd = float(np.linalg.norm(d_xy))
+        if need > 0 and nd > 1e-3 and self.asymmetry > 0:
+            direction = np.cross([0.0, 0.0, 1.0], d_xy / nd)
+            turn = spin * units.days_to_tau(self.dt_days) / 2.0  # formation turn, half interval
+            c, s = math.cos(turn), math.sin(turn)
+            direction = np.array([c * direction[0] - s * direction[1],
+                                  s * direction[0] + c * direction[1], 0.0])
+            # the largest spin thrust that, added to the station-keeping thrust, stays within
+            # the thruster's ball and the tension caps (bisection on its magnitude)
+            lo, hi = 0.0, need * self.f_max
+            for _ in range(30):
+                mid = 0.5 * (lo + hi)
+                trial = force + mid * direction
+                if np.allclose(capped(trial), trial, rtol=1e-9, atol=0.0):
+                    lo = mid
+                else:
+                    hi = mid
+            force = force + lo * direction
+        # 3. lengths: the schedule (with the asymmetry that gives the torque its lever arm),
+        #    modulated at twice the tether angle to pump spin from the tidal field:
+        #    d/dtau [l^2 (theta'+1)] = -6 l^2 sin(2 theta), so l = l_s (1 - e sin 2 theta)
+        #    gains 6 e n per tau on average
+        dt_s = self.dt_days * 86400.0
+        # fade the modulation out before the horizon so the lengths settle on their targets
+        fade = float(np.clip((self.horizon_days - self.dt_days - t_days) / self.closeout_days,
+                             0.0, 1.0))
+        pump = self.pump_depth * need * fade
+        turn_rate = thd * units.days_to_tau(1.0)  # rad per day
+
+        def modulation(t):
+            m = np.sin(2.0 * (theta + turn_rate * (t - t_days)))
+            # a symmetric pair (theta, theta + pi) shares sin 2 theta: modulate both alike
+            return np.full(n, m.mean()) if n == 2 else m
+
+        if self.deploying:
+            # spin-limited deployment: reel out no faster than keeps theta' >= the margin
+            # (angular momentum: theta' + 1 = h / l^2 with h = l^2 (theta' + 1) per tether),
+            # and to the target anyway in the closing window
+            h = float(np.mean(length_m**2 * (thd + 1.0)))
+            allowed = math.sqrt(max(h, 0.0) / (self.spin_margin_n + 1.0))
+            base = np.minimum(self.l_final_m, max(allowed, float(length_m.min())))
+            base = np.where(fade > 0.0, base, self.l_final_m)
+
+            def aim(t):
+                return base * (1.0 - pump * modulation(t))
+        else:
+            def aim(t):
+                return self._aim(t) * (1.0 - pump * modulation(t))
+
+        rate_end = (aim(t_days + 1.5 * self.dt_days) - aim(t_days + 0.5 * self.dt_days)) / dt_s
+        rate_cmd = rate_end + self.length_gain * (aim(t_days) - length_m) / dt_s
+        # a reel accelerating outward at l'' unloads its tether by m l'': keep l'' below
+        # tension_share x the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4)
+        hold = self.tension_share * length_m * units.N_RAD_S**2 \
+            * np.maximum((thd + 1.0) ** 2 - 4.0, 0.0)
+        rate_cmd = np.minimum(rate_cmd, rate_m_s + float(hold.min()) * dt_s)
+        action = np.empty(n + 3)
+        action[:n] = rate_cmd / self.v_max
+        action[n:] = force / self.f_max if self.f_max > 0 else 0.0
+        return np.clip(action, -1.0, 1.0)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        """SB3's signature: actions for an observation (D,) or a batch (B, D)."""
+        o = np.asarray(obs)
+        if o.ndim == 1:
+            return self._one(o).astype(np.float32), state
+        return np.stack([self._one(row) for row in o]).astype(np.float32), state
