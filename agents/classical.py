@@ -17,24 +17,38 @@ returns the env's action: N reel-rate commands and the parent thrust.
    its offset -sum mu_i l_i u_i from the centre of mass).  At the L2 point the same with the
    constant Jacobian (discrete algebraic Riccati equation).  Weights (Bryson's rule):
    1/(``position_scale_km``)^2, 1/(``velocity_scale_m_s``)^2 and 1/(``thrust_share`` F_max/m)^2.
-2. **Spin by thrust torque about the centre of mass** (physics notes, "Control insights").
-   Thrust F on the parent, which sits at d = -sum mu_i l_i u_i from the centre of mass,
-   torques the formation by d x F.  With unequal tether lengths |d| > 0, so a thrust along
-   z x d adds spin.  When the mean spin is below ``target_spin_n`` the controller commands
-   f = clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1) of the thrust left after station-
-   keeping in that direction (rotated by the half-interval turn of the formation, since it
-   is held for the interval), and keeps the tether lengths asymmetric by +-``asymmetry`` of
-   the scheduled length, fading out over the last ``closeout_fraction`` of the schedule so
-   the final lengths are the targets.  All thrust is capped at ``tension_share`` of the
-   smallest tension divided by mu_i (a parent thrust F needs mu_i F of extra tension).
-3. **Lengths: the schedule, tracked.**  The reel command is the schedule's rate at the end of
-   the interval plus ``length_gain`` (l_sched - l)/dt (a proportional correction).
+2. **Spin by tidal pumping with the reels.**  Per unit mass a tether's angular momentum
+   h = l^2 (theta' + 1) obeys dh/dtau = -6 l^2 sin(2 theta) in Hill's field (U_xx - U_yy =
+   12); it averages to zero at constant length, but with l = l_s (1 - e sin 2 theta) it grows
+   by 6 e l_s^2 per tau (a swing pumped at twice its angle).  When the mean spin is below
+   ``target_spin_n`` the lengths are modulated with depth e = ``pump_depth`` x
+   clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1), predicted over the interval at the
+   current spin (both tethers of a symmetric pair share sin 2 theta, so they stay collinear),
+   and faded out over the last ``closeout_days`` of the horizon so the final lengths are the
+   targets.
+3. **Lengths: the schedule, tracked, and never reeled out faster than the tension allows.**
+   The reel command is the aimed length's rate at the end of the interval plus
+   ``length_gain`` (l_aim - l)/dt; its outward acceleration is held below ``tension_share``
+   of the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4) (a reel
+   accelerating outward at l'' unloads its tether by m l'').
 
-Tuning: the gains were set by hand on HaloDeployment and HaloStationkeeping (seeds 0-9, not
-the evaluation seeds): ``spin_gain`` 2 keeps the spin near target without chattering,
-``asymmetry`` 0.15 gives |d| ~ 5 % of l (enough torque for the ~20x angular momentum the
-deployment needs at 1e-7 N), ``tension_share`` 0.3 keeps every tension above ~70 % of its
-unthrusted value.
+What was tried and is off by default: the physics notes' thrust torque about the centre of
+mass (``asymmetry`` > 0 keeps the lengths unequal so the parent sits off the centre of mass
+and thrusts along z x d).  For a collinear pair it does add angular momentum, d x F, but a
+parent acceleration a turns the two tethers *oppositely* (theta_i'' = -a.e_theta,i / l_i and
+e_theta,2 = -e_theta,1), so the pair scissors: the spacing error grew past 100 deg within
+180 days on HaloDeployment.  Thrust along the tether line would turn a V-shaped pair alike,
+but it changes the tensions by mu_i F, and the tension caps F far below ``max_thrust_n``.
+
+Tuning (hand, on HaloDeployment seeds 0-3 and a 16-seed sweep from seed 100, not the
+evaluation seeds): pump_depth 0.3 and tension_share 0.6 gave the most successes (2/16);
+0.2/0.6 reached the horizon more often (8/16) but short of 500 m.  The paper's law alone
+goes slack on every seed.  LQR: 1 km, 0.1 mm/s and half the maximum acceleration.
+
+Why the deployment stays hard: reeling out 50 -> 500 m divides the spin by 100 (h is
+conserved), so keeping theta' >= 1 n at 500 m needs ~6.5x the initial angular momentum.
+Pumping adds at most ~0.14 (theta' + 1) per tau once the tension margin bounds e, and the
+thruster's torque is bounded by the tensions too.  See README.
 """
 
 from __future__ import annotations
@@ -53,7 +67,8 @@ from tether_gym.physics import halo, units
 
 @functools.lru_cache(maxsize=16)
 def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, q_vel: float,
-                       r_acc: float, n_periods: int = 6) -> tuple[np.ndarray, float]:
+                       r_acc: float, n_periods: int = 6, in_plane: bool = False
+                       ) -> tuple[np.ndarray, float]:
     """Phase-indexed LQR gains (M, 3, 6) of the centre of mass about a periodic reference.
 
     Args:
@@ -68,6 +83,8 @@ def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, 
     r = np.eye(3) * r_acc
     b = np.zeros((6, 3))
     b[3:, :] = np.eye(3)
+    if in_plane:  # no z thrust: a huge weight on it (keeps the 3-input layout)
+        r[2, 2] = r_acc * 1e12
     if kind == "point":
         x_e = reference_key[1]
         a = halo.hill_jacobian(np.array([x_e, 0, 0, 0, 0, 0]))
@@ -149,11 +166,13 @@ class ClassicalController:
 
     def __init__(self, cfg: ScenarioConfig, *, position_scale_km: float = 1.0,
                  velocity_scale_m_s: float = 1e-4, thrust_share: float = 0.5,
-                 spin_gain: float = 2.0, asymmetry: float = 0.15,
-                 closeout_fraction: float = 0.15, tension_share: float = 0.3,
-                 length_gain: float = 0.5, pump_depth: float = 0.2,
-                 spin_margin_n: float = 2.0, closeout_days: float = 30.0,
-                 spin_limited_deployment: bool = True):
+                 spin_gain: float = 2.0, asymmetry: float = 0.0,
+                 closeout_fraction: float = 0.15, tension_share: float = 0.6,
+                 length_gain: float = 0.5, pump_depth: float = 0.15,
+                 closeout_days: float = 45.0, settle_days: float = 12.0,
+                 line_thrust: bool = True,
+                 spin_limited_deployment: bool = True, spin_margin_n: float = 3.5,
+                 spacing_gains: tuple[float, float, float] | None = None):
         self.cfg = cfg
         self.spin_gain = spin_gain
         self.asymmetry = asymmetry
@@ -161,8 +180,11 @@ class ClassicalController:
         self.tension_share = tension_share
         self.length_gain = length_gain
         self.pump_depth = pump_depth
-        self.spin_margin_n = spin_margin_n
         self.closeout_days = closeout_days
+        self.settle_days = settle_days
+        self.line_thrust = line_thrust
+        self.spin_margin_n = spin_margin_n
+        self.spacing_gains = spacing_gains
         b = core.FormationBatch(cfg, 1)
         self._batch = b
         prm = b.prm
@@ -250,6 +272,13 @@ class ClassicalController:
             k = 0
         acc_nd = -self.gains[k] @ dx
         f_halo = units.nd_to_m_s2(acc_nd) * self.total_mass  # [N]
+        if self.line_thrust and n == 2:
+            # fire only along the tether line: a parent acceleration across the line turns
+            # the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i, which scissors the
+            # pair at ~0.7 n per day for 1e-7 N), and one along z tilts both out of plane
+            line = u[0] - u[1]
+            line /= max(float(np.linalg.norm(line)), 1e-12)
+            f_halo = (f_halo @ line) * line
         # every thrust is capped so that no tension drops by more than tension_share: a thrust
         # F on the parent changes tether i's tension by -mu_i F.u_i (the subsatellite must be
         # pulled along), so a thrust across the tether line costs almost none
@@ -298,30 +327,51 @@ class ClassicalController:
         #    gains 6 e n per tau on average
         dt_s = self.dt_days * 86400.0
         # fade the modulation out before the horizon so the lengths settle on their targets
-        fade = float(np.clip((self.horizon_days - self.dt_days - t_days) / self.closeout_days,
-                             0.0, 1.0))
+        fade = float(np.clip((self.horizon_days - self.settle_days - t_days)
+                             / max(self.closeout_days - self.settle_days, 1e-9), 0.0, 1.0))
         pump = self.pump_depth * need * fade
         turn_rate = thd * units.days_to_tau(1.0)  # rad per day
 
+        depth = np.full(n, pump)
+        if n == 2 and self.spacing_gains is not None:
+            # differential pumping holds the pair collinear: the spacing error
+            # delta = theta_2 - theta_1 - pi is neutral (nothing restores it), so pump tether 1
+            # harder when it lags (PD on delta [rad] and delta' [n]); this also acts when the
+            # spin needs no pumping (depths of opposite sign)
+            kp, kd, dmax = self.spacing_gains
+            delta = math.remainder(float(theta[1] - theta[0] - math.pi), 2.0 * math.pi)
+            d_eps = float(np.clip(kp * delta + kd * float(thd[1] - thd[0]), -dmax, dmax))
+            depth = depth + fade * np.array([d_eps, -d_eps])
+
         def modulation(t):
+            """The relative length modulation depth_i sin(2 theta_i(t)), theta at the spin."""
             m = np.sin(2.0 * (theta + turn_rate * (t - t_days)))
-            # a symmetric pair (theta, theta + pi) shares sin 2 theta: modulate both alike
-            return np.full(n, m.mean()) if n == 2 else m
+            if n == 2:  # a collinear pair (theta, theta + pi) shares sin 2 theta
+                m = np.full(2, m.mean())
+            return depth * m
 
         if self.deploying:
-            # spin-limited deployment: reel out no faster than keeps theta' >= the margin
-            # (angular momentum: theta' + 1 = h / l^2 with h = l^2 (theta' + 1) per tether),
-            # and to the target anyway in the closing window
-            h = float(np.mean(length_m**2 * (thd + 1.0)))
-            allowed = math.sqrt(max(h, 0.0) / (self.spin_margin_n + 1.0))
-            base = np.minimum(self.l_final_m, max(allowed, float(length_m.min())))
-            base = np.where(fade > 0.0, base, self.l_final_m)
+            # spin-limited deployment: per unit mass h = l^2 (theta' + 1) is unchanged by
+            # reeling, so reel out only as far as keeps theta' + 1 >= spin_margin_n + 1, i.e.
+            # l <= sqrt(h / (margin + 1)), and let the pumping raise h; the tidal torque makes
+            # h oscillate at 2 theta by 3 l^2 cos(2 theta)/theta', removed here
+            h_bar = length_m**2 * (thd + 1.0 - 3.0 * np.cos(2.0 * theta) / np.maximum(thd, 1.0))
+            allowed = math.sqrt(max(float(h_bar.mean()), 0.0) / (self.spin_margin_n + 1.0))
+            base = np.full(n, min(allowed, float(self.l_final_m.max())))
+            if float(thd.min()) < self.spin_margin_n:  # below the margin: hold, do not reel out
+                base = np.minimum(base, length_m.mean())
+            # the closing run: over the last closeout_days the aim blends into the targets
+            # (and the modulation fades, above), reaching them settle_days before the end
+            t_left = self.horizon_days - t_days
+            blend = float(np.clip((t_left - self.settle_days)
+                                  / max(self.closeout_days - self.settle_days, 1e-9), 0.0, 1.0))
+            base = blend * base + (1.0 - blend) * self.l_final_m
 
             def aim(t):
-                return base * (1.0 - pump * modulation(t))
+                return base * (1.0 - modulation(t))
         else:
             def aim(t):
-                return self._aim(t) * (1.0 - pump * modulation(t))
+                return self._aim(t) * (1.0 - modulation(t))
 
         rate_end = (aim(t_days + 1.5 * self.dt_days) - aim(t_days + 0.5 * self.dt_days)) / dt_s
         rate_cmd = rate_end + self.length_gain * (aim(t_days) - length_m) / dt_s
