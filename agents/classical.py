@@ -1,54 +1,87 @@
-"""A classical closed-loop controller of the formation: periodic LQR station-keeping plus a
-centre-of-mass-offset spin torque and the scenario's length schedule.
+"""A classical closed-loop controller of the formation: periodic-LQR station-keeping with
+along-line thrust, tidal spin pumping with the reels, and a spin-limited deployment.
 
 Design
 ------
 The controller reads only the observation (decoded to SI with the scenario's scales) and
 returns the env's action: N reel-rate commands and the parent thrust.
 
-1. **Halo station-keeping by parent thrust: periodic discrete-time LQR.**  The formation's
-   centre of mass obeys Hill's equations to O(l^2), so it is linearised about the periodic
-   reference (:class:`~tether_gym.physics.halo.ReferenceHalo`): over each control interval k
-   of one period the state-transition matrix Phi_k and the input matrix Gamma_k (response to
-   a constant acceleration held over the interval, the env's zero-order hold) come from the
-   variational equations along the reference.  The periodic Riccati recursion, iterated over
-   periods until it converges, gives the phase-indexed gains K_k; the acceleration command
-   is u = -K_k dx with dx the centre of mass's deviation (the parent's observed deviation plus
-   its offset -sum mu_i l_i u_i from the centre of mass).  At the L2 point the same with the
-   constant Jacobian (discrete algebraic Riccati equation).  Weights (Bryson's rule):
-   1/(``position_scale_km``)^2, 1/(``velocity_scale_m_s``)^2 and 1/(``thrust_share`` F_max/m)^2.
-2. **Spin by tidal pumping with the reels.**  Per unit mass a tether's angular momentum
-   h = l^2 (theta' + 1) obeys dh/dtau = -6 l^2 sin(2 theta) in Hill's field (U_xx - U_yy =
-   12); it averages to zero at constant length, but with l = l_s (1 - e sin 2 theta) it grows
-   by 6 e l_s^2 per tau (a swing pumped at twice its angle).  When the mean spin is below
-   ``target_spin_n`` the lengths are modulated with depth e = ``pump_depth`` x
-   clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1), predicted over the interval at the
-   current spin (both tethers of a symmetric pair share sin 2 theta, so they stay collinear),
-   and faded out over the last ``closeout_days`` of the horizon so the final lengths are the
-   targets.
-3. **Lengths: the schedule, tracked, and never reeled out faster than the tension allows.**
-   The reel command is the aimed length's rate at the end of the interval plus
-   ``length_gain`` (l_aim - l)/dt; its outward acceleration is held below ``tension_share``
-   of the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4) (a reel
-   accelerating outward at l'' unloads its tether by m l'').
+1. **Halo station-keeping: a periodic discrete-time LQR.** The formation's centre of mass
+   obeys Hill's equations to O(l^2). It is therefore linearised about the periodic
+   reference (:class:`~tether_gym.physics.halo.ReferenceHalo`).
+   - For each control interval k of one period, the variational equations along the
+     reference give the state-transition matrix Phi_k and the input matrix Gamma_k. Gamma_k
+     is the response to a constant acceleration held over the interval, the env's
+     zero-order hold.
+   - The periodic Riccati recursion, iterated over periods until it converges, gives the
+     phase-indexed gains K_k.
+   - The command is u = -K_k dx, where dx is the deviation of the centre of mass: the
+     parent's observed deviation plus its offset sum mu_i l_i u_i.
+   - At the L2 point the same holds, with the constant Jacobian and the discrete algebraic
+     Riccati equation.
+   - Weights (Bryson's rule): 1/(``position_scale_km``)^2, 1/(``velocity_scale_m_s``)^2 and
+     1/(``thrust_share`` F_max/m)^2.
 
-What was tried and is off by default: the physics notes' thrust torque about the centre of
-mass (``asymmetry`` > 0 keeps the lengths unequal so the parent sits off the centre of mass
-and thrusts along z x d).  For a collinear pair it does add angular momentum, d x F, but a
-parent acceleration a turns the two tethers *oppositely* (theta_i'' = -a.e_theta,i / l_i and
-e_theta,2 = -e_theta,1), so the pair scissors: the spacing error grew past 100 deg within
-180 days on HaloDeployment.  Thrust along the tether line would turn a V-shaped pair alike,
-but it changes the tensions by mu_i F, and the tension caps F far below ``max_thrust_n``.
+   The thrust is fired **only along the tether line** (N = 2, ``line_thrust``), because the
+   formation is extremely soft to a parent acceleration a across it:
+   theta_i'' = -a.e_theta,i / l_i. For a collinear pair e_theta,2 = -e_theta,1, so a thrust
+   across the line turns the two tethers oppositely. At 1e-7 N on 300 kg and 200 m this
+   scissors the pair by about 0.7 n per day, and a z thrust tilts both tethers out of plane.
+   Along the line the thrust only changes the tensions, by mu_i F. The line turns with the
+   spin, so the thrust averages to about half the commanded one.
+   Every thrust is capped so that no tension falls by more than ``tension_share``.
+2. **Spin: pumped from the tidal field with the reels.** Per unit mass, a tether's angular
+   momentum h = l^2 (theta' + 1) obeys dh/dtau = -6 l^2 sin(2 theta) in Hill's field
+   (U_xx - U_yy = 12).
+   - At constant length this averages to zero. With l = l_s (1 - e sin 2 theta) it grows by
+     6 e l_s^2 per tau: a swing pumped at twice its angle.
+   - When the mean spin is below ``target_spin_n``, the depth is e = ``pump_depth`` x
+     clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1). The modulation is predicted over the
+     interval at the current spin.
+   - The two tethers of a pair share sin 2 theta, so they stay collinear.
+   - The modulation fades out before the end (``closeout_days``, ``settle_days``).
+3. **Deployment limited by the spin** (``spin_limited_deployment``). Reeling leaves h
+   unchanged, so reeling out from l0 to l divides theta' + 1 by (l/l0)^2. That is why the
+   paper's law loses the spin.
+   - The controller reels out only as far as keeps theta' + 1 >= ``spin_margin_n`` + 1:
+     l <= sqrt(h_bar / (margin + 1)), where h_bar is h with its tidal oscillation
+     3 l^2 cos(2 theta)/theta' removed.
+   - The pumping then raises h, so the allowed length grows.
+   - Over the last ``closeout_days`` the aim blends into the targets, reaching them
+     ``settle_days`` before the end.
+   - Retrieval and station-keeping follow the schedule instead.
+4. **Reels: tracked, and never accelerated outward faster than the tension allows.**
+   - The command is the aim's rate at the end of the interval plus
+     ``length_gain`` (l_aim - l)/dt.
+   - Its outward acceleration stays below ``tension_share`` of the worst-orientation tension
+     per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
+     tether by m l''.
 
-Tuning (hand, on HaloDeployment seeds 0-3 and a 16-seed sweep from seed 100, not the
-evaluation seeds): pump_depth 0.3 and tension_share 0.6 gave the most successes (2/16);
-0.2/0.6 reached the horizon more often (8/16) but short of 500 m.  The paper's law alone
-goes slack on every seed.  LQR: 1 km, 0.1 mm/s and half the maximum acceleration.
+What was tried and is off by default:
 
-Why the deployment stays hard: reeling out 50 -> 500 m divides the spin by 100 (h is
-conserved), so keeping theta' >= 1 n at 500 m needs ~6.5x the initial angular momentum.
-Pumping adds at most ~0.14 (theta' + 1) per tau once the tension margin bounds e, and the
-thruster's torque is bounded by the tensions too.  See README.
+- **The physics notes' thrust torque about the centre of mass** (``asymmetry`` > 0: unequal
+  lengths put the parent off the centre of mass, and it thrusts along z x d). It adds
+  angular momentum d x F, but for the reason above it scissors the pair: the spacing error
+  passed 100 deg within 180 days on HaloDeployment.
+- **Differential pumping to hold the spacing** (``spacing_gains``). Both signs
+  destabilised the pair in a 6-seed trial.
+
+Tuning was done on HaloDeployment with a 16-seed sweep from seed 100. The evaluation seeds
+start at 10,000.
+
+| pump_depth | spin_margin_n | success |
+|---|---|---|
+| 0.15 | 3.5 | 10/16 |
+| 0.20 | 4.5 | 10/16 |
+| 0.15 | 4.5 | 6/16 |
+| 0.20 | 3.5 | 4/16 |
+
+Success here means the final lengths are within 2 % of 500 m, the tethers stay taut, the
+spin at the end is >= 1 n, and |phi - 90| and the spacing error stay <= 20 deg. The paper's
+law goes slack on every seed.
+
+The defaults are pump_depth 0.15, spin_margin_n 3.5 and tension_share 0.6. LQR: 1 km,
+0.1 mm/s, and half the maximum acceleration.
 """
 
 from __future__ import annotations
