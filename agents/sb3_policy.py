@@ -1,0 +1,263 @@
+"""A trained Stable-Baselines3 model as a :class:`~agents.base.Policy`, with its sidecar files.
+
+Next to ``run/model.zip`` the loader looks for
+
+- ``run/model.json``: ``{"algo": "PPO" | "SAC" | "TD3", "scenario": ..., "residual":
+  "classical" | null, "residual_scale": float, ...}`` (optional).  Without it, or without
+  ``"algo"``, PPO, SAC and TD3 are tried in turn.  ``"vecnormalize"`` may name the statistics
+  file (relative to the zip's directory); ``"config"`` (a scenario dict) or ``"overrides"``
+  (a dict of config keys) refine ``"scenario"`` when the loader has to build the scenario;
+- ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
+  ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
+  obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
+  does (rewards are not needed to act).
+
+With ``"residual": "classical"`` the model's action is a correction to the classical
+controller's: action = clip(base + residual_scale x model, -1, 1)
+(:func:`agents.residual.residual_action`, :class:`agents.classical.ClassicalController`); the
+model sees the (normalised) env observation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tether_gym.envs.config import ScenarioConfig, load_scenario
+
+from .base import Policy, resolve_scenario
+
+__all__ = ["ALGORITHMS", "SB3Policy", "sidecar_paths"]
+
+#: Algorithms the loader knows, in the order it tries them without a sidecar.
+ALGORITHMS = ("PPO", "SAC", "TD3")
+
+
+def _algorithm(name: str):
+    import stable_baselines3 as sb3
+
+    key = str(name).upper()
+    if key not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {name!r} in the sidecar JSON: allowed "
+                         f"{', '.join(ALGORITHMS)}")
+    return getattr(sb3, key)
+
+
+def _policy_matches(algo: str, model) -> bool:
+    """True when the loaded policy is of the algorithm's own family (guards the trial loads)."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
+
+    expected = {"PPO": ActorCriticPolicy, "SAC": SACPolicy, "TD3": TD3Policy}[algo]
+    return isinstance(model.policy, expected)
+
+
+def sidecar_paths(path: str | os.PathLike) -> tuple[Path, Path | None]:
+    """(JSON sidecar path, VecNormalize statistics path or None) of a model zip.
+
+    The JSON is ``<stem>.json`` (it may not exist); the statistics are the JSON's
+    ``"vecnormalize"`` entry, else ``<stem>.vecnormalize.pkl``, else ``vecnormalize.pkl``
+    in the zip's directory, whichever exists first.
+    """
+    zip_path = Path(path)
+    stem = zip_path.name.removesuffix(".zip")
+    meta_path = zip_path.with_name(f"{stem}.json")
+    candidates = []
+    if meta_path.is_file():
+        entry = _read_json(meta_path).get("vecnormalize")
+        if entry:
+            candidates.append(zip_path.parent / str(entry))
+    candidates += [zip_path.with_name(f"{stem}.vecnormalize.pkl"),
+                   zip_path.with_name("vecnormalize.pkl")]
+    stats = next((c for c in candidates if c.is_file()), None)
+    return meta_path, stats
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"the sidecar {path} is not valid JSON: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ValueError(f"the sidecar {path} must hold a JSON object, got {type(data).__name__}")
+    return data
+
+
+class SB3Policy(Policy):
+    """An SB3 model behind SB3's ``predict``, with observation normalisation and residual mode.
+
+    Build it with :meth:`load`.
+
+    Args:
+        model: a loaded PPO, SAC or TD3 model.
+        obs_mean, obs_var: VecNormalize's running observation statistics (D,), or None.
+        epsilon, clip_obs: VecNormalize's settings.
+        base: the policy whose actions the model corrects (residual mode), or None.
+        residual_scale: the correction's scale (residual mode).
+        cfg: the scenario, if known (sets the expected observation size).
+        metadata: the sidecar JSON (empty without one).
+        path: where the model came from.
+    """
+
+    def __init__(self, model, *, obs_mean: np.ndarray | None = None,
+                 obs_var: np.ndarray | None = None, epsilon: float = 1e-8,
+                 clip_obs: float = 10.0, base: Policy | None = None,
+                 residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
+                 metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None):
+        self.model = model
+        self.cfg = cfg  # type: ignore[assignment]
+        self.obs_size = int(np.prod(model.observation_space.shape))
+        self.action_size = int(np.prod(model.action_space.shape))
+        self.n_tethers = self.action_size - 3
+        if cfg is not None:
+            from tether_gym.envs.core import observation_size
+
+            if observation_size(cfg.n_tethers) != self.obs_size:
+                raise ValueError(f"the model {path} observes {self.obs_size} numbers but the "
+                                 f"{cfg.name!r} scenario has {observation_size(cfg.n_tethers)} "
+                                 f"(N = {cfg.n_tethers}): it was trained on another formation")
+        self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
+        self.obs_var = None if obs_var is None else np.asarray(obs_var, dtype=np.float64)
+        self.epsilon = float(epsilon)
+        self.clip_obs = float(clip_obs)
+        self.base = base
+        self.residual_scale = float(residual_scale)
+        self.metadata = dict(metadata or {})
+        self.path = None if path is None else Path(path)
+
+    # -------------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str | os.PathLike, cfg: ScenarioConfig | None = None,
+             device: str = "cpu") -> SB3Policy:
+        """Load ``path`` (an SB3 .zip) with its sidecars (module docstring).
+
+        Args:
+            path: the model zip.
+            cfg: the scenario it will act in; needed for residual mode (the classical
+                controller's scenario), else taken from the sidecar's ``"scenario"``.
+            device: torch device of the model.
+        """
+        zip_path = Path(path)
+        if not zip_path.is_file() and zip_path.with_name(zip_path.name + ".zip").is_file():
+            zip_path = zip_path.with_name(zip_path.name + ".zip")  # SB3 appends .zip on save
+        if not zip_path.is_file():
+            raise FileNotFoundError(f"policy file {str(path)!r} does not exist (expected an SB3 "
+                                    "model .zip saved with model.save)")
+        meta_path, stats_path = sidecar_paths(zip_path)
+        meta = _read_json(meta_path) if meta_path.is_file() else {}
+        model = cls._load_model(zip_path, meta.get("algo"), device)
+        norm: dict[str, Any] = {}
+        if stats_path is not None:
+            norm = cls._read_vecnormalize(stats_path)
+        residual = meta.get("residual")
+        base = None
+        scale = 1.0
+        if residual not in (None, False, "", "none"):
+            if residual != "classical":
+                raise ValueError(f"{meta_path}: residual = {residual!r} is not supported: "
+                                 "allowed 'classical' or null")
+            if "residual_scale" not in meta:
+                raise ValueError(f"{meta_path}: a residual model needs \"residual_scale\" (the "
+                                 "weight of its action in clip(base + scale * model, -1, 1))")
+            scale = float(meta["residual_scale"])
+            if cfg is None:
+                cfg = cls._scenario_from_metadata(meta, meta_path)
+            from agents.classical import ClassicalController  # lazy: optional module
+
+            base = ClassicalController(cfg)
+        return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
+                   path=zip_path, **norm)
+
+    @staticmethod
+    def _load_model(zip_path: Path, algo: str | None, device: str):
+        if algo:
+            return _algorithm(algo).load(zip_path, device=device)
+        errors = []
+        for name in ALGORITHMS:
+            try:
+                model = _algorithm(name).load(zip_path, device=device)
+            except Exception as exc:  # any failure means: not this algorithm
+                errors.append(f"{name}: {type(exc).__name__}: {exc}")
+                continue
+            if _policy_matches(name, model):
+                return model
+            errors.append(f"{name}: loaded a {type(model.policy).__name__}")
+        raise ValueError(f"could not load {zip_path} as {', '.join(ALGORITHMS)} (add a sidecar "
+                         f"{zip_path.with_suffix('.json').name} with \"algo\"): "
+                         + "; ".join(errors))
+
+    @staticmethod
+    def _read_vecnormalize(stats_path: Path) -> dict[str, Any]:
+        """The observation statistics of a pickled VecNormalize (no env needed)."""
+        with open(stats_path, "rb") as f:
+            vn = pickle.load(f)  # the user's own training output (pickle runs code)
+        if not getattr(vn, "norm_obs", True):
+            return {}
+        rms = vn.obs_rms
+        if isinstance(rms, dict):
+            raise ValueError(f"{stats_path}: dict observation statistics are not supported "
+                             "(the formation env's observation is a Box)")
+        return {"obs_mean": rms.mean, "obs_var": rms.var, "epsilon": vn.epsilon,
+                "clip_obs": vn.clip_obs}
+
+    @staticmethod
+    def _scenario_from_metadata(meta: dict[str, Any], meta_path: Path) -> ScenarioConfig:
+        if "scenario" not in meta:
+            raise ValueError(f"{meta_path}: a residual model needs its scenario: pass cfg= or "
+                             "add \"scenario\" to the sidecar")
+        _, scenario = resolve_scenario(meta["scenario"])
+        config = meta.get("config")
+        overrides = meta.get("overrides") or {}
+        return load_scenario(scenario, config if isinstance(config, dict) else None, **overrides)
+
+    # -------------------------------------------------------------------------------------
+    @property
+    def is_residual(self) -> bool:
+        return self.base is not None
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """The observation the model sees: VecNormalize.normalize_obs's (float32), or obs itself."""
+        x = np.asarray(obs)
+        if self.obs_mean is None:
+            return x
+        z = np.clip((x - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon), -self.clip_obs,
+                    self.clip_obs)
+        return z.astype(np.float32)
+
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        return self.predict(obs, deterministic=deterministic)[0]
+
+    def predict(self, obs: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """SB3's ``predict`` on the normalised observation (plus the base action if residual).
+
+        obs (D,) -> actions (A,), or (B, D) -> (B, A), float32 in [-1, 1].  ``state`` is the
+        base controller's (residual mode) or the model's recurrent state.
+        """
+        x = np.asarray(obs)
+        if x.shape[-1:] != (self.obs_size,) or x.ndim not in (1, 2):
+            raise ValueError(f"observation has shape {x.shape}, expected ({self.obs_size},) or "
+                             f"(B, {self.obs_size})")
+        z = self.normalize(x)
+        if self.base is None:
+            actions, state = self.model.predict(z, state=state, episode_start=episode_start,
+                                                deterministic=deterministic)
+            return np.clip(actions, -1.0, 1.0).astype(np.float32), state
+        from agents.residual import residual_action  # lazy: optional module
+
+        base_actions, state = self.base.predict(x, state=state, episode_start=episode_start,
+                                                deterministic=deterministic)
+        model_actions, _ = self.model.predict(z, deterministic=deterministic)
+        out = residual_action(np.asarray(base_actions), np.asarray(model_actions),
+                              self.residual_scale)
+        return np.clip(out, -1.0, 1.0).astype(np.float32), state
+
+    def __repr__(self) -> str:
+        kind = "residual on classical" if self.is_residual else "direct"
+        return f"SB3Policy({type(self.model).__name__}, {kind}, path={str(self.path)!r})"
