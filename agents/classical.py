@@ -57,13 +57,13 @@ returns the env's action: N reel-rate commands and the parent thrust.
      per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
      tether by m l''.
 
-What was tried and is off by default:
+What was tried and dropped:
 
-- **The physics notes' thrust torque about the centre of mass** (``asymmetry`` > 0: unequal
-  lengths put the parent off the centre of mass, and it thrusts along z x d). It adds
+- **The physics notes' thrust torque about the centre of mass** (unequal lengths put the
+  parent off the centre of mass, and it thrusts along z x d; removed from the code). It adds
   angular momentum d x F, but for the reason above it scissors the pair: the spacing error
   passed 100 deg within 180 days on HaloDeployment.
-- **Differential pumping to hold the spacing** (``spacing_gains``). Both signs
+- **Differential pumping to hold the spacing** (removed). Both signs
   destabilised the pair in a 6-seed trial.
 
 Tuning was done on HaloDeployment with a 16-seed sweep from seed 100. The evaluation seeds
@@ -183,33 +183,36 @@ def _reference_key(cfg: ScenarioConfig, batch: core.FormationBatch) -> tuple:
 
 
 class ClassicalController:
-    """Periodic-LQR station-keeping + thrust-torque spin control + schedule tracking.
+    """Periodic-LQR station-keeping, tidal spin pumping, spin-limited deployment.
 
     Args:
         cfg: the scenario (``env.unwrapped.config``).
-        position_scale_km, velocity_scale_m_s: Bryson scales of the halo state.
+        position_scale_km: [km] Bryson scale of the halo position error.
+        velocity_scale_m_s: [m/s] Bryson scale of the halo velocity error.
         thrust_share: Bryson scale of the LQR acceleration, as a fraction of F_max/m.
-        spin_gain: spin-up fraction per relative spin shortfall.
-        asymmetry: +-fraction of the scheduled length kept between the tethers while spin is
-            needed (gives the thrust its lever arm).
-        closeout_fraction: the asymmetry fades out over this last fraction of the schedule.
-        tension_share: thrust capped at this share of min_i T_i / mu_i.
+        spin_gain: pumping depth fraction per relative spin shortfall.
+        tension_share: no thrust or outward reel acceleration may take more than this share
+            of a tension.
         length_gain: proportional length correction per interval.
+        pump_depth: relative length modulation e at full spin shortfall.
+        closeout_days: [days] before the horizon, the aim blends into the targets and the
+            modulation fades.
+        settle_days: [days] the targets are held this long before the horizon.
+        line_thrust: fire the station-keeping thrust along the tether line only (N = 2).
+        spin_limited_deployment: when the schedule reels out, reel out only as fast as the
+            spin margin allows.
+        spin_margin_n: [n] the spin the deployment keeps.
     """
 
     def __init__(self, cfg: ScenarioConfig, *, position_scale_km: float = 1.0,
                  velocity_scale_m_s: float = 1e-4, thrust_share: float = 0.5,
-                 spin_gain: float = 2.0, asymmetry: float = 0.0,
-                 closeout_fraction: float = 0.15, tension_share: float = 0.6,
+                 spin_gain: float = 2.0, tension_share: float = 0.6,
                  length_gain: float = 0.5, pump_depth: float = 0.15,
                  closeout_days: float = 45.0, settle_days: float = 12.0,
-                 line_thrust: bool = True,
-                 spin_limited_deployment: bool = True, spin_margin_n: float = 3.5,
-                 spacing_gains: tuple[float, float, float] | None = None):
+                 line_thrust: bool = True, spin_limited_deployment: bool = True,
+                 spin_margin_n: float = 3.5):
         self.cfg = cfg
         self.spin_gain = spin_gain
-        self.asymmetry = asymmetry
-        self.closeout_fraction = closeout_fraction
         self.tension_share = tension_share
         self.length_gain = length_gain
         self.pump_depth = pump_depth
@@ -217,7 +220,6 @@ class ClassicalController:
         self.settle_days = settle_days
         self.line_thrust = line_thrust
         self.spin_margin_n = spin_margin_n
-        self.spacing_gains = spacing_gains
         b = core.FormationBatch(cfg, 1)
         self._batch = b
         prm = b.prm
@@ -248,179 +250,135 @@ class ClassicalController:
                                                       q_vel, r_acc)
 
     # ------------------------------------------------------------------------------------
-    def _schedule(self, t_days: float):
-        """Scheduled lengths [m] and rates [m/s] at t_days."""
-        sched = np.empty(self.n)
-        target = np.empty(self.n)
+    def _schedule(self, t_days: np.ndarray) -> np.ndarray:
+        """Scheduled lengths [m] (B, N) at times t_days (B,) (Eq. 26/27 between waypoints)."""
         b = self._batch
-        t = units.days_to_tau(t_days)
-        core._schedule(b.wt, b.wl, int(b.prm[core.P_INTERP]), t, sched, target)
-        eps = 1e-6
-        sched2 = np.empty(self.n)
-        core._schedule(b.wt, b.wl, int(b.prm[core.P_INTERP]), t + eps, sched2, target)
-        return units.nd_to_m(sched), units.nd_to_m_s((sched2 - sched) / eps)
-
-    def _aim(self, t_days: float) -> np.ndarray:
-        """Lengths [m] aimed at: the schedule, +-asymmetry (fading out before its end)."""
-        sched, _ = self._schedule(t_days)
-        if self.target_spin <= 0 or self.n < 2 or self.t_sched_end_days <= 0:
-            return sched
-        close = self.closeout_fraction * self.t_sched_end_days
-        fade = float(np.clip((self.t_sched_end_days - t_days) / max(close, 1e-9), 0.0, 1.0))
-        signs = np.where(np.arange(self.n) % 2 == 0, 1.0, -1.0)
-        return sched * (1.0 + self.asymmetry * fade * signs)
-
-    def _one(self, o: np.ndarray) -> np.ndarray:
-        n = self.n
-        t_days = (1.0 - float(o[-1])) * self.horizon_days
-        blocks = o[8:8 + 10 * n].reshape(n, 10).astype(np.float64)
-        theta = np.arctan2(blocks[:, 0], blocks[:, 1])
-        phi = 0.5 * math.pi * (1.0 + blocks[:, 3])
-        thd = np.sinh(blocks[:, 4]) * self.spin_scale
-        phd = np.sinh(blocks[:, 5]) * self.spin_scale
-        sched_m, _ = self._schedule(t_days)
-        length_m = sched_m + blocks[:, 7] * self.lscale_m
-        rate_m_s = blocks[:, 8] * self.v_max
-        tension_n = np.sinh(blocks[:, 9]) * self.tension_ref * self.mu * self.total_mass \
-            * units.ACCELERATION_UNIT_M_S2
-        sp, cp = np.sin(phi), np.cos(phi)
-        u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, cp], axis=1)
-        n_rad = units.N_RAD_S
-        ud = (thd[:, None] * np.stack([-np.sin(theta) * sp, np.cos(theta) * sp,
-                                       np.zeros(n)], axis=1)
-              + phd[:, None] * np.stack([np.cos(theta) * cp, np.sin(theta) * cp, -sp], axis=1))
-        # centre of mass relative to the parent [m], [m/s]
-        com_m = (self.mu[:, None] * length_m[:, None] * u).sum(axis=0)
-        com_v = (self.mu[:, None] * (length_m[:, None] * ud * n_rad
-                                     + rate_m_s[:, None] * u)).sum(axis=0)
-        dpos_km = np.sinh(o[0:3].astype(np.float64) * self.pos_den)
-        dvel = np.sinh(o[3:6].astype(np.float64) * self.vel_den) * core.OBS_VEL_SMALL_M_S
-        dx = np.concatenate([units.km_to_nd(dpos_km + com_m / 1000.0),
-                             units.m_s_to_nd(dvel + com_v)])
-        # 1. station-keeping
-        if self.has_phase:
-            phase = (math.atan2(float(o[6]), float(o[7])) / (2 * math.pi)) % 1.0
-            k = int(phase * self.gains.shape[0]) % self.gains.shape[0]
+        t = units.days_to_tau(np.asarray(t_days, dtype=float))
+        wt, wl = b.wt, b.wl
+        k = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, max(len(wt) - 2, 0))
+        if len(wt) == 1:
+            return np.tile(units.nd_to_m(wl[0]), (t.size, 1))
+        s = np.clip((t - wt[k]) / (wt[k + 1] - wt[k]), 0.0, 1.0)[:, None]
+        a, c = wl[k], wl[k + 1]
+        if b.prm[core.P_INTERP] == 1.0:
+            out = a * np.exp(s * np.log(c / a))
         else:
-            k = 0
-        acc_nd = -self.gains[k] @ dx
-        f_halo = units.nd_to_m_s2(acc_nd) * self.total_mass  # [N]
+            out = a + s * (c - a)
+        return units.nd_to_m(out)
+
+    def _act(self, o: np.ndarray) -> np.ndarray:
+        """Actions (B, N+3) for observations (B, D)."""
+        n = self.n
+        nb = o.shape[0]
+        o = o.astype(np.float64)
+        t_days = (1.0 - o[:, -1]) * self.horizon_days
+        blocks = o[:, 8:8 + 10 * n].reshape(nb, n, 10)
+        theta = np.arctan2(blocks[..., 0], blocks[..., 1])
+        phi = 0.5 * math.pi * (1.0 + blocks[..., 3])
+        thd = np.sinh(blocks[..., 4]) * self.spin_scale
+        phd = np.sinh(blocks[..., 5]) * self.spin_scale
+        sched_m = self._schedule(t_days)
+        length_m = sched_m + blocks[..., 7] * self.lscale_m
+        rate_m_s = blocks[..., 8] * self.v_max
+        tension_n = np.sinh(blocks[..., 9]) * self.tension_ref * self.mu * self.total_mass \
+            * units.ACCELERATION_UNIT_M_S2
+        sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+        u = np.stack([ct * sp, st * sp, cp], axis=-1)  # (B, N, 3)
+        ud = (thd[..., None] * np.stack([-st * sp, ct * sp, np.zeros_like(sp)], axis=-1)
+              + phd[..., None] * np.stack([ct * cp, st * cp, -sp], axis=-1))
+        # centre of mass relative to the parent [m], [m/s]
+        w = self.mu[None, :, None]
+        com_m = (w * length_m[..., None] * u).sum(axis=1)
+        com_v = (w * (length_m[..., None] * ud * units.N_RAD_S
+                      + rate_m_s[..., None] * u)).sum(axis=1)
+        dpos_km = np.sinh(o[:, 0:3] * self.pos_den)
+        dvel = np.sinh(o[:, 3:6] * self.vel_den) * core.OBS_VEL_SMALL_M_S
+        dx = np.concatenate([units.km_to_nd(dpos_km + com_m / 1000.0),
+                             units.m_s_to_nd(dvel + com_v)], axis=1)
+        # 1. station-keeping: the phase-indexed LQR gain, u = -K dx
+        m = self.gains.shape[0]
+        if self.has_phase:
+            phase = np.mod(np.arctan2(o[:, 6], o[:, 7]) / (2 * math.pi), 1.0)
+            k = (phase * m).astype(np.int64) % m
+        else:
+            k = np.zeros(nb, dtype=np.int64)
+        acc_nd = -np.einsum("bij,bj->bi", self.gains[k], dx)
+        force = units.nd_to_m_s2(acc_nd) * self.total_mass  # [N]
         if self.line_thrust and n == 2:
             # fire only along the tether line: a parent acceleration across the line turns
-            # the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i, which scissors the
+            # the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i: it scissors the
             # pair at ~0.7 n per day for 1e-7 N), and one along z tilts both out of plane
-            line = u[0] - u[1]
-            line /= max(float(np.linalg.norm(line)), 1e-12)
-            f_halo = (f_halo @ line) * line
-        # every thrust is capped so that no tension drops by more than tension_share: a thrust
-        # F on the parent changes tether i's tension by -mu_i F.u_i (the subsatellite must be
-        # pulled along), so a thrust across the tether line costs almost none
-        ok = bool(np.all(tension_n > 0))
-
-        def capped(f):
-            if not ok:
-                return np.zeros(3)
-            toward = (u @ f) * self.mu
-            with np.errstate(divide="ignore", invalid="ignore"):
-                limits = np.where(toward > 0, self.tension_share * tension_n / toward, np.inf)
-            scale = min(1.0, float(limits.min()), self.f_max / max(float(np.linalg.norm(f)),
-                                                                   1e-300))
-            return f * scale
-
-        force = capped(f_halo)
-        # 2. spin torque with the lever arm d = -(centre of mass offset)
-        spin = float(thd.mean())
-        need = 0.0
+            line = u[:, 0] - u[:, 1]
+            line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
+            force = (force * line).sum(axis=1, keepdims=True) * line
+        # cap: thrust F changes tether i's tension by -mu_i F.u_i (the subsatellite must be
+        # pulled along); no tension may drop by more than tension_share, |F| <= F_max
+        toward = np.einsum("bni,bi->bn", u, force) * self.mu
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limits = np.where(toward > 0, self.tension_share * tension_n / toward, np.inf)
+        norm = np.maximum(np.linalg.norm(force, axis=1), 1e-300)
+        scale = np.minimum(np.minimum(1.0, limits.min(axis=1)), self.f_max / norm)
+        scale = np.where(np.all(tension_n > 0, axis=1), scale, 0.0)
+        force = force * scale[:, None]
+        # 2. spin by tidal pumping: l = l_aim (1 - e sin 2 theta) gains 6 e n per tau
+        spin = thd.mean(axis=1)
+        need = np.zeros(nb)
         if self.target_spin > 0:
-            need = float(np.clip(self.spin_gain * (self.target_spin - spin) / self.target_spin,
-                                 0.0, 1.0))
-        d = -com_m
-        d_xy = np.array([d[0], d[1], 0.0])
-        nd = float(np.linalg.norm(d_xy))
-        if need > 0 and nd > 1e-3 and self.asymmetry > 0:
-            direction = np.cross([0.0, 0.0, 1.0], d_xy / nd)
-            turn = spin * units.days_to_tau(self.dt_days) / 2.0  # formation turn, half interval
-            c, s = math.cos(turn), math.sin(turn)
-            direction = np.array([c * direction[0] - s * direction[1],
-                                  s * direction[0] + c * direction[1], 0.0])
-            # the largest spin thrust that, added to the station-keeping thrust, stays within
-            # the thruster's ball and the tension caps (bisection on its magnitude)
-            lo, hi = 0.0, need * self.f_max
-            for _ in range(30):
-                mid = 0.5 * (lo + hi)
-                trial = force + mid * direction
-                if np.allclose(capped(trial), trial, rtol=1e-9, atol=0.0):
-                    lo = mid
-                else:
-                    hi = mid
-            force = force + lo * direction
-        # 3. lengths: the schedule (with the asymmetry that gives the torque its lever arm),
-        #    modulated at twice the tether angle to pump spin from the tidal field:
-        #    d/dtau [l^2 (theta'+1)] = -6 l^2 sin(2 theta), so l = l_s (1 - e sin 2 theta)
-        #    gains 6 e n per tau on average
-        dt_s = self.dt_days * 86400.0
-        # fade the modulation out before the horizon so the lengths settle on their targets
-        fade = float(np.clip((self.horizon_days - self.settle_days - t_days)
-                             / max(self.closeout_days - self.settle_days, 1e-9), 0.0, 1.0))
-        pump = self.pump_depth * need * fade
+            need = np.clip(self.spin_gain * (self.target_spin - spin) / self.target_spin,
+                           0.0, 1.0)
+        window = max(self.closeout_days - self.settle_days, 1e-9)
+        fade = np.clip((self.horizon_days - self.settle_days - t_days) / window, 0.0, 1.0)
+        depth = (self.pump_depth * need * fade)[:, None]
         turn_rate = thd * units.days_to_tau(1.0)  # rad per day
 
-        depth = np.full(n, pump)
-        if n == 2 and self.spacing_gains is not None:
-            # differential pumping holds the pair collinear: the spacing error
-            # delta = theta_2 - theta_1 - pi is neutral (nothing restores it), so pump tether 1
-            # harder when it lags (PD on delta [rad] and delta' [n]); this also acts when the
-            # spin needs no pumping (depths of opposite sign)
-            kp, kd, dmax = self.spacing_gains
-            delta = math.remainder(float(theta[1] - theta[0] - math.pi), 2.0 * math.pi)
-            d_eps = float(np.clip(kp * delta + kd * float(thd[1] - thd[0]), -dmax, dmax))
-            depth = depth + fade * np.array([d_eps, -d_eps])
-
-        def modulation(t):
-            """The relative length modulation depth_i sin(2 theta_i(t)), theta at the spin."""
-            m = np.sin(2.0 * (theta + turn_rate * (t - t_days)))
+        def modulation(dt_days):
+            mod = np.sin(2.0 * (theta + turn_rate * dt_days))
             if n == 2:  # a collinear pair (theta, theta + pi) shares sin 2 theta
-                m = np.full(2, m.mean())
-            return depth * m
+                mod = np.repeat(mod.mean(axis=1, keepdims=True), 2, axis=1)
+            return depth * mod
 
+        # 3. the lengths aimed at
         if self.deploying:
             # spin-limited deployment: per unit mass h = l^2 (theta' + 1) is unchanged by
             # reeling, so reel out only as far as keeps theta' + 1 >= spin_margin_n + 1, i.e.
             # l <= sqrt(h / (margin + 1)), and let the pumping raise h; the tidal torque makes
             # h oscillate at 2 theta by 3 l^2 cos(2 theta)/theta', removed here
-            h_bar = length_m**2 * (thd + 1.0 - 3.0 * np.cos(2.0 * theta) / np.maximum(thd, 1.0))
-            allowed = math.sqrt(max(float(h_bar.mean()), 0.0) / (self.spin_margin_n + 1.0))
-            base = np.full(n, min(allowed, float(self.l_final_m.max())))
-            if float(thd.min()) < self.spin_margin_n:  # below the margin: hold, do not reel out
-                base = np.minimum(base, length_m.mean())
-            # the closing run: over the last closeout_days the aim blends into the targets
-            # (and the modulation fades, above), reaching them settle_days before the end
-            t_left = self.horizon_days - t_days
-            blend = float(np.clip((t_left - self.settle_days)
-                                  / max(self.closeout_days - self.settle_days, 1e-9), 0.0, 1.0))
-            base = blend * base + (1.0 - blend) * self.l_final_m
+            h_bar = length_m**2 * (thd + 1.0 - 3.0 * np.cos(2.0 * theta)
+                                   / np.maximum(thd, 1.0))
+            allowed = np.sqrt(np.maximum(h_bar.mean(axis=1), 0.0) / (self.spin_margin_n + 1.0))
+            base = np.minimum(allowed, float(self.l_final_m.max()))
+            # below the margin: hold, do not reel out
+            base = np.where(thd.min(axis=1) < self.spin_margin_n,
+                            np.minimum(base, length_m.mean(axis=1)), base)
+            # the closing run: over the last closeout_days the aim blends into the targets,
+            # reaching them settle_days before the end
+            blend = np.clip((self.horizon_days - t_days - self.settle_days) / window, 0.0,
+                            1.0)[:, None]
+            base = blend * base[:, None] + (1.0 - blend) * self.l_final_m[None, :]
 
-            def aim(t):
-                return base * (1.0 - modulation(t))
+            def aim(dt_days):
+                return base * (1.0 - modulation(dt_days))
         else:
-            def aim(t):
-                return self._aim(t) * (1.0 - modulation(t))
+            def aim(dt_days):
+                return self._schedule(t_days + dt_days) * (1.0 - modulation(dt_days))
 
-        rate_end = (aim(t_days + 1.5 * self.dt_days) - aim(t_days + 0.5 * self.dt_days)) / dt_s
-        rate_cmd = rate_end + self.length_gain * (aim(t_days) - length_m) / dt_s
+        dt = self.dt_days
+        dt_s = dt * 86400.0
+        rate_end = (aim(1.5 * dt) - aim(0.5 * dt)) / dt_s
+        rate_cmd = rate_end + self.length_gain * (aim(0.0) - length_m) / dt_s
         # a reel accelerating outward at l'' unloads its tether by m l'': keep l'' below
         # tension_share x the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4)
         hold = self.tension_share * length_m * units.N_RAD_S**2 \
             * np.maximum((thd + 1.0) ** 2 - 4.0, 0.0)
-        rate_cmd = np.minimum(rate_cmd, rate_m_s + float(hold.min()) * dt_s)
-        action = np.empty(n + 3)
-        action[:n] = rate_cmd / self.v_max
-        action[n:] = force / self.f_max if self.f_max > 0 else 0.0
+        rate_cmd = np.minimum(rate_cmd, rate_m_s + hold.min(axis=1, keepdims=True) * dt_s)
+        action = np.empty((nb, n + 3))
+        action[:, :n] = rate_cmd / self.v_max
+        action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0
         return np.clip(action, -1.0, 1.0)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         """SB3's signature: actions for an observation (D,) or a batch (B, D)."""
         o = np.asarray(obs)
         if o.ndim == 1:
-            return self._one(o).astype(np.float32), state
-        return np.stack([self._one(row) for row in o]).astype(np.float32), state
+            return self._act(o[None])[0].astype(np.float32), state
+        return self._act(o).astype(np.float32), state
