@@ -99,37 +99,25 @@ from tether_gym.physics import halo, units
 
 
 @functools.lru_cache(maxsize=16)
-def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, q_vel: float,
-                       r_acc: float, n_periods: int = 6, in_plane: bool = False
-                       ) -> tuple[np.ndarray, float]:
-    """Phase-indexed LQR gains (M, 3, 6) of the centre of mass about a periodic reference.
+def interval_matrices(reference_key: tuple, interval_tau: float
+                      ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zero-order-hold discretisation of Hill's equations along the reference.
 
-    Args:
-        reference_key: ("halo", states bytes..., period) built by :func:`_reference_key`.
-        interval_tau: [tau] the control interval.
-        q_pos, q_vel, r_acc: Bryson weights (nondimensional units).
-    Returns:
-        (gains, bin_tau): M gains over one period, each for a bin of bin_tau = T/M.
+    Returns (Phi (M, 6, 6), Gamma (M, 6, 3), bin_tau): over bin k of the period (M bins of
+    bin_tau ~ ``interval_tau``), Phi_k is the state-transition matrix and Gamma_k the
+    response to a unit acceleration held over the bin, from the variational equations
+    integrated along the reference (DOP853, rtol 1e-11).  At the L2 point: one bin, from the
+    matrix exponential, and bin_tau = inf.
     """
-    kind = reference_key[0]
-    q = np.diag([q_pos] * 3 + [q_vel] * 3)
-    r = np.eye(3) * r_acc
     b = np.zeros((6, 3))
     b[3:, :] = np.eye(3)
-    if in_plane:  # no z thrust: a huge weight on it (keeps the 3-input layout)
-        r[2, 2] = r_acc * 1e12
-    if kind == "point":
-        x_e = reference_key[1]
-        a = halo.hill_jacobian(np.array([x_e, 0, 0, 0, 0, 0]))
-        # zero-order hold: [Phi Gamma] from the exponential of the augmented matrix
+    if reference_key[0] == "point":
+        a = halo.hill_jacobian(np.array([reference_key[1], 0, 0, 0, 0, 0]))
         aug = np.zeros((9, 9))
         aug[:6, :6] = a
         aug[:6, 6:] = b
         e = scipy.linalg.expm(aug * interval_tau)
-        phi, gam = e[:6, :6], e[:6, 6:]
-        p = scipy.linalg.solve_discrete_are(phi, gam, q, r)
-        k = np.linalg.solve(r + gam.T @ p @ gam, gam.T @ p @ phi)
-        return k[None], math.inf
+        return e[None, :6, :6], e[None, :6, 6:], math.inf
     _, orbit_name, period = reference_key
     ref = _reference(orbit_name)
     m = max(1, int(round(period / interval_tau)))
@@ -140,12 +128,10 @@ def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, 
     def rhs(t, s):
         x = s[:6]
         jac = halo.hill_jacobian(x)
-        phi = s[6:42].reshape(6, 6)
-        gam = s[42:].reshape(6, 3)
         out = np.empty(60)
         out[:6] = halo.hill_rhs(t, x)
-        out[6:42] = (jac @ phi).ravel()
-        out[42:] = (jac @ gam + b).ravel()
+        out[6:42] = (jac @ s[6:42].reshape(6, 6)).ravel()
+        out[42:] = (jac @ s[42:].reshape(6, 3) + b).ravel()
         return out
 
     for k in range(m):
@@ -153,13 +139,33 @@ def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, 
         sol = solve_ivp(rhs, (0.0, h), s0, method="DOP853", rtol=1e-11, atol=1e-13)
         phis[k] = sol.y[6:42, -1].reshape(6, 6)
         gams[k] = sol.y[42:, -1].reshape(6, 3)
+    return phis, gams, h
+
+
+@functools.lru_cache(maxsize=16)
+def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, q_vel: float,
+                       r_acc: float, n_periods: int = 6) -> tuple[np.ndarray, float]:
+    """Phase-indexed LQR gains (M, 3, 6) of the centre of mass about the reference.
+
+    The periodic Riccati recursion over :func:`interval_matrices`, iterated backward over
+    ``n_periods`` periods (it converges in two or three); at the L2 point the discrete
+    algebraic Riccati equation.  Weights diag(q_pos x3, q_vel x3) and r_acc I (nondimensional
+    units).  Returns (gains, bin_tau).
+    """
+    phis, gams, h = interval_matrices(reference_key, interval_tau)
+    q = np.diag([q_pos] * 3 + [q_vel] * 3)
+    r = np.eye(3) * r_acc
+    if math.isinf(h):
+        p = scipy.linalg.solve_discrete_are(phis[0], gams[0], q, r)
+        k = np.linalg.solve(r + gams[0].T @ p @ gams[0], gams[0].T @ p @ phis[0])
+        return k[None], h
+    m = phis.shape[0]
     p = q.copy()
     gains = np.zeros((m, 3, 6))
-    for _ in range(n_periods):  # backward over periods until periodic
+    for _ in range(n_periods):
         for k in range(m - 1, -1, -1):
             phi, gam = phis[k], gams[k]
-            s = r + gam.T @ p @ gam
-            kk = np.linalg.solve(s, gam.T @ p @ phi)
+            kk = np.linalg.solve(r + gam.T @ p @ gam, gam.T @ p @ phi)
             gains[k] = kk
             p = q + phi.T @ p @ (phi - gam @ kk)
             p = 0.5 * (p + p.T)

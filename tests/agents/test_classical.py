@@ -1,0 +1,76 @@
+"""The classical controller: its LQR against the halo's monodromy, and the mission."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import classical
+from agents.evaluate import evaluate
+from tether_gym.envs import core, load_scenario
+from tether_gym.physics import halo
+
+
+def _key(cfg):
+    return classical._reference_key(cfg, core.FormationBatch(cfg, 1))
+
+
+def test_interval_matrices_compose_to_the_monodromy():
+    """The product of the per-interval STMs over a period is the orbit's monodromy matrix:
+    its largest eigenvalue is the physics core's (1502 for the southern Genesis halo)."""
+    cfg = load_scenario("halo_stationkeeping")
+    phis, gams, _ = classical.interval_matrices(_key(cfg), core.FormationBatch(cfg, 1).dt)
+    mono = np.eye(6)
+    for phi in phis:
+        mono = phi @ mono
+    orbit = halo.paper_orbit("genesis_south")
+    lam = np.max(np.abs(np.linalg.eigvals(mono)))
+    assert lam == pytest.approx(abs(orbit.largest_eigenvalue), rel=1e-4)
+    assert lam > 1000.0  # the unstable halo (paper: the parent departs after ~4 periods)
+
+
+def test_periodic_lqr_stabilises_the_halo():
+    """Closed loop over one period, prod (Phi_k - Gamma_k K_k): spectral radius < 1."""
+    cfg = load_scenario("halo_stationkeeping")
+    ctl = classical.ClassicalController(cfg)
+    phis, gams, _ = classical.interval_matrices(_key(cfg), ctl.dt_tau)
+    closed = np.eye(6)
+    for phi, gam, k in zip(phis, gams, ctl.gains, strict=True):
+        closed = (phi - gam @ k) @ closed
+    rho = np.max(np.abs(np.linalg.eigvals(closed)))
+    assert rho < 0.5
+
+
+def test_lqr_at_the_l2_point():
+    """At L2 the saddle +-sqrt(1 + 2 sqrt 7) = +-2.5083 n (Hill) is stabilised."""
+    cfg = load_scenario("l2_static_reconfiguration")
+    ctl = classical.ClassicalController(cfg)
+    phis, gams, _ = classical.interval_matrices(_key(cfg), ctl.dt_tau)
+    open_rate = np.log(np.max(np.abs(np.linalg.eigvals(phis[0])))) / ctl.dt_tau
+    assert open_rate == pytest.approx(np.sqrt(1 + 2 * np.sqrt(7)), rel=1e-6)
+    rho = np.max(np.abs(np.linalg.eigvals(phis[0] - gams[0] @ ctl.gains[0])))
+    assert rho < 1.0
+
+
+def test_predict_shapes_and_bounds():
+    cfg = load_scenario("halo_deployment")
+    ctl = classical.ClassicalController(cfg)
+    from tether_gym.envs.vector_env import TetherFormationVectorEnv
+
+    venv = TetherFormationVectorEnv(3, scenario="halo_deployment")
+    obs, _ = venv.reset(seed=0)
+    batch, _ = ctl.predict(obs)
+    single, _ = ctl.predict(obs[1])
+    assert batch.shape == (3, 5) and batch.dtype == np.float32
+    assert np.array_equal(batch[1], single)
+    assert np.all(np.abs(batch) <= 1.0)
+
+
+def test_deployment_where_the_paper_law_fails():
+    """HaloDeployment over 8 held-out seeds: the paper's exponential law never succeeds (the
+    spin falls to zero and a tether goes slack, Fig. 11); the classical controller (tidal
+    pumping, spin-limited deployment) succeeds on most (67 of 100 in the README's table)."""
+    res = evaluate(["exponential", "classical"], "HaloDeployment", n_episodes=8, seed=10_000)
+    rates = {name: ev.success_rate for name, ev in res.policies.items()}
+    assert rates["exponential"] == 0.0
+    assert rates["classical"] >= 0.375
