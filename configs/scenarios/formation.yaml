@@ -53,29 +53,29 @@ actuators:
   max_thrust_n: 1.0e-07
 reward:
   # shortfall of the mean spin below target_spin_n
-  spin_weight: 1.0
+  spin_weight: 0.2
   # barrier as the slowest tether's spin falls toward spin_floor_n
-  spin_floor_weight: 1.0
+  spin_floor_weight: 0.2
   # spin floor of the barrier (which ramps from 2x this to 1x); at theta = 90 deg the tension is m l n^2 ((theta'+1)^2 - 4), zero at theta' = 1 n [n]
   spin_floor_n: 2.0
   # out-of-plane angle phi_i - 90 deg
-  plane_weight: 1.0
+  plane_weight: 0.2
   # |phi - 90| at which the plane term saturates [deg]
   plane_scale_deg: 10.0
   # in-plane spacing against 360/N deg
-  config_weight: 1.0
+  config_weight: 0.2
   # spacing error at which the term saturates [deg]
   spacing_scale_deg: 10.0
   # parent deviation from the halo
-  halo_weight: 1.0
+  halo_weight: 0.1
   # deviation at which the halo term is half its weight [km]
   halo_scale_km: 100.0
   # length error against the schedule
-  length_weight: 1.0
+  length_weight: 0.1
   # length error at which the length term saturates [m]
   length_scale_m: 20.0
   # thrust used this step as a fraction of the maximum (i.e. Delta-v against the most the thruster can give)
-  thrust_weight: 0.1
+  thrust_weight: 0.02
   # reel power |T_i l_i'| against max tension x max rate
   reel_power_weight: 0.01
   # bonus per step while the episode continues

@@ -155,33 +155,36 @@ class RewardConfig:
     """Weights (dimensionless, per step) and scales of the reward terms.
 
     Every term is bounded: each penalty lies in [-weight, 0], the alive bonus is +alive_reward
-    while the episode continues, and termination costs -termination_penalty once.
+    while the episode continues, and termination costs -termination_penalty once.  The default
+    penalty weights sum to 1.03, about the alive bonus, so a step survived is never worth much
+    less than zero and ending an episode early never pays (with penalties that outweigh the
+    bonus, an agent learns to go slack on purpose: seen in a first PPO trial).
     """
 
-    spin_weight: float = _spec(1.0, "float", 0.0, 1e3,
+    spin_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                doc="shortfall of the mean spin below target_spin_n")
-    spin_floor_weight: float = _spec(1.0, "float", 0.0, 1e3,
+    spin_floor_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                      doc="barrier as the slowest tether's spin falls toward "
                                          "spin_floor_n")
     spin_floor_n: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
                                 doc="spin floor of the barrier (which ramps from 2x this to "
                                     "1x); at theta = 90 deg the tension is m l n^2 "
                                     "((theta'+1)^2 - 4), zero at theta' = 1 n")
-    plane_weight: float = _spec(1.0, "float", 0.0, 1e3, doc="out-of-plane angle phi_i - 90 deg")
+    plane_weight: float = _spec(0.2, "float", 0.0, 1e3, doc="out-of-plane angle phi_i - 90 deg")
     plane_scale_deg: float = _spec(10.0, "float", 0.0, 90.0, lo_open=True, unit="deg",
                                    doc="|phi - 90| at which the plane term saturates")
-    config_weight: float = _spec(1.0, "float", 0.0, 1e3,
+    config_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                  doc="in-plane spacing against 360/N deg")
     spacing_scale_deg: float = _spec(10.0, "float", 0.0, 180.0, lo_open=True, unit="deg",
                                      doc="spacing error at which the term saturates")
-    halo_weight: float = _spec(1.0, "float", 0.0, 1e3, doc="parent deviation from the halo")
+    halo_weight: float = _spec(0.1, "float", 0.0, 1e3, doc="parent deviation from the halo")
     halo_scale_km: float = _spec(100.0, "float", 0.0, 1e7, lo_open=True, unit="km",
                                  doc="deviation at which the halo term is half its weight")
-    length_weight: float = _spec(1.0, "float", 0.0, 1e3,
+    length_weight: float = _spec(0.1, "float", 0.0, 1e3,
                                  doc="length error against the schedule")
     length_scale_m: float = _spec(20.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                   doc="length error at which the length term saturates")
-    thrust_weight: float = _spec(0.1, "float", 0.0, 1e3,
+    thrust_weight: float = _spec(0.02, "float", 0.0, 1e3,
                                  doc="thrust used this step as a fraction of the maximum "
                                      "(i.e. Delta-v against the most the thruster can give)")
     reel_power_weight: float = _spec(0.01, "float", 0.0, 1e3,
