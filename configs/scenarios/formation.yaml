@@ -72,6 +72,8 @@ reward:
   halo_scale_km: 100.0
   # length error against the schedule
   length_weight: 0.1
+  # paid once, on the step that reaches the horizon: the mean length error against the final waypoint, saturating at length_scale_m
+  final_length_weight: 0.0
   # length error at which the length term saturates [m]
   length_scale_m: 20.0
   # thrust used this step as a fraction of the maximum (i.e. Delta-v against the most the thruster can give)

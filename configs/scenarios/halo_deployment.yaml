@@ -28,6 +28,8 @@ actuators:
   max_thrust_n: 1.0e-7
 reward:
   length_scale_m: 50.0
+  final_length_weight: 100.0   # the mission's end state: the target lengths at the horizon
+  termination_penalty: 300.0   # slack is the failure the paper's law shows
   spin_floor_n: 2.0
 termination:
   min_separation_m: 5.0

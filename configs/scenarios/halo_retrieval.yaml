@@ -26,6 +26,7 @@ actuators:
   max_thrust_n: 1.0e-7
 reward:
   length_scale_m: 50.0
+  final_length_weight: 100.0   # the mission's end state: the target lengths at the horizon
 termination:
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0

@@ -242,3 +242,16 @@ def test_bad_render_mode_raises():
 
     with pytest.raises(ValueError, match="render_mode = 'human'"):
         TetherFormationEnv("halo_deployment", render_mode="human")
+
+
+def test_final_length_term_is_paid_once_at_the_horizon():
+    env = gym.make("TetherGym/HaloDeployment-v0", horizon_days=3.0, final_length_weight=50.0,
+                   length_weight=0.0)
+    env.reset(seed=0)
+    lengths = []
+    for k in range(3):
+        *_, trunc, info = env.step(np.zeros(5, np.float32))
+        lengths.append(info["reward_length"])
+    assert lengths[:2] == [0.0, 0.0] and trunc
+    # ~450 m short of 500 m on both tethers: the term saturates at length_scale_m = 50 m
+    assert lengths[2] == pytest.approx(-50.0)

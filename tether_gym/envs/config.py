@@ -182,6 +182,10 @@ class RewardConfig:
                                  doc="deviation at which the halo term is half its weight")
     length_weight: float = _spec(0.1, "float", 0.0, 1e3,
                                  doc="length error against the schedule")
+    final_length_weight: float = _spec(0.0, "float", 0.0, 1e6,
+                                       doc="paid once, on the step that reaches the horizon: "
+                                           "the mean length error against the final "
+                                           "waypoint, saturating at length_scale_m")
     length_scale_m: float = _spec(20.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                   doc="length error at which the length term saturates")
     thrust_weight: float = _spec(0.02, "float", 0.0, 1e3,

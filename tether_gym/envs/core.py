@@ -78,7 +78,8 @@ P_ATOL = 33
 P_MAX_STEPS = 34
 P_INTERP = 35  # 0 linear, 1 exponential
 P_OBS_POS_DEN = 36  # asinh(limit / OBS_POS_SMALL_KM)
-N_PARAMS = 37
+P_W_FINAL_LENGTH = 37  # weight of the length error at the horizon (last step only)
+N_PARAMS = 38
 
 #: Observation scales of the halo deviation: asinh(d / small) / asinh(max / small).
 OBS_POS_SMALL_KM = 1.0
@@ -295,7 +296,7 @@ def _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, thrust_frac, ep, prm, w
 
 
 @njit(cache=True)
-def _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, reason, terms):
+def _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, reason, terms, wl, at_end):
     """Reward terms of formation b from its fresh metrics (see the env's docstring)."""
     n = l.shape[1]
     target = prm[P_TARGET_SPIN]
@@ -323,6 +324,14 @@ def _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, reason, terms):
     terms[b, R_CONFIG] = -prm[P_W_CONFIG] * config / n
     terms[b, R_HALO] = -prm[P_W_HALO] * d / (d + prm[P_HALO_SCALE_KM])
     terms[b, R_LENGTH] = -prm[P_W_LENGTH] * length / n
+    if at_end and reason == REASON_NONE:
+        # the step that reaches the horizon also pays for the distance to the final targets
+        final = 0.0
+        k_last = wl.shape[0] - 1
+        for i in range(n):
+            err_m = abs(l[b, i] - wl[k_last, i]) * units.LENGTH_UNIT_M
+            final += min(1.0, err_m / prm[P_LENGTH_SCALE_M])
+        terms[b, R_LENGTH] -= prm[P_W_FINAL_LENGTH] * final / n
     terms[b, R_EFFORT] = -prm[P_W_THRUST] * thrust_frac - prm[P_W_REEL] * reel / n
     if reason == REASON_NONE:
         terms[b, R_ALIVE] = prm[P_ALIVE]
@@ -413,7 +422,7 @@ def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, pr
         _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, 0.0, ep, prm, wt, wl, lscale,
                  ref_states, ref_acc, obs, metrics, tm)
         reason[b] = REASON_NUMERICAL
-        _reward(b, l, ld, tens, prm, metrics, tm, 0.0, REASON_NUMERICAL, terms)
+        _reward(b, l, ld, tens, prm, metrics, tm, 0.0, REASON_NUMERICAL, terms, wl, False)
         return
     for i in range(n):
         l[b, i] = l1[i]
@@ -438,7 +447,8 @@ def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, pr
             if not math.isfinite(obs[b, k]):
                 r = REASON_NUMERICAL
     reason[b] = r
-    _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, r, terms)
+    _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, r, terms, wl,
+            steps[b] >= prm[P_HORIZON])
 
 
 @njit(cache=True)
@@ -586,6 +596,7 @@ class FormationBatch:
         prm[P_W_HALO] = rw.halo_weight
         prm[P_HALO_SCALE_KM] = rw.halo_scale_km
         prm[P_W_LENGTH] = rw.length_weight
+        prm[P_W_FINAL_LENGTH] = rw.final_length_weight
         prm[P_LENGTH_SCALE_M] = rw.length_scale_m
         prm[P_W_THRUST] = rw.thrust_weight
         prm[P_W_REEL] = rw.reel_power_weight

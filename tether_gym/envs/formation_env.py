@@ -111,12 +111,15 @@ class TetherFormationEnv(gym.Env):
     - config = -w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
     - halo = -w_halo d/(d + ``halo_scale_km``), d the parent's distance [km] from the reference
       at the same phase;
-    - length = -w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``);
+    - length = -w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``), and on the
+      step that reaches the horizon also -``final_length_weight`` mean_i min(1, |l_i -
+      l_final,i|/``length_scale_m``) (the mission's end state; 0 unless a scenario sets it);
     - effort = -w_thrust |F|/F_max - w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
     - alive = +``alive_reward`` on every step that does not terminate;
     - termination = -``termination_penalty`` on the step that terminates.
 
-    Each step's reward lies in [-(sum of the weights) - termination_penalty, alive_reward].
+    Each step's reward lies in [-(sum of the weights) - termination_penalty, alive_reward]; the
+    default penalty weights sum to about the alive bonus, so ending early never pays.
 
     ## Starting State
 
