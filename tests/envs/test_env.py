@@ -249,7 +249,7 @@ def test_final_length_term_is_paid_once_at_the_horizon():
                    length_weight=0.0)
     env.reset(seed=0)
     lengths = []
-    for k in range(3):
+    for _ in range(3):
         *_, trunc, info = env.step(np.zeros(5, np.float32))
         lengths.append(info["reward_length"])
     assert lengths[:2] == [0.0, 0.0] and trunc

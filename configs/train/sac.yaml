@@ -1,0 +1,40 @@
+# SAC settings for `python train.py --algo sac`, one block per scenario (short names:
+# HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, Formation) on top
+# of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward,
+# clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer, n_eval_episodes,
+# eval_seed, residual, residual_scale, device, env_overrides) and the arguments of SB3's SAC
+# constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
+# need a dot or the !!float tag.
+#
+# Sources: "SB3" = the SAC constructor's default in stable-baselines3 2.9; "zoo" =
+# rl-baselines3-zoo hyperparams/sac.yml, its tuned pybullet entries (HalfCheetahBulletEnv-v0
+# and the envs that inherit from it); "here" = measured or reasoned on this project's envs
+# (episodes of 460 one-day steps).
+default:
+  total_timesteps: !!float 1e6
+  n_envs: 4                 # here: off-policy cost is the gradient steps, not the env
+  policy: MlpPolicy
+  norm_obs: false           # zoo: no normalize for SAC; the observations are of order one
+  norm_reward: false        # zoo
+  learning_rate: !!float 7.3e-4  # zoo
+  buffer_size: 300000       # zoo
+  learning_starts: 10000    # zoo
+  batch_size: 256           # zoo, SB3
+  tau: 0.02                 # zoo
+  gamma: 0.995              # here: 1/(1-gamma) = 200 steps, ~half an episode (zoo: 0.98)
+  train_freq: 8             # zoo: every 8 steps of each env, so 32 transitions with 4 envs
+  gradient_steps: 8         # here: 1 per 4 transitions (zoo: 1 per 1); the env is cheap and the
+                            # gradient steps are the cost (59 steps/s at 1 per 1)
+  ent_coef: auto            # zoo, SB3
+  use_sde: true             # zoo
+  policy_kwargs:
+    net_arch: [256, 256]    # SB3 (zoo: [400, 300])
+    log_std_init: -3.0      # zoo
+  checkpoint_freq: 50000    # here: ~a checkpoint every few minutes
+  n_eval_episodes: 20
+
+HaloDeployment:
+  # Measured here (2 cores, load average ~2.8 from other work, torch with one thread): these
+  # settings trained 12,000 steps (2,000 of them warm-up) in 43.3 s, 277 env-steps/s, so
+  # 4.5e5 steps is ~27 minutes, as long as the default PPO run.
+  total_timesteps: !!float 4.5e5

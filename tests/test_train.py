@@ -1,0 +1,222 @@
+"""train.py: a subprocess smoke run, determinism, resume from a checkpoint, flag errors.
+
+Runs are tiny (2 envs, rollouts of 64 steps, 20-day episodes, 2 evaluation episodes) so that
+the file takes well under a minute and a half on 2 cores.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+import train  # noqa: E402
+
+# settings of every test run: small and fast
+SMALL = ["--set", "n_steps=64", "--set", "batch_size=64", "--set", "n_eval_episodes=2",
+         "--env-override", "horizon_days=20", "--no-progress-bar"]
+HAS_EVALUATE = importlib.util.find_spec("agents.evaluate") is not None
+
+
+def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:
+    return train.parse_args(["--total-timesteps", "2048", "--n-envs", "2", "--seed", str(seed),
+                             "--out", str(out), *SMALL, *extra])
+
+
+def fixed_observations(model, n: int = 32) -> np.ndarray:
+    """A fixed batch of normalised-looking observations for ``model``."""
+    rng = np.random.default_rng(0)
+    return rng.normal(size=(n, *model.observation_space.shape)).astype(np.float32)
+
+
+def test_smoke_subprocess(tmp_path):
+    cmd = [sys.executable, str(REPO / "train.py"), "--total-timesteps", "2048", "--n-envs", "2",
+           "--out", str(tmp_path), "--seed", "1", *SMALL]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    (run_dir,) = tmp_path.iterdir()
+    assert run_dir.name.startswith("HaloDeployment__ppo__1__")
+    expected = ["model.zip", "model.vecnormalize.pkl", "model.json", "config.yaml",
+                "episode.rrd", "logs/progress.csv"]
+    if HAS_EVALUATE:
+        expected += ["evaluation.md", "evaluation.csv"]
+    for name in expected:
+        assert (run_dir / name).is_file(), name
+    assert not list(run_dir.rglob(".*.tmp*")), "a temporary file was left behind"
+
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloDeployment-v0"
+    assert meta["seed"] == 1 and meta["total_timesteps"] == 2048
+    assert meta["residual"] is None and meta["sb3_version"]
+    assert meta["train_config"]["n_steps"] == 64 and meta["train_config"]["n_envs"] == 2
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert config["train"] == meta["train_config"]
+    assert config["scenario"]["name"] == "halo_deployment"
+    assert config["scenario"]["task"]["horizon_days"] == 20.0  # --env-override reached the env
+
+    model = PPO.load(run_dir / "model.zip", device="cpu")
+    assert model.num_timesteps == 2048
+    actions, _ = model.predict(fixed_observations(model), deterministic=True)
+    assert actions.shape == (32, 5) and np.all(np.isfinite(actions))
+    if HAS_EVALUATE:
+        table = (run_dir / "evaluation.md").read_text()
+        assert "ppo" in table and "exponential" in table
+
+
+def test_same_seed_same_actions(tmp_path):
+    actions = []
+    for k in range(2):
+        run_dir = train.train(small_args(tmp_path / str(k)))
+        model = PPO.load(run_dir / "model.zip", device="cpu")
+        obs = fixed_observations(model)
+        actions.append(model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(actions[0], actions[1])
+    # and the seed matters
+    run_dir = train.train(small_args(tmp_path / "other", seed=2))
+    other = PPO.load(run_dir / "model.zip", device="cpu").predict(obs, deterministic=True)[0]
+    assert not np.array_equal(actions[0], other)
+
+
+class InterruptAfterCheckpoints(BaseCallback):
+    """Raise KeyboardInterrupt (as Ctrl-C would) once ``n`` checkpoints exist."""
+
+    def __init__(self, directory: Path, n: int):
+        super().__init__()
+        self.directory, self.n = directory, n
+
+    def _on_step(self) -> bool:
+        if len(list(self.directory.glob("*/checkpoints/model_*_steps.json"))) >= self.n:
+            raise KeyboardInterrupt
+        return True
+
+
+class RecordStart(BaseCallback):
+    def _on_training_start(self) -> None:
+        self.start = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_resume_from_checkpoint(tmp_path):
+    args = small_args(tmp_path, "--set", "checkpoint_freq=512")
+    with pytest.raises(KeyboardInterrupt):
+        train.train(args, callbacks=[InterruptAfterCheckpoints(tmp_path, 2)])
+    (run_dir,) = tmp_path.iterdir()
+    ckpt = run_dir / "checkpoints"
+    assert sorted(p.name for p in ckpt.glob("*.json")) == ["model_1024_steps.json",
+                                                           "model_512_steps.json"]
+    assert not (run_dir / "model.zip").exists()  # the interrupted run did not finish
+
+    start = RecordStart()
+    assert train.train(train.parse_args(["--resume", str(run_dir), "--no-progress-bar"]),
+                       callbacks=[start]) == run_dir
+    assert start.start == 1024  # continued from the last checkpoint
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["num_timesteps"] == 2048 and meta["total_timesteps"] == 2048
+    assert PPO.load(run_dir / "model.zip", device="cpu").num_timesteps == 2048
+    # the last 3 checkpoints are kept, each complete and loadable
+    names = sorted(ckpt.glob("*.json"), key=lambda p: json.loads(p.read_text())["num_timesteps"])
+    assert [json.loads(p.read_text())["num_timesteps"] for p in names] == [1024, 1536, 2048]
+    for p in names:
+        info = json.loads(p.read_text())
+        assert PPO.load(ckpt / info["model"], device="cpu").num_timesteps == info["num_timesteps"]
+        assert (ckpt / info["vecnormalize"]).is_file()
+    assert len(list(ckpt.glob("*.zip"))) == 3
+    assert list((run_dir / "logs").glob("resume-*/progress.csv"))
+
+    # --resume with a larger total extends the run
+    train.train(train.parse_args(["--resume", str(run_dir), "--total-timesteps", "2560",
+                                  "--no-progress-bar"]))
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["num_timesteps"] == 2560 and meta["total_timesteps"] == 2560
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert config["train"]["total_timesteps"] == 2560
+
+
+def test_without_the_agents_modules(tmp_path, monkeypatch):
+    # a None entry in sys.modules makes `from agents.evaluate import ...` raise ImportError
+    for name in ("agents.evaluate", "agents.sb3_policy"):
+        monkeypatch.setitem(sys.modules, name, None)
+    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "256"))
+    assert (run_dir / "model.zip").is_file() and (run_dir / "episode.rrd").is_file()
+    assert not (run_dir / "evaluation.md").exists()
+    monkeypatch.setitem(sys.modules, "agents.residual", None)
+    with pytest.raises(train.TrainConfigError, match="agents.residual"):
+        train.train(small_args(tmp_path / "residual", "--residual", "classical"))
+
+
+@pytest.mark.skipif(importlib.util.find_spec("agents.residual") is None
+                    or importlib.util.find_spec("agents.classical") is None,
+                    reason="agents.residual / agents.classical not available")
+def test_residual_run(tmp_path):
+    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
+                                     "classical"))
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.25
+    assert meta["train_config"]["residual"] == "classical"
+    assert (run_dir / "episode.rrd").is_file()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "n_stepz=64"], "unknown key 'n_stepz'.*allowed keys: .*n_steps"),
+    (["--set", "n_steps=abc"], "n_steps = 'abc' has the wrong type: expected an integer"),
+    (["--set", "policy_kwargs.activation_fn=sigmoid"], "activation_fn = 'sigmoid': allowed"),
+    (["--set", "residual=pid"], "residual = 'pid': allowed none, classical"),
+    (["--scenario", "HaloDeploy"], "--scenario: unknown scenario 'HaloDeploy': allowed "
+                                   "HaloStationkeeping, HaloDeployment"),
+    (["--config", "nonexistent.yaml"], "--config: cannot read"),
+])
+def test_bad_values_name_the_setting(tmp_path, argv, message):
+    with pytest.raises(train.TrainConfigError, match=message):
+        train.train(train.parse_args([*argv, "--out", str(tmp_path)]))
+    assert not list(tmp_path.iterdir())  # nothing was started
+
+
+def test_unknown_yaml_key(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("default:\n  learning_rate: 1.0e-3\nHaloDeployment:\n  gama: 0.99\n")
+    with pytest.raises(train.TrainConfigError, match="unknown key 'gama'.*allowed keys: .*gamma"):
+        train.train(train.parse_args(["--config", str(bad), "--out", str(tmp_path)]))
+    bad.write_text("HaloDeploy:\n  gamma: 0.99\n")
+    with pytest.raises(train.TrainConfigError, match="unknown block 'HaloDeploy'"):
+        train.train(train.parse_args(["--config", str(bad), "--out", str(tmp_path)]))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--algo", "a2c"], "argument --algo: invalid choice: 'a2c'"),
+    (["--residual", "pid"], "argument --residual: invalid choice: 'pid'"),
+    (["--total-timesteps", "-5"], "--total-timesteps = '-5': allowed a positive integer"),
+    (["--n-envs", "two"], "--n-envs = 'two': allowed a positive integer"),
+    (["--set", "n_steps"], "--set 'n_steps': expected KEY=VALUE"),
+    (["--resume", "runs/x", "--algo", "sac"], "--algo cannot be given with it"),
+])
+def test_bad_flags(capsys, argv, message):
+    with pytest.raises(SystemExit) as exc:
+        train.parse_args(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_committed_configs_are_valid():
+    for algo in train.ALGOS:
+        blocks = train.load_train_yaml(train.CONFIG_DIR / f"{algo}.yaml", algo)
+        assert set(blocks) >= {"default", "HaloDeployment"}
+        args = train.Args(algo=algo)
+        cfg = train.resolve_train_config(args, "TetherGym/HaloDeployment-v0")
+        assert 0.99 <= cfg["gamma"] <= 0.995  # episodes are ~460 steps
+        kwargs = train.sb3_kwargs(cfg, n_actions=5)
+        assert set(kwargs) <= set(train.sb3_defaults(algo))
+    ppo = train.resolve_train_config(train.Args(), "TetherGym/HaloDeployment-v0")
+    assert ppo["norm_obs"] and ppo["norm_reward"] and ppo["n_envs"] == 16
