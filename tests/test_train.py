@@ -58,7 +58,7 @@ def test_smoke_subprocess(tmp_path):
     meta = json.loads((run_dir / "model.json").read_text())
     assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloDeployment-v0"
     assert meta["seed"] == 1 and meta["total_timesteps"] == 2048
-    assert meta["residual"] is None and meta["sb3_version"]
+    assert meta["residual"] == "classical" and meta["sb3_version"]  # configs/train/ppo.yaml
     assert meta["train_config"]["n_steps"] == 64 and meta["train_config"]["n_envs"] == 2
     config = yaml.safe_load((run_dir / "config.yaml").read_text())
     assert config["train"] == meta["train_config"]
@@ -149,7 +149,7 @@ def test_without_the_agents_modules(tmp_path, monkeypatch):
     # a None entry in sys.modules makes `from agents.evaluate import ...` raise ImportError
     for name in ("agents.evaluate", "agents.sb3_policy"):
         monkeypatch.setitem(sys.modules, name, None)
-    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "256"))
+    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "256", "--residual", "none"))
     assert (run_dir / "model.zip").is_file() and (run_dir / "episode.rrd").is_file()
     assert not (run_dir / "evaluation.md").exists()
     monkeypatch.setitem(sys.modules, "agents.residual", None)
@@ -164,7 +164,7 @@ def test_residual_run(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
                                      "classical"))
     meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.25
+    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.15  # ppo.yaml
     assert meta["train_config"]["residual"] == "classical"
     assert (run_dir / "episode.rrd").is_file()
 

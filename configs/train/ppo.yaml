@@ -33,10 +33,33 @@ default:
   n_eval_episodes: 20
 
 HaloDeployment:
-  # `python train.py` with no arguments.  Measured here (2 cores, load average < 1, torch with
-  # one thread): PPO with these settings and n_envs 16 trained 180,224 steps in 31.1 s,
-  # 5,791 env-steps/s (the SB3 fps column: 5,860-5,890).  9.4e6 steps is ~27 minutes of
-  # training, plus ~10 s of evaluation and replay; PPO rounds it up to whole rollouts of
-  # 16 x 512 (9,404,416 steps).  Checked: a full `python train.py` took 28 min 7 s, of which
-  # 1,680 s of training at 5,597 env-steps/s (with other work on the machine).
-  total_timesteps: !!float 9.4e6
+  # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip.
+  # A residual agent on the classical controller (agents/classical.py): plain PPO with the
+  # default block above, 9.4e6 steps (28 min here), never succeeded (0/20: it goes slack; the
+  # reward it maximised is not the mission's), while the classical controller succeeds on
+  # ~2/3 of the seeds.  The residual starts at the controller's behaviour (its actions are
+  # added, x residual_scale, to the controller's) and keeps PPO's exploration small.
+  residual: classical
+  residual_scale: 0.15      # here: 0.3 drifted to 0/20 successes in a 1.5e6-step trial,
+                            # 0.15 (with lr 1e-4) kept 10/20
+  learning_rate: !!float 1e-4   # here: 3e-4 with the residual drifted off the controller
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -2.0      # here, zoo (pybullet): std 0.14, x 0.15 -> +-2 % of the range
+  # measured: 3,042 env-steps/s with the classical controller in the loop (14 us per
+  # formation) and a second training on the other core; 3.5e6 steps took 19 min
+  total_timesteps: !!float 3.5e6
+  n_eval_episodes: 100
+
+HaloRetrieval:
+  # the shipped agents/pretrained/halo_retrieval_ppo.zip: the same residual recipe.  Retrieval
+  # is slower to simulate (the spin reaches ~3000 n: ~10x the integrator steps per day):
+  # 1,030 env-steps/s with the deployment training on the other core; 1.5e6 steps ~24 min.
+  residual: classical
+  residual_scale: 0.15
+  learning_rate: !!float 1e-4
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -2.0
+  total_timesteps: !!float 1.5e6
+  n_eval_episodes: 100
