@@ -31,7 +31,6 @@ import io
 import os
 import re
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -45,6 +44,7 @@ from gymnasium.vector import AutoresetMode
 from tether_gym.envs.config import ScenarioConfig, load_scenario
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
+from tether_gym.io import atomic_write_text
 
 from .base import SupportsPredict, resolve_scenario
 from .laws import LAWS
@@ -545,28 +545,6 @@ def evaluate(policies: Mapping[str, SupportsPredict | str] | Sequence[str], scen
 # ------------------------------------------------------------------------------------------
 # files
 # ------------------------------------------------------------------------------------------
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in its directory and os.replace."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        if target.exists():
-            os.chmod(tmp, target.stat().st_mode & 0o777)
-        else:
-            os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return target
-
-
 def replace_between_markers(text: str, keys: Sequence[str], body: str) -> str:
     """``text`` with the lines between ``<!-- eval:KEY start -->`` and ``<!-- eval:KEY end
     -->`` replaced by ``body``, KEY the first of ``keys`` whose markers are in the text."""
