@@ -164,7 +164,7 @@ def test_residual_run(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
                                      "classical"))
     meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.15  # ppo.yaml
+    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.1  # ppo.yaml
     assert meta["train_config"]["residual"] == "classical"
     assert (run_dir / "episode.rrd").is_file()
 

@@ -33,28 +33,32 @@ default:
   n_eval_episodes: 20
 
 HaloDeployment:
-  # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip.
-  # A residual agent on the classical controller (agents/classical.py): plain PPO with the
-  # default block above, 9.4e6 steps (28 min here), never succeeded (0/20: it goes slack; the
-  # reward it maximised is not the mission's), while the classical controller succeeds on
-  # ~2/3 of the seeds.  The residual starts at the controller's behaviour (its actions are
-  # added, x residual_scale, to the controller's) and keeps PPO's exploration small.
+  # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip
+  # (1.5e6 steps in 281 s of training here, ~6 min with the evaluation and the recording).
+  # A residual agent on the classical controller (agents/classical.py): its actions are added,
+  # x residual_scale, to the controller's, which succeeds on 67 % of the held-out seeds.
+  # Measured here, 100 held-out episodes each (README):
+  #   plain PPO (the default block), 9.4e6 steps, 28 min: 0 % (it goes slack);
+  #   residual 0.15, lr 1e-4, log_std -2, 3.5e6 steps: 0 %; residual 0.1, lr 2e-5, 1.5e6: 4 %;
+  #   residual 0.1, lr 3e-5, log_std -4, 1.5e6 steps (these settings): 49 %.
+  # Why exploration must be tiny: noise of std 0.135 x 0.1 on the controller's actions (1.3 %
+  # of the range) cut its episodes reaching the horizon from 91 % to 13 %; std 0.018 x 0.1
+  # kept 88 %.  The controller works close to slack, and the training return still drifted
+  # down over training (257 -> 189), so longer runs did worse.
   residual: classical
-  residual_scale: 0.15      # here: 0.3 drifted to 0/20 successes in a 1.5e6-step trial,
-                            # 0.15 (with lr 1e-4) kept 10/20
-  learning_rate: !!float 1e-4   # here: 3e-4 with the residual drifted off the controller
+  residual_scale: 0.1
+  learning_rate: !!float 3e-5
   policy_kwargs:
     net_arch: [64, 64]
-    log_std_init: -2.0      # here, zoo (pybullet): std 0.14, x 0.15 -> +-2 % of the range
-  # measured: 3,042 env-steps/s with the classical controller in the loop (14 us per
-  # formation) and a second training on the other core; 3.5e6 steps took 19 min
-  total_timesteps: !!float 3.5e6
+    log_std_init: -4.0      # here: std 0.018 (see above)
+  total_timesteps: !!float 1.5e6
   n_eval_episodes: 100
 
 HaloRetrieval:
-  # the shipped agents/pretrained/halo_retrieval_ppo.zip: the same residual recipe.  Retrieval
-  # is slower to simulate (the spin reaches ~3000 n: ~10x the integrator steps per day):
-  # 1,030 env-steps/s with the deployment training on the other core; 1.5e6 steps ~24 min.
+  # the shipped agents/pretrained/halo_retrieval_ppo.zip (100 % of the held-out seeds, like the
+  # paper's law and the controller, with a higher return).  Retrieval is slower to simulate
+  # (the spin reaches ~3000 n: ~10x the integrator steps per day): 1,576 env-steps/s with a
+  # deployment training on the other core; 1.5e6 steps took 957 s.
   residual: classical
   residual_scale: 0.15
   learning_rate: !!float 1e-4
