@@ -10,7 +10,7 @@ pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
 from tether_gym.envs import core  # noqa: E402
-from tether_gym.replay import record_episode, resolve_env_id  # noqa: E402
+from tether_gym.replay import RecordEpisodes, record_episode, resolve_env_id  # noqa: E402
 
 ENV_ID = "TetherGym/HaloDeployment-v0"
 N_TETHERS = 2
@@ -66,8 +66,12 @@ def test_entity_paths(recording):
     path, _ = recording
     entities = set(read_series(path))
     expected = {"/series/spin_n", "/series/halo_deviation_km", "/series/delta_v_m_s",
-                "/events/termination", "/orbit/reference", "/orbit/parent"}
-    for key in ("tether_length_m", "tension_n", "phi_deviation_deg"):
+                "/series/thrust_n", "/events/termination",
+                "/orbit/reference", "/orbit/parent", "/orbit/parent_trail", "/orbit/L2",
+                "/orbit/earth_direction", "/formation/parent", "/formation/subsatellites",
+                "/formation/tethers", "/formation/spin_plane"}
+    for key in ("tether_length_m", "reel_rate_m_s", "tension_n", "tether_spin_n",
+                "phi_deviation_deg", "spacing_error_deg"):
         expected |= {f"/series/{key}/{i}" for i in range(N_TETHERS)}
     expected |= {f"/series/reward/{k.removeprefix('reward_')}" for k in core.REWARD_KEYS}
     assert expected <= entities
@@ -90,12 +94,23 @@ def test_series_equal_the_episode(recording):
         lengths = series[f"/series/tether_length_m/{i}"]["Scalars:scalars"]
         np.testing.assert_array_equal([v[0] for v in lengths],
                                       [inf["tether_length_m"][i] for inf in infos])
+    halo = series["/series/halo_deviation_km"]
+    assert halo["step"] == list(range(6))
+    np.testing.assert_array_equal([v[0] for v in halo["Scalars:scalars"]],
+                                  [inf["halo_deviation_km"] for inf in infos])
+    for key, name in (("tether_rate_m_s", "reel_rate_m_s"), ("tether_spin_n", "tether_spin_n"),
+                      ("spacing_error_deg", "spacing_error_deg")):
+        for i in range(N_TETHERS):
+            logged = series[f"/series/{name}/{i}"]["Scalars:scalars"]
+            np.testing.assert_array_equal([v[0] for v in logged], [inf[key][i] for inf in infos])
+    np.testing.assert_array_equal([v[0] for v in series["/series/thrust_n"]["Scalars:scalars"]],
+                                  [inf["thrust_n"] for inf in infos])
     spin = series["/series/reward/spin"]
     assert spin["step"] == list(range(1, 6))
     np.testing.assert_array_equal([v[0] for v in spin["Scalars:scalars"]],
                                   [inf["reward_spin"] for inf in infos[1:]])
     # mission time in seconds on a duration timeline, 1 day per step
-    days = np.array(series["/series/spin_n"]["mission_time_days"], dtype="timedelta64[ns]")
+    days = np.array(series["/series/spin_n"]["mission_time"], dtype="timedelta64[ns]")
     np.testing.assert_allclose(days / np.timedelta64(86_400, "s"), np.arange(6.0))
     text = series["/events/termination"]["TextLog:text"]
     assert len(text) == 1 and "truncated" in str(text[0])
@@ -116,6 +131,97 @@ def test_orbit(recording):
                                rtol=1e-6)  # float32 in the file
     logged = np.array([p[0] for p in series["/orbit/parent"]["Points3D:positions"]])
     np.testing.assert_allclose(logged, np.array(parent) / 1000.0, rtol=1e-6)
+    trail = np.asarray(series["/orbit/parent_trail"]["LineStrips3D:strips"][-1][0], dtype=float)
+    np.testing.assert_allclose(trail, np.array(parent) / 1000.0, rtol=1e-6)
+    arrow = np.asarray(series["/orbit/earth_direction"]["Arrows3D:vectors"][-1][0])
+    assert arrow[0] < 0 and arrow[1] == arrow[2] == 0  # toward the Earth, -x
+
+
+def test_formation(recording):
+    path, _ = recording
+    series = read_series(path)
+    env = gym.make(ENV_ID, horizon_days=5.0)
+    env.reset(seed=3)
+    expected = []
+    for k in range(6):
+        if k:
+            env.step(np.zeros(N_TETHERS + 3))
+        y = env.unwrapped._batch.y[0]
+        u = np.array([y[6 + 6 * i:9 + 6 * i] for i in range(N_TETHERS)])
+        expected.append(u * env.unwrapped.tether_length_m[:, None])
+    sub = series["/formation/subsatellites"]
+    assert sub["step"] == list(range(6))
+    np.testing.assert_allclose(np.array([np.asarray(p, dtype=float)
+                                         for p in sub["Points3D:positions"]]),
+                               np.array(expected), rtol=1e-6, atol=1e-6)
+    strips = series["/formation/tethers"]["LineStrips3D:strips"]
+    last = np.array([np.asarray(s, dtype=float) for s in strips[-1]])  # (N, 2, 3)
+    np.testing.assert_allclose(last[:, 0], 0.0)
+    np.testing.assert_allclose(last[:, 1], expected[-1], rtol=1e-6, atol=1e-6)
+    circle = np.asarray(series["/formation/spin_plane"]["LineStrips3D:strips"][-1][0])
+    np.testing.assert_allclose(circle[:, 2], 0.0)  # the x-y plane
+    assert np.max(np.linalg.norm(circle, axis=1)) == pytest.approx(
+        max(np.linalg.norm(e, axis=1).max() for e in expected), rel=1e-5)
+
+
+def test_blueprint(recording):
+    path, _ = recording
+    reader = RrdReader(path)
+    blueprints = reader.blueprints()
+    assert len(blueprints) == 1 and blueprints[0].application_id == "tether_gym"
+    entities = {chunk.entity_path for chunk in reader.stream(store=blueprints[0])}
+    assert sum(e.startswith("/view/") for e in entities) >= 4  # 2 spatial, series, text
+
+
+def run_wrapped(folder, trigger, episodes=3, horizon=2.0, **kwargs):
+    env = RecordEpisodes(gym.make(ENV_ID, horizon_days=horizon), folder, episode_trigger=trigger,
+                         **kwargs)
+    infos = []
+    for k in range(episodes):
+        _, info = env.reset(seed=k)
+        episode = [info]
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(N_TETHERS + 3))
+            episode.append(info)
+            done = terminated or truncated
+        infos.append(episode)
+    env.close()
+    return env, infos
+
+
+def test_wrapper_trigger(tmp_path):
+    env, infos = run_wrapped(tmp_path, lambda k: k % 2 == 0, name_prefix="run")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run-episode-0.rrd",
+                                                          "run-episode-2.rrd"]
+    assert [r["steps"] for r in env.recorded] == [2, 2]
+    series = read_series(tmp_path / "run-episode-2.rrd")
+    for i in range(N_TETHERS):
+        np.testing.assert_array_equal(
+            [v[0] for v in series[f"/series/tension_n/{i}"]["Scalars:scalars"]],
+            [inf["tension_n"][i] for inf in infos[2]])
+
+
+def test_wrapper_default_and_off(tmp_path):
+    on, off = tmp_path / "on", tmp_path / "off"
+    run_wrapped(on, None, episodes=2, horizon=1.0)
+    assert sorted(p.name for p in on.iterdir()) == ["episode-episode-0.rrd",
+                                                    "episode-episode-1.rrd"]
+    env, _ = run_wrapped(off, lambda k: False, episodes=2, horizon=1.0)
+    assert env.recorded == [] and (not off.exists() or not any(off.iterdir()))
+
+
+def test_wrapper_cut_short(tmp_path):
+    env = RecordEpisodes(gym.make(ENV_ID, horizon_days=5.0), tmp_path)
+    env.reset(seed=0)
+    env.step(np.zeros(N_TETHERS + 3))
+    env.reset(seed=1)  # the first episode is written, cut short
+    env.step(np.zeros(N_TETHERS + 3))
+    env.close()  # so is the second
+    assert [(r["steps"], r["termination_reason"]) for r in env.recorded] == [(1, "reset"),
+                                                                            (1, "closed")]
+    text = read_series(tmp_path / "episode-episode-1.rrd")["/events/termination"]["TextLog:text"]
+    assert "closed" in str(text[0])
 
 
 def test_max_steps_and_names(tmp_path):
@@ -126,3 +232,16 @@ def test_max_steps_and_names(tmp_path):
     assert resolve_env_id("TetherGym/HaloRetrieval-v0") == "TetherGym/HaloRetrieval-v0"
     with pytest.raises(ValueError, match="HaloDeployment"):
         resolve_env_id("HaloDeploy")
+
+
+def test_bench_replay_quick_runs(capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_replay.py"
+    spec = importlib.util.spec_from_file_location("bench_replay", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    bench.main(["--quick", "--repeats", "1"])
+    out = capsys.readouterr().out
+    assert "recording on / bare env" in out and ("PASS" in out or "MISS" in out)
