@@ -737,14 +737,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--sections", type=_parse_sections, default=list(SECTIONS),
                         help="comma-separated subset of: " + ",".join(SECTIONS) + " (default all)")
     parser.add_argument("--quiet", action="store_true", help="no progress output on stderr")
+    parser.add_argument("--figures", metavar="OUTDIR", default=None,
+                        help="instead of the table, write the paper's Figs. 2-12 as PNGs "
+                        "(fig02.png ... fig12.png) to OUTDIR with the chosen --equations "
+                        "(fast propagator; needs matplotlib: pip install -e \".[plots]\")")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    progress = None if args.quiet else _StderrProgress()
+    parser = build_parser()
+    args = parser.parse_args(argv)
     start = time.perf_counter()
+    if args.figures is not None:
+        if args.reference:
+            parser.error("--figures always uses the fast propagator; drop --reference")
+        from tether_gym.figures import write_figures
+
+        for path in write_figures(args.figures, equations=args.equations):
+            print(path)
+        print(f"figures written in {time.perf_counter() - start:.1f} s")
+        return 0
+    progress = None if args.quiet else _StderrProgress()
     sections = compute_all(args.equations, args.reference, progress, args.sections)
     print(render(sections, args.equations, args.reference))
     print(f"computed in {time.perf_counter() - start:.1f} s")
