@@ -14,9 +14,10 @@ One episode of ``TetherGym/HaloStationkeeping-v0`` (``horizon_days`` 360, or 60 
 3. ``on``: ``RecordEpisodes`` recording the episode; the ``.rrd`` file (written to a temporary
    directory, removed afterwards) is inside the timing.
 
-Everything runs once first, outside the timings (numba kernels, the rerun import).  The goal
-is ``on / bare <= 2``; it is printed as PASS / MISS and the exit code is 0 either way (timings
-on a shared machine are noisy).
+Then the same for an episode driven by a policy (the classical controller on
+HaloDeployment, 460 days).  Everything runs once first, outside the timings (numba kernels,
+the rerun import).  The goal is ``on / bare <= 2``; it is printed as PASS / MISS and the exit
+code is 0 either way (timings on a shared machine are noisy).
 """
 
 from __future__ import annotations
@@ -36,24 +37,50 @@ ENV_ID = "TetherGym/HaloStationkeeping-v0"
 GOAL = 2.0
 
 
-def run_episode(env: gym.Env) -> int:
-    env.reset(seed=0)
+def run_episode(env: gym.Env, policy=None) -> int:
+    obs, _ = env.reset(seed=0)
     action = np.zeros(env.action_space.shape, np.float32)
     steps = 0
     while True:
-        _, _, terminated, truncated, _ = env.step(action)
+        if policy is not None:
+            action, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action)
         steps += 1
         if terminated or truncated:
             return steps
 
 
-def best_time(env: gym.Env, repeats: int) -> tuple[float, int]:
+def best_time(env: gym.Env, repeats: int, policy=None) -> tuple[float, int]:
     best, steps = float("inf"), 0
     for _ in range(repeats):
         t0 = time.perf_counter()
-        steps = run_episode(env)
+        steps = run_episode(env, policy)
         best = min(best, time.perf_counter() - t0)
     return best, steps
+
+
+def policy_episode(horizon: float, repeats: int) -> None:
+    """The same comparison for an episode driven by a policy: the classical controller on
+    HaloDeployment (what a replay of a controller or agent costs)."""
+    from agents.classical import ClassicalController
+
+    env_id = "TetherGym/HaloDeployment-v0"
+    with tempfile.TemporaryDirectory() as folder:
+        bare = gym.make(env_id, horizon_days=horizon)
+        on = RecordEpisodes(gym.make(env_id, horizon_days=horizon), folder)
+        policy = ClassicalController(bare.unwrapped.config)
+        for env in (bare, on):
+            run_episode(env, policy)
+        t_bare, steps = best_time(bare, repeats, policy)
+        t_on, _ = best_time(on, repeats, policy)
+        for env in (bare, on):
+            env.close()
+    ratio = t_on / t_bare
+    print(f"{env_id}, horizon {horizon:g} d, classical controller: {steps} steps")
+    print(f"  bare env            {t_bare * 1e3:9.2f} ms")
+    print(f"  recording on        {t_on * 1e3:9.2f} ms   x{ratio:.2f}")
+    print(f"recording on / bare env (policy-driven): {ratio:.2f} (goal <= {GOAL:g}): "
+          f"{'PASS' if ratio <= GOAL else 'MISS'}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -88,6 +115,7 @@ def main(argv: list[str] | None = None) -> None:
     ratio = t_on / t_bare
     verdict = "PASS" if ratio <= GOAL else "MISS"
     print(f"recording on / bare env: {ratio:.2f} (goal <= {GOAL:g}): {verdict}")
+    policy_episode(60.0 if args.quick else 460.0, args.repeats)
 
 
 if __name__ == "__main__":
