@@ -457,7 +457,7 @@ def run_policy_batch(policy: SupportsPredict, venv: TetherFormationVectorEnv, se
         actions, state = policy.predict(obs, state=state, episode_start=episode_start,
                                         deterministic=True)
         actions = np.array(actions, dtype=np.float64).reshape(b, -1)
-        actions[recorded] = 0.0  # rows already recorded run on, ignored
+        # rows already recorded are frozen by the vector env (AutoresetMode.DISABLED)
         obs, rewards, terminated, truncated, info = venv.step(actions)
         live = ~recorded
         returns[live] += rewards[live]
@@ -468,8 +468,6 @@ def run_policy_batch(policy: SupportsPredict, venv: TetherFormationVectorEnv, se
                                          bool(terminated[i]), criteria)
         recorded |= ended
         episode_start = ended
-        if ended.any() and not recorded.all():
-            obs, _ = venv.reset(options={**opts, "reset_mask": ended})
     return PolicyEvaluation(name, [r for r in results if r is not None],
                             time.perf_counter() - t0)
 
