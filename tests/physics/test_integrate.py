@@ -197,38 +197,3 @@ def test_exponential_retrieval_fast_vs_reference():
     qr, qdr = ref.angles()
     assert np.max(np.abs(qdf[-1, 3:5] / qdr[-1, 3:5] - 1)) < 1e-6
     assert np.max(np.abs(np.degrees(qf[-1, 5:7] - qr[-1, 5:7]))) < 1e-4
-
-
-def test_reel_pieces_continuous_and_bounded():
-    l = np.array([1e-7, 2e-7, 3e-7])
-    ld = np.array([0.0, 1e-7, -1e-7])
-    cmd = np.array([2e-7, 1e-7, 1e-7])
-    amax = 1e-5
-    pieces, l1, ld1 = laws.reel_pieces(0.0, 0.05, l, ld, cmd, amax)
-    # tether 0 ramps for 0.02 tau, tether 1 is already there, tether 2 ramps for 0.02 tau
-    assert [round(p[1], 12) for p in pieces] == [0.02, 0.05]
-    buf = [np.empty(3) for _ in range(3)]
-    prev = None
-    for ta, tb, seg in pieces:
-        for t in (ta, tb):
-            laws.eval_segments(seg, t, *buf)
-            assert np.all(np.abs(buf[2]) <= amax * (1 + 1e-12))
-            if prev is not None and t == ta:
-                np.testing.assert_allclose(buf[0], prev[0], rtol=1e-14)  # l continuous
-                np.testing.assert_allclose(buf[1], prev[1], rtol=1e-14)  # l' continuous
-        prev = [b.copy() for b in buf]
-    np.testing.assert_allclose(ld1, cmd, rtol=1e-14)
-    # closed form of l at t1: ramp then constant rate
-    expected0 = 1e-7 + 0.5 * amax * 0.02**2 + 2e-7 * 0.03
-    assert l1[0] == pytest.approx(expected0, rel=1e-13)
-    # the propagator takes these pieces like any law's
-    y = formation_state(spin=10.0)
-    mu = MU.copy()
-    state = y.copy()
-    hs = -np.ones(1)
-    pieces2, _, _ = laws.reel_pieces(0.0, 0.05, l[:2], ld[:2], cmd[:2], amax)
-    for ta, tb, seg in pieces2:
-        _, _, _, status = integrate.advance_batch(state[None], ta, tb, seg[None], mu[None],
-                                                  np.zeros((1, 3)), hs)
-        assert status[0] == 0
-    assert np.all(np.isfinite(state)) and not np.array_equal(state, y)

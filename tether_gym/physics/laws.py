@@ -14,8 +14,8 @@ numbers ``(kind, t_ref, l_ref, p1, p2)``:
 * ``kind == 1`` (exponential): l = l_ref exp(p1 dt)
 
 A law returns, for a time span, the list of (t_start, t_end, segments[N, 5])
-pieces; :func:`eval_segments` evaluates them inside compiled code.  The reel
-actuator of the environment produces the same segments.
+pieces; :func:`eval_segments` evaluates them inside compiled code.  The environment's reel
+actuator (:mod:`tether_gym.envs.core`) builds one such segment per control interval.
 """
 
 from __future__ import annotations
@@ -249,44 +249,3 @@ class CallableLaw(LengthLaw):
 
     def pieces(self, t0: float, t1: float):
         return [(ta, tb, None) for ta, tb in self._split(t0, t1)]
-
-
-def reel_pieces(t0: float, t1: float, l, ld, rate_cmd, accel_max):
-    """Length history of reels driven toward commanded rates with bounded acceleration.
-
-    The actuator model of the environment: over [t0, t1] each tether's rate
-    moves from ``ld`` toward ``rate_cmd`` at |l''| = ``accel_max`` and then
-    holds it, so l and l' are continuous and l'' is piecewise constant, i.e.
-    finite for the physics.  Returns the smooth pieces as
-    ``[(ta, tb, segments (N, 5)), ...]`` for the propagators (the switch of
-    each tether from ramp to constant rate is a piece boundary), and the
-    (l, l') at t1.  Units: eps*ell, tau.  Keeping l > 0 is the caller's job
-    (it bounds the commanded rates).
-    """
-    l = np.asarray(l, dtype=np.float64)
-    ld = np.asarray(ld, dtype=np.float64)
-    cmd = np.broadcast_to(np.asarray(rate_cmd, dtype=np.float64), l.shape)
-    amax = np.broadcast_to(np.asarray(accel_max, dtype=np.float64), l.shape)
-    if not (np.all(np.isfinite(cmd)) and np.all(np.isfinite(amax)) and np.all(amax > 0)):
-        raise ValueError(f"rate_cmd must be finite and accel_max finite and > 0, got {cmd}, {amax}")
-    dv = cmd - ld
-    accel = np.sign(dv) * amax
-    t_switch = t0 + np.abs(dv) / amax
-    l_switch = l + ld * (t_switch - t0) + 0.5 * accel * (t_switch - t0) ** 2
-    cuts = sorted({float(t) for t in t_switch if t0 < t < t1})
-    edges = [t0, *cuts, t1]
-    pieces = []
-    for ta, tb in zip(edges[:-1], edges[1:], strict=True):
-        ramping = t_switch > 0.5 * (ta + tb)
-        seg = np.zeros((l.size, 5))
-        seg[:, 0] = SEG_POLY
-        seg[:, 1] = np.where(ramping, t0, t_switch)
-        seg[:, 2] = np.where(ramping, l, l_switch)
-        seg[:, 3] = np.where(ramping, ld, cmd)
-        seg[:, 4] = np.where(ramping, accel, 0.0)
-        pieces.append((ta, tb, seg))
-    l1 = np.empty(l.size)
-    ld1 = np.empty(l.size)
-    ldd1 = np.empty(l.size)
-    eval_segments(pieces[-1][2], float(t1), l1, ld1, ldd1)
-    return pieces, l1, ld1
