@@ -97,6 +97,8 @@ from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.physics import halo, units
 
+from .base import observation_decoder
+
 
 @functools.lru_cache(maxsize=16)
 def interval_matrices(reference_key: tuple, interval_tau: float
@@ -216,7 +218,8 @@ class ClassicalController:
                  length_gain: float = 0.5, pump_depth: float = 0.15,
                  closeout_days: float = 45.0, settle_days: float = 12.0,
                  line_thrust: bool = True, spin_limited_deployment: bool = True,
-                 spin_margin_n: float = 3.5):
+                 spin_margin_n: float = 3.5, spacing_gain: float = 4.0,
+                 braking_share: float = 0.3):
         self.cfg = cfg
         self.spin_gain = spin_gain
         self.tension_share = tension_share
@@ -226,9 +229,11 @@ class ClassicalController:
         self.settle_days = settle_days
         self.line_thrust = line_thrust
         self.spin_margin_n = spin_margin_n
+        self.spacing_gain = spacing_gain
+        self.braking_share = braking_share
+        self.a_max = cfg.actuators.max_reel_accel_m_s2
         b = core.FormationBatch(cfg, 1)
         self._batch = b
-        prm = b.prm
         self.n = cfg.n_tethers
         self.dt_days = cfg.task.control_interval_days
         self.dt_tau = b.dt
@@ -237,14 +242,9 @@ class ClassicalController:
         self.total_mass = b.total_mass_kg
         self.f_max = cfg.actuators.max_thrust_n
         self.v_max = cfg.actuators.max_reel_rate_m_s
-        self.spin_scale = prm[core.P_SPIN_SCALE]
-        self.tension_ref = prm[core.P_TENSION_REF]
-        self.pos_den = prm[core.P_OBS_POS_DEN]
-        self.vel_den = math.asinh(core.OBS_VEL_MAX_M_S / core.OBS_VEL_SMALL_M_S)
-        self.lscale_m = units.nd_to_m(b.lscale)
+        self._decoder = observation_decoder(cfg)
         self.target_spin = cfg.task.target_spin_n
         self.has_phase = b.reference.has_phase
-        self.t_sched_end_days = units.tau_to_days(b.wt[-1])
         self.l_final_m = units.nd_to_m(b.wl[-1])
         self.deploying = (spin_limited_deployment and self.target_spin > 0
                           and bool(np.any(b.wl[-1] > b.wl[0])))
@@ -256,38 +256,17 @@ class ClassicalController:
                                                       q_vel, r_acc)
 
     # ------------------------------------------------------------------------------------
-    def _schedule(self, t_days: np.ndarray) -> np.ndarray:
-        """Scheduled lengths [m] (B, N) at times t_days (B,) (Eq. 26/27 between waypoints)."""
-        b = self._batch
-        t = units.days_to_tau(np.asarray(t_days, dtype=float))
-        wt, wl = b.wt, b.wl
-        k = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, max(len(wt) - 2, 0))
-        if len(wt) == 1:
-            return np.tile(units.nd_to_m(wl[0]), (t.size, 1))
-        s = np.clip((t - wt[k]) / (wt[k + 1] - wt[k]), 0.0, 1.0)[:, None]
-        a, c = wl[k], wl[k + 1]
-        if b.prm[core.P_INTERP] == 1.0:
-            out = a * np.exp(s * np.log(c / a))
-        else:
-            out = a + s * (c - a)
-        return units.nd_to_m(out)
-
     def _act(self, o: np.ndarray) -> np.ndarray:
         """Actions (B, N+3) for observations (B, D)."""
         n = self.n
         nb = o.shape[0]
-        o = o.astype(np.float64)
-        t_days = (1.0 - o[:, -1]) * self.horizon_days
-        blocks = o[:, 8:8 + 10 * n].reshape(nb, n, 10)
-        theta = np.arctan2(blocks[..., 0], blocks[..., 1])
-        phi = 0.5 * math.pi * (1.0 + blocks[..., 3])
-        thd = np.sinh(blocks[..., 4]) * self.spin_scale
-        phd = np.sinh(blocks[..., 5]) * self.spin_scale
-        sched_m = self._schedule(t_days)
-        length_m = sched_m + blocks[..., 7] * self.lscale_m
-        rate_m_s = blocks[..., 8] * self.v_max
-        tension_n = np.sinh(blocks[..., 9]) * self.tension_ref * self.mu * self.total_mass \
-            * units.ACCELERATION_UNIT_M_S2
+        d = self._decoder.decode(o)
+        t_days = d.time_days.astype(np.float64)
+        theta, phi = d.theta_rad, d.phi_rad
+        thd, phd = d.theta_dot_n, d.phi_dot_n
+        length_m = d.tether_length_m
+        rate_m_s = d.length_rate_m_s
+        tension_n = d.tension_per_mass_m_s2 * self.mu * self.total_mass
         sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
         u = np.stack([ct * sp, st * sp, cp], axis=-1)  # (B, N, 3)
         ud = (thd[..., None] * np.stack([-st * sp, ct * sp, np.zeros_like(sp)], axis=-1)
@@ -297,14 +276,12 @@ class ClassicalController:
         com_m = (w * length_m[..., None] * u).sum(axis=1)
         com_v = (w * (length_m[..., None] * ud * units.N_RAD_S
                       + rate_m_s[..., None] * u)).sum(axis=1)
-        dpos_km = np.sinh(o[:, 0:3] * self.pos_den)
-        dvel = np.sinh(o[:, 3:6] * self.vel_den) * core.OBS_VEL_SMALL_M_S
-        dx = np.concatenate([units.km_to_nd(dpos_km + com_m / 1000.0),
-                             units.m_s_to_nd(dvel + com_v)], axis=1)
+        dx = np.concatenate([units.km_to_nd(d.halo_position_km + com_m / 1000.0),
+                             units.m_s_to_nd(d.halo_velocity_m_s + com_v)], axis=1)
         # 1. station-keeping: the phase-indexed LQR gain, u = -K dx
         m = self.gains.shape[0]
         if self.has_phase:
-            phase = np.mod(np.arctan2(o[:, 6], o[:, 7]) / (2 * math.pi), 1.0)
+            phase = np.mod(d.phase_rad / (2 * math.pi), 1.0)
             k = (phase * m).astype(np.int64) % m
         else:
             k = np.zeros(nb, dtype=np.int64)
@@ -366,12 +343,29 @@ class ClassicalController:
                 return base * (1.0 - modulation(dt_days))
         else:
             def aim(dt_days):
-                return self._schedule(t_days + dt_days) * (1.0 - modulation(dt_days))
+                sched, _ = self._decoder.schedule_m(d.steps + dt_days / self.dt_days)
+                return sched * (1.0 - modulation(dt_days))
 
         dt = self.dt_days
         dt_s = dt * 86400.0
         rate_end = (aim(1.5 * dt) - aim(0.5 * dt)) / dt_s
-        rate_cmd = rate_end + self.length_gain * (aim(0.0) - length_m) / dt_s
+        err = aim(0.0) - length_m
+        approach = self.length_gain * err / dt_s
+        if self.braking_share > 0:
+            # never approach the aim faster than the reel can stop in the distance left:
+            # |l' - l_aim'| <= sqrt(2 a |err|), a = braking_share x the reel's acceleration
+            a_brake = self.braking_share * self.a_max
+            approach = np.sign(err) * np.minimum(np.abs(approach),
+                                                 np.sqrt(2.0 * a_brake * np.abs(err)))
+        rate_cmd = rate_end + approach
+        if self.spacing_gain > 0 and n == 2:
+            # damp the spacing mode delta = theta_2 - theta_1 - pi by the Coriolis term of
+            # differential reeling: theta_i'' = -2 (l_i'/l_i)(theta_i' + 1) + ..., so
+            # delta'' = -2 (theta' + 1)(l_2' - l_1')/l; ask for delta'' = -c delta'
+            ddot = (thd[:, 1] - thd[:, 0]) * units.N_RAD_S  # delta' [rad/s]
+            wbar = np.maximum(thd.mean(axis=1) + 1.0, 1.0)
+            diff = self.spacing_gain * fade * ddot * length_m.mean(axis=1) / (2.0 * wbar)
+            rate_cmd = rate_cmd + 0.5 * diff[:, None] * np.array([-1.0, 1.0])
         # a reel accelerating outward at l'' unloads its tether by m l'': keep l'' below
         # tension_share x the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4)
         hold = self.tension_share * length_m * units.N_RAD_S**2 \

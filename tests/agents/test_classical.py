@@ -67,10 +67,27 @@ def test_predict_shapes_and_bounds():
 
 
 def test_deployment_where_the_paper_law_fails():
-    """HaloDeployment over 8 held-out seeds: the paper's exponential law never succeeds (the
+    """HaloDeployment over 16 held-out seeds: the paper's exponential law never succeeds (the
     spin falls to zero and a tether goes slack, Fig. 11); the classical controller (tidal
-    pumping, spin-limited deployment) succeeds on most (67 of 100 in the README's table)."""
-    res = evaluate(["exponential", "classical"], "HaloDeployment", n_episodes=8, seed=10_000)
+    pumping, spin-limited deployment, spacing damping, braking) succeeds on nearly all (100 of
+    100 in the README's table)."""
+    res = evaluate(["exponential", "classical"], "HaloDeployment", n_episodes=16, seed=10_000)
     rates = {name: ev.success_rate for name, ev in res.policies.items()}
     assert rates["exponential"] == 0.0
-    assert rates["classical"] >= 0.375
+    assert rates["classical"] >= 0.9
+
+
+def test_spacing_damper_and_braking_are_what_hold_the_deployment():
+    """Ablations on 16 tuning seeds: without the differential-reel damper the spacing error
+    passes the 20 deg bound; without the braking curve the final lengths overshoot."""
+    cfg = load_scenario("halo_deployment")
+    runs = {name: evaluate({name: classical.ClassicalController(cfg, **kw)}, "HaloDeployment",
+                           n_episodes=16, seed=100).policies[name]
+            for name, kw in {"full": {}, "no_damper": {"spacing_gain": 0.0},
+                             "no_braking": {"braking_share": 0.0}}.items()}
+    full = runs["full"]
+    assert full.values("max_spacing_error_deg").max() < 20.0
+    assert runs["no_damper"].values("max_spacing_error_deg").max() > 20.0
+    tol = 0.02 * 500.0  # SuccessCriteria: 2 % of the 500 m target
+    assert full.values("final_target_error_m").max() < tol
+    assert runs["no_braking"].values("final_target_error_m").max() > tol
