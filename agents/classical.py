@@ -1,5 +1,6 @@
 """A classical closed-loop controller of the formation: periodic-LQR station-keeping with
-along-line thrust, tidal spin pumping with the reels, and a spin-limited deployment.
+along-line thrust, tidal spin pumping with the reels, a spin-limited deployment, and
+spacing damping by differential reeling.
 
 Design
 ------
@@ -50,12 +51,26 @@ returns the env's action: N reel-rate commands and the parent thrust.
    - Over the last ``closeout_days`` the aim blends into the targets, reaching them
      ``settle_days`` before the end.
    - Retrieval and station-keeping follow the schedule instead.
-4. **Reels: tracked, and never accelerated outward faster than the tension allows.**
-   - The command is the aim's rate at the end of the interval plus
-     ``length_gain`` (l_aim - l)/dt.
+4. **Reels: tracked, braked, and never accelerated outward faster than the tension allows.**
+   - The command is the aim's rate at the end of the interval plus an approach term toward
+     the aim: ``length_gain`` (l_aim - l)/dt, but never faster than sqrt(2 a |l_aim - l|)
+     with a = ``braking_share`` x the reel's maximum acceleration: the speed from which the
+     reel can still stop in the distance left.
+     A reel at 1e-4 m/s needs 5.8 days and 25 m to stop at 2e-10 m/s^2. Without this
+     braking curve the closing run overshot 500 m by 20 m and came back 35 m short.
    - Its outward acceleration stays below ``tension_share`` of the worst-orientation tension
      per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
      tether by m l''.
+5. **Spacing: damped by differential reeling** (N = 2, ``spacing_gain``). The spacing error
+   delta = theta_2 - theta_1 - pi of the pair is a bending mode of the free-hub chain, and
+   at the low spins of the deployment (2-5 n) the tidal gradient (-12 cos(2 theta) delta)
+   and the 2 theta pumping drive it parametrically. Reeling turns a tether through the
+   Coriolis term, theta_i'' = -2 (l_i'/l_i)(theta_i' + 1) + ..., so
+   delta'' = -2 (theta' + 1)(l_2' - l_1')/l. The controller adds
+   l_2' - l_1' = c delta' l / (2 (theta' + 1)), which asks for delta'' = -c delta' with
+   c = ``spacing_gain`` per tau. It fades out with the pumping before the end, so the
+   lengths settle on the targets. Its authority is ample: 1e-5 m/s of differential rate at
+   300 m and 4 n gives about 2 n^2, and it needs only about 2e-11 m/s^2 of the reels.
 
 What was tried and dropped:
 
@@ -63,25 +78,50 @@ What was tried and dropped:
   parent off the centre of mass, and it thrusts along z x d; removed from the code). It adds
   angular momentum d x F, but for the reason above it scissors the pair: the spacing error
   passed 100 deg within 180 days on HaloDeployment.
-- **Differential pumping to hold the spacing** (removed). Both signs
-  destabilised the pair in a 6-seed trial.
+- **Differential pumping to hold the spacing** (a differential sin 2 theta modulation;
+  removed). Both signs destabilised the pair in a 6-seed trial. The rate damper of item 5
+  replaced it.
+- **An LQR with in-plane inputs only** for the along-line thrust (and the line command
+  doubled, since a rotating line passes half of it on average). It did not help
+  HaloStationkeeping (16 % and 24 % against 32 % on 50 seeds; see below).
 
-Tuning was done on HaloDeployment with a 16-seed sweep from seed 100. The evaluation seeds
-start at 10,000.
+Tuning was done on HaloDeployment, on seeds 100-199 (the evaluation seeds start at 10,000).
+Each row changes one value from the defaults.
 
-| pump_depth | spin_margin_n | success |
+| change from the defaults | success (of 100) | what fails |
 |---|---|---|
-| 0.15 | 3.5 | 10/16 |
-| 0.20 | 4.5 | 10/16 |
-| 0.15 | 4.5 | 6/16 |
-| 0.20 | 3.5 | 4/16 |
+| none (the defaults) | 100 | |
+| spacing_gain 0 (no damper) | 51 | spacing, spin, final length |
+| spacing_gain 2 | 67 | spin |
+| spacing_gain 8 | 100 | |
+| braking_share 0 (no braking) | 75 | final length, spacing |
+| braking_share 0.25 / 0.35 | 100 / 97 | spin |
+| pump_depth 0.12 / 0.14 | 0 / 71 | spin at the end |
+| pump_depth 0.16 / 0.18 | 82 / 46 | slack |
+| spin_margin_n 3 / 4 | 100 / 100 | |
+| spin_margin_n 4.5 | 65 | spin at the end |
 
-Success here means the final lengths are within 2 % of 500 m, the tethers stay taut, the
-spin at the end is >= 1 n, and |phi - 90| and the spacing error stay <= 20 deg. The paper's
-law goes slack on every seed.
+The defaults also succeed on all of seeds 200-299 and 300-399. The binding constraint is
+the spin at the end: about 1.9 n (1.4 n at the least) against the 1 n floor. Pumping is
+what limits it. Too shallow and the angular momentum falls short; too deep and the reels
+slacken the tethers at 2-4 n, where the smallest tensions are 1e-10 to 1e-9 N.
 
-The defaults are pump_depth 0.15, spin_margin_n 3.5 and tension_share 0.6. LQR: 1 km,
-0.1 mm/s, and half the maximum acceleration.
+Success here is :class:`agents.evaluate.SuccessCriteria`: the final lengths within 2 % of
+500 m, the tethers taut throughout, the spin at the end >= 1 n, and |phi - 90| and the
+spacing error <= 20 deg. The paper's law goes slack on every seed.
+
+The controller is sensitive to noise on the reels. Gaussian noise of std 0.01 on the reel
+actions (1e-6 m/s, an acceleration of 1.2e-11 m/s^2 over the day) cut the success from 100 to
+12 of 100 on the tuning seeds; std 0.003 on every action kept 98. This is why the residual
+agents explore with a tiny std (``configs/train/ppo.yaml``).
+
+**Where it falls short: HaloStationkeeping** (1 km and 0.1 mm/s injection errors). With the
+thrust along the line only, the parent leaves the halo on about two thirds of the seeds: the
+thrust saturates (Delta-v 0.018 m/s in 360 days, the most 1e-7 N can give). Thrust in every
+direction keeps the halo within 1.5 km but scissors the pair (slack on 28 of 50 seeds).
+
+The defaults are pump_depth 0.15, spin_margin_n 3.5, tension_share 0.6, spacing_gain 4 and
+braking_share 0.3. LQR: 1 km, 0.1 mm/s, and half the maximum acceleration.
 """
 
 from __future__ import annotations
@@ -191,7 +231,8 @@ def _reference_key(cfg: ScenarioConfig, batch: core.FormationBatch) -> tuple:
 
 
 class ClassicalController:
-    """Periodic-LQR station-keeping, tidal spin pumping, spin-limited deployment.
+    """Periodic-LQR station-keeping, tidal spin pumping, spin-limited deployment, spacing
+    damping and reel braking (see the module docstring).
 
     Args:
         cfg: the scenario (``env.unwrapped.config``).
@@ -210,6 +251,10 @@ class ClassicalController:
         spin_limited_deployment: when the schedule reels out, reel out only as fast as the
             spin margin allows.
         spin_margin_n: [n] the spin the deployment keeps.
+        spacing_gain: [1/tau] damping rate c asked of the spacing error by differential
+            reeling (N = 2; 0 turns it off).
+        braking_share: share of the reel's maximum acceleration its braking curve toward the
+            aim assumes (0 turns the curve off).
     """
 
     def __init__(self, cfg: ScenarioConfig, *, position_scale_km: float = 1.0,
