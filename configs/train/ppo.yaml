@@ -34,26 +34,28 @@ default:
 
 HaloDeployment:
   # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip
-  # (1e6 steps in 88 s of training here, ~2 min with the evaluation and the recording).
+  # (1e6 steps in about 2 min of training here, with a retrieval training on the other core).
   # A residual agent on the classical controller (agents/classical.py): its actions are added,
-  # x residual_scale, to the controller's, which succeeds on 67 % of the held-out seeds.
-  # Measured here, 100 held-out episodes each (README):
-  #   plain PPO (the default block), 9.4e6 steps, 28 min: 0 % (it goes slack);
-  #   residual 0.15, lr 1e-4, log_std -2, 3.5e6 steps: 0 %; residual 0.1, lr 2e-5, 1.5e6: 4 %;
-  #   residual 0.1, lr 3e-5, log_std -4, 1.5e6 steps: 49 %; lr 1e-5, log_std -4, 1e6: 51 %;
-  #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01, 1e6 steps (these settings): 60 %.
-  # Why exploration must be tiny: noise of std 0.135 x 0.1 on the controller's actions (1.3 %
-  # of the range) cut its episodes reaching the horizon from 91 % to 13 %; std 0.018 x 0.1
-  # kept 88 %.  The controller works close to slack, the training return drifted down over
-  # training (257 -> 189 in the 49 % run), and longer runs did worse: no recipe beat the
-  # controller itself.
+  # x residual_scale, to the controller's, which succeeds on 100 % of the held-out seeds.
+  # Measured here with this controller, 1e6 steps each, return on 100 validation seeds
+  # (5000-5099; the controller's: 295.70), success 100 % for all:
+  #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01: 291.84;
+  #   as above with lr 1e-5: 293.64;
+  #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01 (these settings): 295.62;
+  #   residual 0.1, lr 1e-5, log_std -5, 3e6 steps: see the README's status note.
+  # No recipe beat the controller's return: the training return drifts down slowly as the
+  # policy moves. With the earlier controller (67 %) plain PPO, 9.4e6 steps in 28 min, got
+  # 0 % (it goes slack) and five residual recipes 0-60 %.
+  # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
+  # controller's success from 100 % to 12 % (agents/classical.py); here the std is
+  # 0.018 x 0.03 = 5.5e-4 of the range.
   residual: classical
-  residual_scale: 0.1
+  residual_scale: 0.03
   learning_rate: !!float 3e-5
   target_kl: 0.01           # here: stops each update early, so the policy moves little
   policy_kwargs:
     net_arch: [64, 64]
-    log_std_init: -5.0      # here: std 0.0067 (see above)
+    log_std_init: -4.0      # here: std 0.018 (see above)
   total_timesteps: !!float 1e6
   n_eval_episodes: 100
 
