@@ -118,14 +118,17 @@ agents explore with a tiny std (``configs/train/ppo.yaml``).
 **Where it falls short: HaloStationkeeping** (injection errors of 1 km and 0.1 mm/s per
 axis). The parent leaves the halo on about two thirds of the seeds, whatever the LQR
 weights (thrust_share 0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/s: 19 of
-30 seeds each time). The cause is authority. At 1 km the LQR asks for about 2e-7 N, more
-than F_max = 1e-7 N, so the thrust saturates. Saturated along a rotating line, it gives on
-average (2/pi) F_max in the direction asked for. The halo's unstable mode grows by e every
-24 days (monodromy eigenvalue 1502 over 178.9 days: lambda = 0.041/day). A saturated thrust of acceleration a can therefore catch at
-most about a/lambda^2 along that mode: 0.9 km at (2/pi) F_max/m, against 1.5 km at F_max/m.
-Thrust in any direction keeps the halo on all 30 seeds (median largest deviation 1.1 km)
-but scissors the pair (slack on 19 of 30). Thrust in the plane of the pair is enough; the z component is not
-needed.
+30 seeds each time). The cause is authority:
+
+- At 1 km the LQR asks for about 2e-7 N, more than F_max = 1e-7 N, so the thrust saturates.
+  Saturated along a rotating line, it gives on average (2/pi) F_max in the direction asked
+  for.
+- The halo's unstable mode grows by e every 24 days (monodromy eigenvalue 1502 over 178.9
+  days: lambda = 0.041/day). A saturated acceleration a catches at most about a/lambda^2
+  along that mode: 0.9 km at (2/pi) F_max/m, against 1.5 km at F_max/m.
+- Thrust in any direction keeps the halo on all 30 seeds (median largest deviation 1.1 km)
+  but scissors the pair (slack on 19 of 30). Thrust in the plane of the pair is enough;
+  the z component is not needed.
 
 The defaults are pump_depth 0.15, spin_margin_n 3.5, tension_share 0.6, spacing_gain 4 and
 braking_share 0.3. LQR: 1 km, 0.1 mm/s, and half the maximum acceleration.

@@ -164,7 +164,9 @@ def test_residual_run(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
                                      "classical"))
     meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["residual"] == "classical" and meta["residual_scale"] == 0.1  # ppo.yaml
+    committed = yaml.safe_load((REPO / "configs" / "train" / "ppo.yaml").read_text())
+    assert meta["residual"] == "classical"
+    assert meta["residual_scale"] == committed["HaloDeployment"]["residual_scale"]
     assert meta["train_config"]["residual"] == "classical"
     assert (run_dir / "episode.rrd").is_file()
 
