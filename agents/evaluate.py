@@ -123,7 +123,9 @@ class SuccessCriteria:
             numerical failure.
         length_tolerance_m, length_tolerance_fraction: at the end every tether is within
             max(``length_tolerance_m``, ``length_tolerance_fraction`` x target) of the final
-            waypoint's length [m, -].
+            waypoint's length [m, -]; so is it at every intermediate waypoint of the schedule
+            (the turnaround of a round trip), at the first control step at or after the
+            waypoint's time.
         max_phi_deviation_deg: the largest |phi - 90 deg| of the episode (every tether) is at
             most this [deg].
         max_spacing_error_deg: the largest in-plane spacing error of the episode is at most
@@ -153,6 +155,13 @@ class SuccessCriteria:
         tol = np.maximum(self.length_tolerance_m, self.length_tolerance_fraction * target)
         if np.any(np.abs(np.asarray(ep.final_tether_length_m) - target) > tol):
             out.append("final length")
+        for k, (_, wp) in enumerate(cfg.task.length_schedule[1:-1], start=1):
+            wp = np.asarray(wp, dtype=float)
+            wtol = np.maximum(self.length_tolerance_m, self.length_tolerance_fraction * wp)
+            got = (np.asarray(ep.waypoint_lengths_m[k - 1], dtype=float)
+                   if k - 1 < len(ep.waypoint_lengths_m) else np.full(wp.shape, np.nan))
+            if not np.all(np.abs(got - wp) <= wtol):  # NaN: the episode ended before it
+                out.append(f"waypoint {k}")
         if ep.max_phi_deviation_deg > self.max_phi_deviation_deg:
             out.append("plane")
         if ep.max_spacing_error_deg > self.max_spacing_error_deg:
@@ -167,7 +176,8 @@ class SuccessCriteria:
         """One line, for the tables."""
         return (f"success = reached the horizon (no slack, collision or halo exit), every final "
                 f"length within max({self.length_tolerance_m:g} m, "
-                f"{100 * self.length_tolerance_fraction:g} %) of the last waypoint, max "
+                f"{100 * self.length_tolerance_fraction:g} %) of the last waypoint (and of "
+                f"any intermediate waypoint at its time), max "
                 f"|φ−90°| ≤ {self.max_phi_deviation_deg:g}°, max spacing error ≤ "
                 f"{self.max_spacing_error_deg:g}°, spin at end ≥ {self.min_final_spin_n:g} n "
                 f"(if the scenario asks for spin), max halo deviation ≤ "
@@ -193,6 +203,8 @@ class EpisodeResult:
         max_halo_deviation_km: the parent's largest distance from the reference [km].
         delta_v_m_s: parent Delta-v used [m/s].
         final_spin_n: mean spin theta' at the end [n].
+        waypoint_lengths_m: the lengths at each intermediate waypoint of the schedule (the
+            first step at or after its time; NaN if the episode ended before) [m].
         success: every :class:`SuccessCriteria` condition holds.
         failures: the conditions that failed.
     """
@@ -211,13 +223,16 @@ class EpisodeResult:
     max_halo_deviation_km: float
     delta_v_m_s: float
     final_spin_n: float
+    waypoint_lengths_m: tuple[tuple[float, ...], ...] = ()
     success: bool = False
     failures: tuple[str, ...] = ()
 
 
 def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, ret: float,
-                    steps: int, terminated: bool, criteria: SuccessCriteria) -> EpisodeResult:
-    """Build the result from ``get(info key)`` (the episode's last info)."""
+                    steps: int, terminated: bool, criteria: SuccessCriteria,
+                    waypoint_lengths: np.ndarray | None = None) -> EpisodeResult:
+    """Build the result from ``get(info key)`` (the episode's last info) and the lengths at
+    the intermediate waypoints (K, N) (:class:`_WaypointProbe`)."""
     lengths = np.asarray(get("tether_length_m"), dtype=float)
     sched = np.asarray(get("scheduled_length_m"), dtype=float)
     final_wp = np.asarray(cfg.task.length_schedule[-1][1], dtype=float)
@@ -234,9 +249,32 @@ def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, r
         max_halo_deviation_km=float(get("episode_max_halo_deviation_km")),
         delta_v_m_s=float(get("delta_v_m_s")),
         final_spin_n=float(get("spin_n")),
+        waypoint_lengths_m=() if waypoint_lengths is None else tuple(
+            tuple(float(x) for x in row) for row in waypoint_lengths),
     )
     fails = criteria.failures(ep, cfg)
     return replace(ep, success=not fails, failures=fails)
+
+
+class _WaypointProbe:
+    """The lengths of B episodes at the intermediate waypoints of the schedule: for each, at
+    the first control step whose time is at or after the waypoint's."""
+
+    def __init__(self, cfg: ScenarioConfig, num: int):
+        sched = cfg.task.length_schedule
+        self.times = np.array([float(t) for t, _ in sched[1:-1]])
+        self.lengths = np.full((num, len(self.times), cfg.n_tethers), np.nan)
+
+    def update(self, time_days, lengths_m, live) -> None:
+        """Record, for the rows ``live``, the waypoints passed by ``time_days`` (B,)."""
+        if not self.times.size:
+            return
+        t = np.asarray(time_days, dtype=float).reshape(-1, 1)
+        new = ((t >= self.times[None, :] - 1e-9) & np.isnan(self.lengths[..., 0])
+               & np.asarray(live, dtype=bool).reshape(-1, 1))
+        rows, ks = np.nonzero(new)
+        self.lengths[rows, ks] = np.asarray(lengths_m, dtype=float).reshape(
+            len(t), -1)[rows]
 
 
 def _row(info: Mapping[str, Any], i: int) -> Callable[[str], Any]:
@@ -453,6 +491,7 @@ def run_policy_batch(policy: SupportsPredict, venv: TetherFormationVectorEnv, se
     results: list[EpisodeResult | None] = [None] * b
     state = None
     episode_start = np.ones(b, dtype=bool)
+    probe = _WaypointProbe(cfg, b)
     while not recorded.all():
         actions, state = policy.predict(obs, state=state, episode_start=episode_start,
                                         deterministic=True)
@@ -463,9 +502,10 @@ def run_policy_batch(policy: SupportsPredict, venv: TetherFormationVectorEnv, se
         returns[live] += rewards[live]
         steps[live] += 1
         ended = terminated | truncated
+        probe.update(info["time_days"], info["tether_length_m"], live)
         for i in np.flatnonzero(ended & live):
             results[i] = _episode_result(_row(info, i), cfg, seed + i, returns[i], steps[i],
-                                         bool(terminated[i]), criteria)
+                                         bool(terminated[i]), criteria, probe.lengths[i])
         recorded |= ended
         episode_start = ended
     return PolicyEvaluation(name, [r for r in results if r is not None],
@@ -482,6 +522,7 @@ def run_scalar_episode(policy: SupportsPredict, env: TetherFormationEnv, seed: i
     steps = 0
     state = None
     start = np.ones(1, dtype=bool)
+    probe = _WaypointProbe(env.config, 1)
     while True:
         action, state = policy.predict(obs, state=state, episode_start=start,
                                        deterministic=True)
@@ -489,9 +530,10 @@ def run_scalar_episode(policy: SupportsPredict, env: TetherFormationEnv, seed: i
         obs, reward, terminated, truncated, info = env.step(action)
         ret += reward
         steps += 1
+        probe.update([info["time_days"]], [info["tether_length_m"]], [True])
         if terminated or truncated:
             return _episode_result(info.__getitem__, env.config, seed, ret, steps, terminated,
-                                   criteria)
+                                   criteria, probe.lengths[0])
 
 
 def evaluate(policies: Mapping[str, SupportsPredict | str] | Sequence[str], scenario: str,

@@ -81,8 +81,25 @@ def test_success_criteria():
     assert c.failures(replace(good, max_halo_deviation_km=1001.0), cfg) == ("halo",)
     # 2 % of a 500 m target is 10 m; the static scenario asks for no spin
     static = load_scenario("l2_static_reconfiguration")
-    assert c.failures(replace(good, final_tether_length_m=(10_150.0, 9_850.0),
-                              final_spin_n=0.0), static) == ()
+    back = replace(good, final_tether_length_m=(10_150.0, 9_850.0), final_spin_n=0.0,
+                   waypoint_lengths_m=((49_100.0, 50_900.0),))
+    assert c.failures(back, static) == ()
+    # the round trip's turnaround (50 km at 51.79 days) is a waypoint too: staying at 10 km
+    # (the constant law) or ending before it fails
+    assert c.failures(replace(back, waypoint_lengths_m=((10_000.0, 10_000.0),)), static) == \
+        ("waypoint 1",)
+    assert c.failures(replace(back, waypoint_lengths_m=((np.nan, np.nan),)), static) == \
+        ("waypoint 1",)
+    assert c.failures(replace(back, waypoint_lengths_m=()), static) == ("waypoint 1",)
+
+
+def test_waypoints_are_probed_at_their_time():
+    """The constant law on the round trip: at the first step at or after 51.79 days its
+    lengths are still the initial 10 km, so it fails the turnaround (and only that)."""
+    res = evaluate(["constant"], "L2StaticReconfiguration", n_episodes=2, seed=0)
+    for ep in res.policies["constant"].episodes:
+        assert ep.waypoint_lengths_m == ((10_000.0, 10_000.0),)
+        assert "waypoint 1" in ep.failures and "final length" not in ep.failures
 
 
 def test_tables_are_written(tmp_path):
