@@ -61,6 +61,11 @@ returns the env's action: N reel-rate commands and the parent thrust.
    - Its outward acceleration stays below ``tension_share`` of the worst-orientation tension
      per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
      tether by m l''.
+   - A static formation (``task.target_spin_n`` = 0) uses the observed tension instead: the
+     bound above is zero below 1 n, and a tether that hardly turns keeps its tension over
+     an interval. (With the bound, the controller never reeled out on
+     L2StaticReconfiguration.) The 50 km turnaround at 51.8 days is still out of reach: the
+     tension-limited reel gets to about 25 km.
 5. **Spacing: damped by differential reeling** (N = 2, ``spacing_gain``). The spacing error
    delta = theta_2 - theta_1 - pi of the pair is a bending mode of the free-hub chain, and
    at the low spins of the deployment (2-5 n) the tidal gradient (-12 cos(2 theta) delta)
@@ -425,6 +430,11 @@ class ClassicalController:
         # tension_share x the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4)
         hold = self.tension_share * length_m * units.N_RAD_S**2 \
             * np.maximum((thd + 1.0) ** 2 - 4.0, 0.0)
+        if self.target_spin <= 0.0:
+            # a static formation (no spin asked): the worst-orientation bound is zero below
+            # 1 n, but the orientation hardly changes over an interval, so the tension now
+            # bounds it (it already carries the present reel acceleration)
+            hold = self.tension_share * np.maximum(d.tension_per_mass_m_s2, 0.0)
         rate_cmd = np.minimum(rate_cmd, rate_m_s + hold.min(axis=1, keepdims=True) * dt_s)
         action = np.empty((nb, n + 3))
         action[:, :n] = rate_cmd / self.v_max
