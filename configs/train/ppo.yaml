@@ -60,10 +60,11 @@ HaloDeployment:
   n_eval_episodes: 100
 
 HaloRetrieval:
-  # the shipped agents/pretrained/halo_retrieval_ppo.zip (100 % of the held-out seeds, like the
-  # paper's law and the controller, with a higher return).  Retrieval is slower to simulate
-  # (the spin reaches ~3000 n: ~10x the integrator steps per day): 1,576 env-steps/s with a
-  # deployment training on the other core; 1.5e6 steps took 957 s.
+  # the shipped agents/pretrained/halo_retrieval_ppo.zip: 100 % of the held-out seeds, like
+  # the paper's law and the controller, with a return of 441.7 against the controller's
+  # 441.8 (README).  Retrieval is slower to simulate (the spin reaches ~3000 n: ~10x the
+  # integrator steps per day): 1.5e6 steps took about 16 min with a deployment training on
+  # the other core.
   residual: classical
   residual_scale: 0.15
   learning_rate: !!float 1e-4
