@@ -101,7 +101,7 @@ Each row changes one value from the defaults.
 | spacing_gain 8 | 100 | |
 | braking_share 0 (no braking) | 75 | final length, spacing |
 | braking_share 0.25 / 0.35 | 100 / 97 | spin |
-| pump_depth 0.12 / 0.14 | 0 / 71 | spin at the end |
+| pump_depth 0.12 / 0.14 | 0 / 71 | spin at the end (and final length at 0.12) |
 | pump_depth 0.16 / 0.18 | 82 / 46 | slack |
 | spin_margin_n 3 / 4 | 100 / 100 | |
 | spin_margin_n 4.5 | 65 | spin at the end |

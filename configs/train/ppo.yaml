@@ -42,7 +42,7 @@ HaloDeployment:
   #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01: 291.84;
   #   as above with lr 1e-5: 293.64;
   #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01 (these settings): 295.62;
-  #   residual 0.1, lr 1e-5, log_std -5, 3e6 steps: see the README's status note.
+  #   residual 0.1, lr 1e-5, log_std -5, target_kl 0.01, 3e6 steps: 292.73.
   # No recipe beat the controller's return: the training return drifts down slowly as the
   # policy moves. With the earlier controller (67 %) plain PPO, 9.4e6 steps in 28 min, got
   # 0 % (it goes slack) and five residual recipes 0-60 %.
