@@ -44,8 +44,8 @@ HaloDeployment:
   #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01 (these settings): 295.62;
   #   residual 0.1, lr 1e-5, log_std -5, target_kl 0.01, 3e6 steps: 292.73.
   # No recipe beat the controller's return: the training return drifts down slowly as the
-  # policy moves. With the earlier controller (67 %) plain PPO, 9.4e6 steps in 28 min, got
-  # 0 % (it goes slack) and five residual recipes 0-60 %.
+  # policy moves. Plain PPO (no residual; the default block), 9.4e6 steps in 28 min: 0 % (it
+  # goes slack). On the earlier controller (67 %), five residual recipes got 0-60 %.
   # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
   # controller's success from 100 % to 12 % (agents/classical.py); here the std is
   # 0.018 x 0.03 = 5.5e-4 of the range.
