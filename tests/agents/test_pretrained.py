@@ -49,3 +49,18 @@ def test_readme_table_is_regenerated_by_its_command(short, stem, monkeypatch):
     policies = ["exponential", "classical", f"agents/pretrained/{stem}.zip"]
     result = evaluate(policies, short, n_episodes=100, seed=10_000)
     assert result.to_markdown().strip() == readme_table(short)
+
+
+@pytest.mark.slow
+def test_deployment_acceptance():
+    """The issue's bar on 100 held-out seeds: where the paper's exponential law fails (the
+    spin falls below the floor, a tether goes slack before the deployment ends), the shipped
+    agent succeeds on at least 90 %."""
+    result = evaluate(["exponential", f"{PRETRAINED / AGENTS['HaloDeployment']}.zip"],
+                      "HaloDeployment", n_episodes=100, seed=10_000)
+    law, agent = result.policies.values()
+    assert law.success_rate == 0.0
+    assert law.end_reasons["slack_tether"] >= 50
+    assert all(e.time_days < 446.18 for e in law.episodes if e.end_reason == "slack_tether")
+    assert np.mean(law.values("final_spin_n") < 1.0) >= 0.9
+    assert agent.success_rate >= 0.9
