@@ -488,14 +488,17 @@ class AtomicCheckpointCallback(BaseCallback):
     """Save a checkpoint every ``freq`` env steps into ``directory``; keep the last ``keep``.
 
     A checkpoint is ``model_<n>_steps.zip``, ``model_<n>_steps.vecnormalize.pkl`` (if the env
-    is normalised) and ``model_<n>_steps.json`` (``{"num_timesteps": n, ...}``), written in
-    that order, each to a temporary name then renamed: a json exists only for a complete
-    checkpoint.
+    is normalised) and ``model_<n>_steps.json`` (``{"num_timesteps": n, ...}`` plus
+    ``policy_meta``), written in that order, each to a temporary name then renamed: a json
+    exists only for a complete checkpoint.  With ``policy_meta`` (algo, scenario, residual,
+    residual_scale, ...) the json is also the sidecar :class:`agents.sb3_policy.SB3Policy`
+    reads, so a checkpoint of a residual run loads as the residual policy it is.
     """
 
     def __init__(self, directory: Path, freq: int, keep: int = 3,
-                 save_replay_buffer: bool = False):
+                 save_replay_buffer: bool = False, policy_meta: dict[str, Any] | None = None):
         super().__init__()
+        self.policy_meta = dict(policy_meta or {})
         self.directory = Path(directory)
         self.freq = int(freq)
         self.keep = int(keep)
@@ -514,8 +517,9 @@ class AtomicCheckpointCallback(BaseCallback):
     def save(self) -> Path:
         n = self.model.num_timesteps
         stem = f"model_{n}_steps"
-        meta: dict[str, Any] = {"num_timesteps": n, "model": f"{stem}.zip",
-                                "vecnormalize": None, "replay_buffer": None,
+        meta: dict[str, Any] = {**self.policy_meta, "num_timesteps": n,
+                                "model": f"{stem}.zip", "vecnormalize": None,
+                                "replay_buffer": None,
                                 "created": dt.datetime.now().isoformat(timespec="seconds")}
         with atomic_path(self.directory / f"{stem}.zip") as tmp:
             self.model.save(tmp)
@@ -725,8 +729,16 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
     model.set_logger(_logger(run_dir, resumed=checkpoint is not None))
 
     # 4. learn, with atomic checkpoints; an interrupt saves one more
+    policy_meta = {
+        "algo": cfg["algo"],
+        "scenario": cfg["scenario"],
+        "seed": cfg["seed"],
+        "residual": None if cfg["residual"] == "none" else cfg["residual"],
+        "residual_scale": cfg["residual_scale"],
+        "overrides": cfg["env_overrides"],  # scenario settings on top of "scenario"
+    }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
-                                     cfg["checkpoint_replay_buffer"])
+                                     cfg["checkpoint_replay_buffer"], policy_meta)
     progress = args.progress_bar and _progress_bar_available()
     if args.progress_bar and not progress:
         print("note: no progress bar (install tqdm and rich)")
@@ -757,15 +769,15 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         with atomic_path(run_dir / "model.vecnormalize.pkl") as tmp:
             vecnorm.save(tmp)
     atomic_write_json(run_dir / "model.json", {
-        "algo": cfg["algo"],
-        "scenario": cfg["scenario"],
-        "seed": cfg["seed"],
+        "algo": policy_meta["algo"],
+        "scenario": policy_meta["scenario"],
+        "seed": policy_meta["seed"],
         "total_timesteps": cfg["total_timesteps"],
         "num_timesteps": model.num_timesteps,
-        "residual": None if cfg["residual"] == "none" else cfg["residual"],
-        "residual_scale": cfg["residual_scale"],
+        "residual": policy_meta["residual"],
+        "residual_scale": policy_meta["residual_scale"],
         "vecnormalize": "model.vecnormalize.pkl" if vecnorm is not None else None,
-        "overrides": cfg["env_overrides"],  # scenario settings on top of "scenario"
+        "overrides": policy_meta["overrides"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         "created": dt.datetime.now().isoformat(timespec="seconds"),

@@ -160,6 +160,12 @@ def test_without_the_agents_modules(tmp_path, monkeypatch):
 @pytest.mark.skipif(importlib.util.find_spec("agents.residual") is None
                     or importlib.util.find_spec("agents.classical") is None,
                     reason="agents.residual / agents.classical not available")
+def _first_obs(cfg, seed):
+    from tether_gym.envs import TetherFormationEnv
+
+    return TetherFormationEnv(config=cfg).reset(seed=seed)[0]
+
+
 def test_residual_run(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
                                      "classical"))
@@ -168,6 +174,15 @@ def test_residual_run(tmp_path):
     assert meta["residual"] == "classical"
     assert meta["residual_scale"] == committed["HaloDeployment"]["residual_scale"]
     assert meta["train_config"]["residual"] == "classical"
+    # a checkpoint of a residual run loads as the residual policy it is, and acts as the
+    # final model (the last checkpoint is the final model)
+    from agents.sb3_policy import SB3Policy
+
+    (last,) = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"))
+    final, ckpt = SB3Policy.load(run_dir / "model.zip"), SB3Policy.load(last)
+    assert ckpt.is_residual and ckpt.residual_scale == meta["residual_scale"]
+    obs = np.stack([_first_obs(ckpt.cfg, seed) for seed in (0, 1)])
+    assert np.array_equal(ckpt.predict(obs)[0], final.predict(obs)[0])
     assert (run_dir / "episode.rrd").is_file()
 
 
