@@ -61,7 +61,8 @@ returns the env's action: N reel-rate commands and the parent thrust.
    - Its outward acceleration stays below ``tension_share`` of the worst-orientation tension
      per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
      tether by m l''.
-   - A static formation (``task.target_spin_n`` = 0) uses the observed tension instead: the
+   - A static formation (``task.target_spin_n`` = 0, ``formation.spin_n`` = 0 and no
+     ``randomization.spin_range_n``) uses the observed tension instead: the
      bound above is zero below 1 n, and a tether that hardly turns keeps its tension over
      an interval. (With the bound, the controller never reeled out on
      L2StaticReconfiguration.) The 50 km turnaround at 51.8 days is still out of reach: the
@@ -88,7 +89,7 @@ What was tried and dropped:
   replaced it.
 - **An LQR with in-plane inputs only** for the along-line thrust (and the line command
   doubled, since a rotating line passes half of it on average). It did not help
-  HaloStationkeeping (16 % and 24 % against 32 % on 50 seeds; see below).
+  HaloStationkeeping (16 % and 24 % against 32 % on seeds 100-149; see below).
 
 Tuning was done on HaloDeployment, on seeds 100-199 (the evaluation seeds start at 10,000).
 Each row changes one value from the defaults.
@@ -121,9 +122,10 @@ actions (1e-6 m/s, an acceleration of 1.2e-11 m/s^2 over the day) cut the succes
 agents explore with a tiny std (``configs/train/ppo.yaml``).
 
 **Where it falls short: HaloStationkeeping** (injection errors of 1 km and 0.1 mm/s per
-axis). The parent leaves the halo on about two thirds of the seeds, whatever the LQR
-weights (thrust_share 0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/s: 19 of
-30 seeds each time). The cause is authority:
+axis). The parent goes more than 1000 km from the halo on 53 of the 100 held-out seeds
+(10000-10099; 34 of seeds 100-149). The LQR weights do not change this (thrust_share
+0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/s: 19 of seeds 100-129 each
+time). The cause is authority:
 
 - At 1 km the LQR asks for about 2e-7 N, more than F_max = 1e-7 N, so the thrust saturates.
   Saturated along a rotating line, it gives on average (2/pi) F_max in the direction asked
@@ -131,8 +133,8 @@ weights (thrust_share 0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/
 - The halo's unstable mode grows by e every 24 days (monodromy eigenvalue 1502 over 178.9
   days: lambda = 0.041/day). A saturated acceleration a catches at most about a/lambda^2
   along that mode: 0.9 km at (2/pi) F_max/m, against 1.5 km at F_max/m.
-- Thrust in any direction keeps the halo on all 30 seeds (median largest deviation 1.1 km)
-  but scissors the pair (slack on 19 of 30). Thrust in the plane of the pair is enough;
+- Thrust in any direction keeps the halo on all of seeds 100-129 (median largest deviation
+  1.1 km) but scissors the pair (slack on 19 of them). Thrust in the plane of the pair is enough;
   the z component is not needed.
 
 The defaults are pump_depth 0.15, spin_margin_n 3.5, tension_share 0.6, spacing_gain 4 and
@@ -304,6 +306,9 @@ class ClassicalController:
         self.v_max = cfg.actuators.max_reel_rate_m_s
         self._decoder = observation_decoder(cfg)
         self.target_spin = cfg.task.target_spin_n
+        # a static formation: no spin asked, none given, none drawn
+        self.static = (self.target_spin <= 0.0 and cfg.formation.spin_n == 0.0
+                       and cfg.randomization.spin_range_n is None)
         self.has_phase = b.reference.has_phase
         self.l_final_m = units.nd_to_m(b.wl[-1])
         self.deploying = (spin_limited_deployment and self.target_spin > 0
@@ -423,14 +428,15 @@ class ClassicalController:
             # differential reeling: theta_i'' = -2 (l_i'/l_i)(theta_i' + 1) + ..., so
             # delta'' = -2 (theta' + 1)(l_2' - l_1')/l; ask for delta'' = -c delta'
             ddot = (thd[:, 1] - thd[:, 0]) * units.N_RAD_S  # delta' [rad/s]
-            wbar = np.maximum(thd.mean(axis=1) + 1.0, 1.0)
+            w = thd.mean(axis=1) + 1.0  # inertial spin [n]; keep its sign (retrograde)
+            wbar = np.where(np.abs(w) < 1.0, np.where(w < 0.0, -1.0, 1.0), w)
             diff = self.spacing_gain * fade * ddot * length_m.mean(axis=1) / (2.0 * wbar)
             rate_cmd = rate_cmd + 0.5 * diff[:, None] * np.array([-1.0, 1.0])
         # a reel accelerating outward at l'' unloads its tether by m l'': keep l'' below
         # tension_share x the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4)
         hold = self.tension_share * length_m * units.N_RAD_S**2 \
             * np.maximum((thd + 1.0) ** 2 - 4.0, 0.0)
-        if self.target_spin <= 0.0:
+        if self.static:
             # a static formation (no spin asked): the worst-orientation bound is zero below
             # 1 n, but the orientation hardly changes over an interval, so the tension now
             # bounds it (it already carries the present reel acceleration)

@@ -41,6 +41,7 @@ import numpy as np
 import yaml
 from gymnasium.vector import AutoresetMode
 
+from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig, load_scenario
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
@@ -125,7 +126,8 @@ class SuccessCriteria:
             max(``length_tolerance_m``, ``length_tolerance_fraction`` x target) of the final
             waypoint's length [m, -]; so is it at every intermediate waypoint of the schedule
             (the turnaround of a round trip), at the first control step at or after the
-            waypoint's time.
+            waypoint's time (up to one interval late).  A waypoint after the episode's last
+            step is not checked; one the episode ended before fails.
         max_phi_deviation_deg: the largest |phi - 90 deg| of the episode (every tether) is at
             most this [deg].
         max_spacing_error_deg: the largest in-plane spacing error of the episode is at most
@@ -155,12 +157,17 @@ class SuccessCriteria:
         tol = np.maximum(self.length_tolerance_m, self.length_tolerance_fraction * target)
         if np.any(np.abs(np.asarray(ep.final_tether_length_m) - target) > tol):
             out.append("final length")
-        for k, (_, wp) in enumerate(cfg.task.length_schedule[1:-1], start=1):
+        t_last = core.horizon_steps(cfg.task) * cfg.task.control_interval_days
+        for k, (t_k, wp) in enumerate(cfg.task.length_schedule[1:-1], start=1):
+            if t_k > t_last + 1e-9:
+                continue  # after the episode's last step: nothing to check
             wp = np.asarray(wp, dtype=float)
             wtol = np.maximum(self.length_tolerance_m, self.length_tolerance_fraction * wp)
-            got = (np.asarray(ep.waypoint_lengths_m[k - 1], dtype=float)
-                   if k - 1 < len(ep.waypoint_lengths_m) else np.full(wp.shape, np.nan))
-            if not np.all(np.abs(got - wp) <= wtol):  # NaN: the episode ended before it
+            if k > len(ep.waypoint_lengths_m):  # the episode ended before it
+                out.append(f"waypoint {k}")
+                continue
+            got = np.asarray(ep.waypoint_lengths_m[k - 1], dtype=float)
+            if not np.all(np.abs(got - wp) <= wtol):
                 out.append(f"waypoint {k}")
         if ep.max_phi_deviation_deg > self.max_phi_deviation_deg:
             out.append("plane")
@@ -177,7 +184,7 @@ class SuccessCriteria:
         return (f"success = reached the horizon (no slack, collision or halo exit), every final "
                 f"length within max({self.length_tolerance_m:g} m, "
                 f"{100 * self.length_tolerance_fraction:g} %) of the last waypoint (and of "
-                f"any intermediate waypoint at its time), max "
+                f"any intermediate waypoint, at the first step at or after it), max "
                 f"|φ−90°| ≤ {self.max_phi_deviation_deg:g}°, max spacing error ≤ "
                 f"{self.max_spacing_error_deg:g}°, spin at end ≥ {self.min_final_spin_n:g} n "
                 f"(if the scenario asks for spin), max halo deviation ≤ "
@@ -203,8 +210,8 @@ class EpisodeResult:
         max_halo_deviation_km: the parent's largest distance from the reference [km].
         delta_v_m_s: parent Delta-v used [m/s].
         final_spin_n: mean spin theta' at the end [n].
-        waypoint_lengths_m: the lengths at each intermediate waypoint of the schedule (the
-            first step at or after its time; NaN if the episode ended before) [m].
+        waypoint_lengths_m: the lengths at each intermediate waypoint of the schedule the
+            episode reached (the first step at or after its time), in order [m].
         success: every :class:`SuccessCriteria` condition holds.
         failures: the conditions that failed.
     """
@@ -250,7 +257,8 @@ def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, r
         delta_v_m_s=float(get("delta_v_m_s")),
         final_spin_n=float(get("spin_n")),
         waypoint_lengths_m=() if waypoint_lengths is None else tuple(
-            tuple(float(x) for x in row) for row in waypoint_lengths),
+            tuple(float(x) for x in row) for row in waypoint_lengths
+            if not np.isnan(row).any()),  # reached in time order: a prefix
     )
     fails = criteria.failures(ep, cfg)
     return replace(ep, success=not fails, failures=fails)
@@ -375,6 +383,15 @@ def _cell(key: str, s: dict[str, Any]) -> str:
     return _g(s[key])
 
 
+def _csv_cell(v: Any) -> Any:
+    """A CSV cell: tuples joined, per tether by ';' and per waypoint by '|'."""
+    if not isinstance(v, tuple):
+        return v
+    if v and isinstance(v[0], tuple):
+        return "|".join(";".join(map(str, w)) for w in v)
+    return ";".join(map(str, v))
+
+
 @dataclass
 class EvaluationResult:
     """The evaluation of several policies on one scenario's held-out seeds.
@@ -441,7 +458,7 @@ class EvaluationResult:
                 row = []
                 for n in names:
                     v = getattr(e, n)
-                    row.append(";".join(map(str, v)) if isinstance(v, tuple) else v)
+                    row.append(_csv_cell(v))
                 w.writerow([self.scenario, p.name, *row])
         return buf.getvalue()
 

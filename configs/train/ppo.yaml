@@ -48,7 +48,7 @@ HaloDeployment:
   # goes slack). On the earlier controller (67 %), five residual recipes got 0-60 %.
   # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
   # controller's success from 100 % to 12 % (agents/classical.py); here the std is
-  # 0.018 x 0.03 = 5.5e-4 of the range.
+  # 0.018 x 0.03 = 5.5e-4 in action units (1 = full scale).
   residual: classical
   residual_scale: 0.03
   learning_rate: !!float 3e-5

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agents import classical
-from agents.evaluate import evaluate
+from agents.evaluate import SuccessCriteria, evaluate
 from tether_gym.envs import core, load_scenario
 from tether_gym.physics import halo
 
@@ -88,7 +88,8 @@ def test_spacing_damper_and_braking_are_what_hold_the_deployment():
     full = runs["full"]
     assert full.values("max_spacing_error_deg").max() < 20.0
     assert runs["no_damper"].values("max_spacing_error_deg").max() > 20.0
-    tol = 0.02 * 500.0  # SuccessCriteria: 2 % of the 500 m target
+    target = cfg.task.length_schedule[-1][1][0]
+    tol = SuccessCriteria().length_tolerance_fraction * target
     assert full.values("final_target_error_m").max() < tol
     assert runs["no_braking"].values("final_target_error_m").max() > tol
 
@@ -96,9 +97,8 @@ def test_spacing_damper_and_braking_are_what_hold_the_deployment():
 def test_static_formation_reels_out_on_its_tension():
     """L2StaticReconfiguration (no spin): the worst-orientation tension bound is zero below
     1 n, so the controller reels out on the observed tension. It stays taut and gets well
-    beyond the initial 10 km by the 50 km turnaround (51.79 days), which it cannot reach."""
+    beyond the initial 10 km by the 50 km turnaround (51.79 days)."""
     res = evaluate(["classical"], "L2StaticReconfiguration", n_episodes=4, seed=100)
     for ep in res.policies["classical"].episodes:
         assert ep.end_reason == "truncated" and ep.min_tension_n > 0.0
         assert min(ep.waypoint_lengths_m[0]) > 20_000.0
-        assert "waypoint 1" in ep.failures

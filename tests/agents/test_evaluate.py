@@ -94,13 +94,36 @@ def test_success_criteria():
 
 
 def test_waypoints_are_probed_at_their_time():
-    """The constant law on the round trip: at the first step at or after 51.79 days its
-    lengths are still the initial 10 km, so it fails the turnaround (and only that)."""
-    res = evaluate(["constant"], "L2StaticReconfiguration", n_episodes=2, seed=0)
-    for ep in res.policies["constant"].episodes:
-        assert ep.waypoint_lengths_m == ((10_000.0, 10_000.0),)
-        assert "waypoint 1" in ep.failures and "final length" not in ep.failures
+    """The linear law on the round trip: its lengths at the turnaround are the scalar env's
+    at the first step at or after 51.79 days (step 104 of 0.5 days), and it fails there."""
+    res = evaluate(["linear"], "L2StaticReconfiguration", n_episodes=2, seed=0)
+    env = TetherFormationEnv("l2_static_reconfiguration")
+    policy = make_policy("linear", env.config)
+    t_k = env.config.task.length_schedule[1][0]
+    for i, ep in enumerate(res.policies["linear"].episodes):
+        obs, _ = env.reset(seed=i)
+        while True:
+            obs, _, _, _, info = env.step(policy.predict(obs)[0])
+            if info["time_days"] >= t_k:
+                break
+        assert info["time_days"] == 52.0
+        assert ep.waypoint_lengths_m == (tuple(float(x) for x in info["tether_length_m"]),)
+        assert "waypoint 1" in ep.failures  # 30 km, not 50 km
 
+
+@pytest.mark.parametrize("horizon_days", [200.0, 30.0])
+def test_round_trip_batch_equals_scalar(horizon_days):
+    """With an intermediate waypoint, reached (200 d) or beyond the horizon (30 d): the batch
+    and the scalar runners give equal results, and a waypoint after the last step is not
+    checked."""
+    res = evaluate(["constant"], "L2StaticReconfiguration", n_episodes=2, seed=0,
+                   horizon_days=horizon_days)
+    env = TetherFormationEnv("l2_static_reconfiguration", horizon_days=horizon_days)
+    policy = make_policy("constant", env.config)
+    for i, ep in enumerate(res.policies["constant"].episodes):
+        assert run_scalar_episode(policy, env, i) == ep
+    fails = {f for ep in res.policies["constant"].episodes for f in ep.failures}
+    assert ("waypoint 1" in fails) == (horizon_days > 51.79)
 
 def test_tables_are_written(tmp_path):
     result = evaluate(["exponential", "constant"], "HaloRetrieval", n_episodes=3,

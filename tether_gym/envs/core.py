@@ -116,6 +116,11 @@ OBS_PER_TETHER = 10
 PARALLEL_MIN_BATCH = 64
 
 
+def horizon_steps(task) -> int:
+    """Control steps of an episode: ``horizon_days / control_interval_days``, rounded (>= 1)."""
+    return max(1, int(round(task.horizon_days / task.control_interval_days)))
+
+
 def observation_size(n_tethers: int) -> int:
     """6 halo deviation + 2 phase + 10 per tether + 1 horizon fraction."""
     return 6 + 2 + OBS_PER_TETHER * n_tethers + 1
@@ -559,7 +564,7 @@ class FormationBatch:
         self.reference = build_reference(cfg, self.l0, self.nominal_mass_ratios)
         dt = units.days_to_tau(task.control_interval_days)
         self.dt = dt
-        self.horizon_steps = max(1, int(round(task.horizon_days / task.control_interval_days)))
+        self.horizon_steps = horizon_steps(task)
         # schedule
         self.wt = units.days_to_tau(np.array([t for t, _ in task.length_schedule]))
         self.wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
