@@ -34,18 +34,18 @@ default:
 
 HaloDeployment:
   # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip
-  # (1e6 steps in about 2 min of training here, with a retrieval training on the other core).
-  # A residual agent on the classical controller (agents/classical.py): its actions are added,
-  # x residual_scale, to the controller's, which succeeds on 100 % of the held-out seeds.
-  # Measured here with this controller, 1e6 steps each, return on 100 validation seeds
-  # (5000-5099; the controller's: 295.70), success 100 % for all:
-  #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01: 291.84;
-  #   as above with lr 1e-5: 293.64;
-  #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01 (these settings): 295.62;
-  #   residual 0.1, lr 1e-5, log_std -5, target_kl 0.01, 3e6 steps: 292.73.
-  # No recipe beat the controller's return: the training return drifts down slowly as the
-  # policy moves. Plain PPO (no residual; the default block), 9.4e6 steps in 28 min: 0 % (it
-  # goes slack). On the earlier controller (67 %), five residual recipes got 0-60 %.
+  # (1.5e7 steps in 34 min of training here, with other jobs on the machine; about 25 min
+  # alone).  A residual agent on the classical controller (agents/classical.py): its actions
+  # are added, x residual_scale, to the controller's, which succeeds on 100 % of the held-out
+  # seeds.  Measured here with this controller, return on 100 validation seeds (5000-5099;
+  # the controller's: 295.70), success 100 % for all:
+  #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01, 1e6 steps: 291.84;
+  #   as above with lr 1e-5: 293.64; with lr 1e-5 and 3e6 steps: 292.73;
+  #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01, 1e6 steps: 295.62;
+  #   the same, 1.5e7 steps (these settings): 294.86, 295.15, 295.29 and 295.84 at 2, 4, 6
+  #   and 8e6 steps, 296.49 at the end.
+  # Plain PPO (no residual; the default block), 9.4e6 steps in 28 min: 0 % (it goes slack).
+  # On the earlier controller (67 %), five residual recipes got 0-60 %.
   # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
   # controller's success from 100 % to 12 % (agents/classical.py); here the std is
   # 0.018 x 0.03 = 5.5e-4 in action units (1 = full scale).
@@ -56,7 +56,8 @@ HaloDeployment:
   policy_kwargs:
     net_arch: [64, 64]
     log_std_init: -4.0      # here: std 0.018 (see above)
-  total_timesteps: !!float 1e6
+  total_timesteps: !!float 1.5e7
+  checkpoint_freq: 2000000  # here: a checkpoint every ~3 min
   n_eval_episodes: 100
 
 HaloRetrieval:
