@@ -108,13 +108,15 @@ Each row changes one value from the defaults.
 | spin_margin_n 4.5 | 65 | spin at the end |
 
 The defaults also succeed on all of seeds 200-299 and 300-399. The binding constraint is
-the spin at the end: about 1.9 n (1.4 n at the least) against the 1 n floor. Pumping is
+the spin at the end: about 1.9 n (1.1 n at the least over seeds 100-399) against the 1 n
+floor. Pumping is
 what limits it. Too shallow and the angular momentum falls short; too deep and the reels
 slacken the tethers at 2-4 n, where the smallest tensions are 1e-10 to 1e-9 N.
 
 Success here is :class:`agents.evaluate.SuccessCriteria`: the final lengths within 2 % of
-500 m, the tethers taut throughout, the spin at the end >= 1 n, and |phi - 90| and the
-spacing error <= 20 deg. The paper's law goes slack on every seed.
+500 m, the tethers taut throughout, the spin at the end >= 1 n, |phi - 90| and the spacing
+error <= 20 deg, and the parent within 1000 km of the halo. The paper's law fails on every
+seed (slack on 84 of them).
 
 The controller is sensitive to noise on the reels. Gaussian noise of std 0.01 on the reel
 actions (1e-6 m/s, an acceleration of 1.2e-11 m/s^2 over the day) cut the success from 100 to
@@ -124,15 +126,15 @@ agents explore with a tiny std (``configs/train/ppo.yaml``).
 **Where it falls short: HaloStationkeeping** (injection errors of 1 km and 0.1 mm/s per
 axis). The parent goes more than 1000 km from the halo on 53 of the 100 held-out seeds
 (10000-10099; 34 of seeds 100-149). The LQR weights do not change this (thrust_share
-0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/s: 19 of seeds 100-129 each
-time). The cause is authority:
+0.1-0.5, position scale 1-3 km, velocity scale 0.1-0.3 mm/s: 20 to 23 of seeds 100-129
+leave the halo in every case). The cause is authority:
 
 - At 1 km the LQR asks for about 2e-7 N, more than F_max = 1e-7 N, so the thrust saturates.
   Saturated along a rotating line, it gives on average (2/pi) F_max in the direction asked
   for.
 - The halo's unstable mode grows by e every 24 days (monodromy eigenvalue 1502 over 178.9
   days: lambda = 0.041/day). A saturated acceleration a catches at most about a/lambda^2
-  along that mode: 0.9 km at (2/pi) F_max/m, against 1.5 km at F_max/m.
+  along that mode: 0.95 km at (2/pi) F_max/m, against 1.5 km at F_max/m.
 - Thrust in any direction keeps the halo on all of seeds 100-129 (median largest deviation
   1.1 km) but scissors the pair (slack on 19 of them). Thrust in the plane of the pair is enough;
   the z component is not needed.

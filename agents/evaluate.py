@@ -5,7 +5,7 @@ All episodes of a policy run at once on the native vector env
 autoreset disabled), sub-env i reset with seed ``seed + i``: the same episodes, bit for bit,
 as a scalar env reset with ``seed + i`` (training uses small seeds; the default here is
 10,000).  Each episode's metrics are read from the info of its last step; rows that have
-ended are reset and stepped on but no longer recorded, until every row has ended.
+ended are frozen by the vector env (``AutoresetMode.DISABLED``) until every row has ended.
 
 CLI::
 

@@ -2,7 +2,7 @@
 # Fig. 11).  The schedule is the paper's law, Eq. 27 with lambda_e = 0.3: ln(10)/0.3 tau =
 # 446.18 days.  Reeling out alone conserves angular momentum, so the spin falls as 1/l^2 and
 # crosses zero (297 days with the paper's law, then slack at 424 days): keeping the spin needs
-# a torque, which the parent's thrust gives once the formation is asymmetric (see README).
+# angular momentum, which the reels can pump from the tidal field (agents/classical.py).
 name: halo_deployment
 description: deploy 50 m -> 500 m on the schedule of Eq. 27 while keeping spin and plane
 formation:

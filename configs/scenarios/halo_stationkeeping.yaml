@@ -36,7 +36,7 @@ termination:
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0
 randomization:
-  injection_position_km: 1.0      # per axis; controllable with 3.3e-10 m/s^2 (see README)
+  injection_position_km: 1.0      # per axis; along-line thrust often cannot catch it (agents/classical.py)
   injection_velocity_m_s: 1.0e-4
   theta_noise_deg: 5.0
   phi_noise_deg: 2.0

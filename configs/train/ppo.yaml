@@ -44,7 +44,8 @@ HaloDeployment:
   #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01, 1e6 steps: 295.62;
   #   the same, 1.5e7 steps (these settings): 294.86, 295.15, 295.29 and 295.84 at 2, 4, 6
   #   and 8e6 steps, 296.49 at the end.
-  # Plain PPO (no residual; the default block), 9.4e6 steps in 28 min: 0 % (it goes slack).
+  # Plain PPO (no residual, the default block's settings alone: a --config file holding only
+  # `default`, --residual none), 9.4e6 steps in 28 min: 0 % (it goes slack).
   # On the earlier controller (67 %), five residual recipes got 0-60 %.
   # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
   # controller's success from 100 % to 12 % (agents/classical.py); here the std is
@@ -57,7 +58,7 @@ HaloDeployment:
     net_arch: [64, 64]
     log_std_init: -4.0      # here: std 0.018 (see above)
   total_timesteps: !!float 1.5e7
-  checkpoint_freq: 2000000  # here: a checkpoint every ~3 min
+  checkpoint_freq: 2000000  # here: a checkpoint every 3-6 min
   n_eval_episodes: 100
 
 HaloRetrieval:
