@@ -27,7 +27,8 @@ returns the env's action: N reel-rate commands and the parent thrust.
    formation is extremely soft to a parent acceleration a across it:
    theta_i'' = -a.e_theta,i / l_i. For a collinear pair e_theta,2 = -e_theta,1, so a thrust
    across the line turns the two tethers oppositely. At 1e-7 N on 300 kg and 200 m this
-   scissors the pair by about 0.7 n per day, and a z thrust tilts both tethers out of plane.
+   turns each tether by about 0.7 n per day (the pair's spacing by twice that), and a z
+   thrust tilts both tethers out of plane.
    Along the line the thrust only changes the tensions, by mu_i F. The line turns with the
    spin, so the thrust averages to about half the commanded one.
    Every thrust is capped so that no tension falls by more than ``tension_share``.
