@@ -34,8 +34,8 @@ default:
 
 HaloDeployment:
   # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip
-  # (1.5e7 steps in 34 min of training here, with other jobs on the machine; about 25 min
-  # alone).  A residual agent on the classical controller (agents/classical.py): its actions
+  # (1.5e7 steps in 34 min of training here, with other jobs on the machine; a rerun took
+  # 33 min and gave the same weights bit for bit; about 9,000 steps/s, 28 min, when alone).  A residual agent on the classical controller (agents/classical.py): its actions
   # are added, x residual_scale, to the controller's, which succeeds on 100 % of the held-out
   # seeds.  Measured here with this controller, return on 100 validation seeds (5000-5099;
   # the controller's: 295.70), success 100 % for all:
