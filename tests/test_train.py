@@ -157,15 +157,15 @@ def test_without_the_agents_modules(tmp_path, monkeypatch):
         train.train(small_args(tmp_path / "residual", "--residual", "classical"))
 
 
-@pytest.mark.skipif(importlib.util.find_spec("agents.residual") is None
-                    or importlib.util.find_spec("agents.classical") is None,
-                    reason="agents.residual / agents.classical not available")
 def _first_obs(cfg, seed):
     from tether_gym.envs import TetherFormationEnv
 
     return TetherFormationEnv(config=cfg).reset(seed=seed)[0]
 
 
+@pytest.mark.skipif(importlib.util.find_spec("agents.residual") is None
+                    or importlib.util.find_spec("agents.classical") is None,
+                    reason="agents.residual / agents.classical not available")
 def test_residual_run(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
                                      "classical"))
