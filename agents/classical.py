@@ -298,7 +298,6 @@ class ClassicalController:
         self.braking_share = braking_share
         self.a_max = cfg.actuators.max_reel_accel_m_s2
         b = core.FormationBatch(cfg, 1)
-        self._batch = b
         self.n = cfg.n_tethers
         self.dt_days = cfg.task.control_interval_days
         self.dt_tau = b.dt
@@ -431,7 +430,7 @@ class ClassicalController:
             # differential reeling: theta_i'' = -2 (l_i'/l_i)(theta_i' + 1) + ..., so
             # delta'' = -2 (theta' + 1)(l_2' - l_1')/l; ask for delta'' = -c delta'
             ddot = (thd[:, 1] - thd[:, 0]) * units.N_RAD_S  # delta' [rad/s]
-            w = thd.mean(axis=1) + 1.0  # inertial spin [n]; keep its sign (retrograde)
+            w = spin + 1.0  # inertial spin [n]; keep its sign (retrograde)
             wbar = np.where(np.abs(w) < 1.0, np.where(w < 0.0, -1.0, 1.0), w)
             diff = self.spacing_gain * fade * ddot * length_m.mean(axis=1) / (2.0 * wbar)
             rate_cmd = rate_cmd + 0.5 * diff[:, None] * np.array([-1.0, 1.0])
