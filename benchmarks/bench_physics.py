@@ -415,7 +415,7 @@ def _fast_counts(y0, law, t_end) -> tuple[int, int]:
     for ta, tb, seg in law.pieces(0.0, t_end):
         h, ns, nr, st = integrate.dop853_interval(
             y, ta, tb, seg, MU, fp, fsub, eom.MODEL_CORRECTED, integrate.DEFAULT_RTOL,
-            integrate.DEFAULT_ATOL, h, 50_000_000, True, tmin, tend,
+            integrate.DEFAULT_ATOL, h, 50_000_000, True, tmin, tend, integrate.NO_GEOMETRY,
         )
         if st != 0:
             raise FloatingPointError(f"fast propagator failed with status {st}")

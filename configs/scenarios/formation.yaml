@@ -43,8 +43,14 @@ task:
 actuators:
   # reel rate at action +-1 [m/s]
   max_reel_rate_m_s: 0.0001
-  # bound on |l''|: over each interval the rate ramps linearly toward the command, at most this fast; keep it below the tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, 10 n), since T = m (l w^2 - l'') slackens a tether reeled out faster [m/s^2]
+  # bound on the outward acceleration l'' > 0 (paying out faster, or braking a reel-in): over each interval the rate ramps linearly toward the command, at most this fast; T = m (l w^2 + tidal - l'') unloads a tether accelerated outward, so keep it below l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, 10 n) [m/s^2]
   max_reel_accel_m_s2: 2.0e-10
+  # bound on the inward acceleration -l'' > 0 (reeling in faster, or braking a payout), the reel's own hardware limit: it raises the tension, so the tension does not bound it; null: the same as max_reel_accel_m_s2 (a symmetric bound) [m/s^2]
+  max_reel_inward_accel_m_s2: null
+  # tension governor: over each interval a reel never accelerates outward faster than keeps every tension at or above governor_min_tension_n (it brakes, down to the inward limit, if it must); the agent still commands reel rates
+  reel_governor: true
+  # the tension margin the governor keeps at every integrator step of an interval [N]
+  governor_min_tension_n: 1.0e-11
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0
   # the reel stops paying out at this length [m]
@@ -52,38 +58,55 @@ actuators:
   # maximum parent thrust (|F| at |action| = 1); it must stay well below the tether tensions, ~1e-7 N at 200 m, 10 n [N]
   max_thrust_n: 1.0e-07
 reward:
-  # shortfall of the mean spin below target_spin_n
+  # paid on the last step of a successful episode
+  success_bonus: 10.0
+  # the most the per-step terms can add up to over an episode (each surviving step pays up to budget/H)
+  quality_budget: 0.5
+  # scale of the shaping potential Phi in [-budget, 0] (half the schedule error, half the halo deviation)
+  potential_budget: 0.1
+  # paid on the step that reaches the horizon: budget x (1 - mean length error to the final waypoint, saturating at length_scale_m)
+  final_length_budget: 0.1
+  # cost of a terminating failure (slack, collision, halo limit, numerical failure)
+  termination_penalty: 0.1
+  # relative weight: shortfall of the mean spin below target_spin_n
   spin_weight: 0.2
-  # barrier as the slowest tether's spin falls toward spin_floor_n
+  # relative weight: barrier as the slowest tether's spin falls toward spin_floor_n
   spin_floor_weight: 0.2
   # spin floor of the barrier (which ramps from 2x this to 1x); at theta = 90 deg the tension is m l n^2 ((theta'+1)^2 - 4), zero at theta' = 1 n [n]
   spin_floor_n: 2.0
-  # out-of-plane angle phi_i - 90 deg
+  # relative weight: out-of-plane angle phi_i - 90 deg
   plane_weight: 0.2
   # |phi - 90| at which the plane term saturates [deg]
   plane_scale_deg: 10.0
-  # in-plane spacing against 360/N deg
+  # relative weight: in-plane spacing against 360/N deg
   config_weight: 0.2
   # spacing error at which the term saturates [deg]
   spacing_scale_deg: 10.0
-  # parent deviation from the halo
+  # relative weight: parent deviation from the halo
   halo_weight: 0.1
   # deviation at which the halo term is half its weight [km]
   halo_scale_km: 100.0
-  # length error against the schedule
+  # relative weight: length error against the schedule
   length_weight: 0.1
-  # paid once, on the step that reaches the horizon: the mean length error against the final waypoint, saturating at length_scale_m
-  final_length_weight: 0.0
-  # length error at which the length term saturates [m]
+  # length error at which the length terms saturate [m]
   length_scale_m: 20.0
-  # thrust used this step as a fraction of the maximum (i.e. Delta-v against the most the thruster can give)
+  # relative weight: thrust used this step as a fraction of the maximum
   thrust_weight: 0.02
-  # reel power |T_i l_i'| against max tension x max rate
+  # relative weight: reel power |T_i l_i'| against max tension x max rate
   reel_power_weight: 0.01
-  # bonus per step while the episode continues
-  alive_reward: 1.0
-  # cost of a terminating failure (slack, collision, halo limit, numerical failure)
-  termination_penalty: 100.0
+success:
+  # every final length within max(this, length_tolerance_fraction x target) of the last waypoint; so is every length at an intermediate waypoint, at the first control step at or after its time [m]
+  length_tolerance_m: 1.0
+  # relative length tolerance (see above)
+  length_tolerance_fraction: 0.02
+  # largest |phi_i - 90 deg| of the episode, over every integrator step [deg]
+  max_phi_deviation_deg: 20.0
+  # largest in-plane spacing error of the episode, over every integrator step [deg]
+  max_spacing_error_deg: 20.0
+  # mean spin at the end at least this, when the scenario asks for spin (task.target_spin_n > 0); 1 n is what a tether across the tidal axis needs to stay taut [n]
+  min_final_spin_n: 1.0
+  # largest distance of the parent from the reference over the episode [km]
+  halo_tolerance_km: 1000.0
 termination:
   # a tether whose tension falls to or below this is slack [N]
   slack_tension_n: 0.0

@@ -22,14 +22,15 @@ task:
   target_spin_n: 10.0          # the mission needs some spin at 500 m, not the initial 30 n
 actuators:
   max_reel_rate_m_s: 1.0e-4    # the law needs up to 3.0e-5 m/s at 500 m
-  max_reel_accel_m_s2: 2.0e-10   # T = m (l w^2 - l''): reeling out faster than ~1e-9 m/s^2 slackens the tether
+  max_reel_accel_m_s2: 2.0e-10   # outward: T = m (l w^2 - l''): faster than ~1e-9 m/s^2 slackens the tether
+  max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
+  reel_governor: true
+  governor_min_tension_n: 1.0e-11   # the governor keeps every tension above this
   min_tether_length_m: 10.0
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7
 reward:
   length_scale_m: 50.0
-  final_length_weight: 100.0   # the mission's end state: the target lengths at the horizon
-  termination_penalty: 300.0   # slack is the failure the paper's law shows
   spin_floor_n: 2.0
 termination:
   min_separation_m: 5.0

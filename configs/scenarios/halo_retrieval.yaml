@@ -20,13 +20,15 @@ task:
   target_spin_n: 30.0          # a floor: retrieval spins up by itself
 actuators:
   max_reel_rate_m_s: 1.0e-4
-  max_reel_accel_m_s2: 2.0e-9    # 10 % of the 1.9e-8 m/s^2 centripetal acceleration at 500 m, 31 n
-  min_tether_length_m: 10.0
+  max_reel_accel_m_s2: 2.0e-9    # outward: 10 % of the 1.9e-8 m/s^2 centripetal acceleration at 500 m, 31 n
+  max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
+  reel_governor: true
+  governor_min_tension_n: 1.0e-11   # the governor keeps every tension above this
+  min_tether_length_m: 45.0    # bounds the spin (h = l^2 (theta'+1) is kept): <= 32 n x (500/45)^2 ~ 4000 n, so no step costs more than ~2x the paper's 3000 n
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7
 reward:
   length_scale_m: 50.0
-  final_length_weight: 100.0   # the mission's end state: the target lengths at the horizon
 termination:
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0

@@ -24,7 +24,10 @@ task:
   target_spin_n: 10.0
 actuators:
   max_reel_rate_m_s: 1.0e-4
-  max_reel_accel_m_s2: 2.0e-10   # T = m (l w^2 - l''): reeling out faster than ~1e-9 m/s^2 slackens the tether
+  max_reel_accel_m_s2: 2.0e-10   # outward: T = m (l w^2 - l''): faster than ~1e-9 m/s^2 slackens the tether
+  max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
+  reel_governor: true
+  governor_min_tension_n: 1.0e-11   # the governor keeps every tension above this
   min_tether_length_m: 150.0
   max_tether_length_m: 250.0
   max_thrust_n: 1.0e-7

@@ -3,11 +3,11 @@
 ==========================================  ===================================================
 id                                          scenario file (``configs/scenarios/``)
 ==========================================  ===================================================
-``TetherGym/HaloStationkeeping-v0``         ``halo_stationkeeping.yaml`` (Sec. IV.B)
-``TetherGym/HaloDeployment-v0``             ``halo_deployment.yaml`` (Sec. IV.C, Fig. 11)
-``TetherGym/HaloRetrieval-v0``              ``halo_retrieval.yaml`` (Sec. IV.C, Fig. 12)
-``TetherGym/L2StaticReconfiguration-v0``    ``l2_static_reconfiguration.yaml`` (Sec. III)
-``TetherGym/Formation-v0``                  ``formation.yaml`` (every key, defaults; pass
+``TetherGym/HaloStationkeeping-v1``         ``halo_stationkeeping.yaml`` (Sec. IV.B)
+``TetherGym/HaloDeployment-v1``             ``halo_deployment.yaml`` (Sec. IV.C, Fig. 11)
+``TetherGym/HaloRetrieval-v1``              ``halo_retrieval.yaml`` (Sec. IV.C, Fig. 12)
+``TetherGym/L2StaticReconfiguration-v1``    ``l2_static_reconfiguration.yaml`` (Sec. III)
+``TetherGym/Formation-v1``                  ``formation.yaml`` (every key, defaults; pass
                                             ``config="my.yaml"`` or keywords)
 ==========================================  ===================================================
 """
@@ -21,11 +21,11 @@ from .formation_env import TetherFormationEnv
 
 #: registered id -> scenario name
 SCENARIOS: dict[str, str] = {
-    "TetherGym/HaloStationkeeping-v0": "halo_stationkeeping",
-    "TetherGym/HaloDeployment-v0": "halo_deployment",
-    "TetherGym/HaloRetrieval-v0": "halo_retrieval",
-    "TetherGym/L2StaticReconfiguration-v0": "l2_static_reconfiguration",
-    "TetherGym/Formation-v0": "formation",
+    "TetherGym/HaloStationkeeping-v1": "halo_stationkeeping",
+    "TetherGym/HaloDeployment-v1": "halo_deployment",
+    "TetherGym/HaloRetrieval-v1": "halo_retrieval",
+    "TetherGym/L2StaticReconfiguration-v1": "l2_static_reconfiguration",
+    "TetherGym/Formation-v1": "formation",
 }
 
 

@@ -19,7 +19,9 @@ section            sets
                    [days], the target spin [n]
 ``actuators``      reel rate [m/s] and acceleration [m/s^2] limits, length limits [m],
                    maximum parent thrust [N]
-``reward``         the weights and scales of the reward terms (see the env's docstring)
+``reward``         the success bonus, the shaping budgets, the relative weights and scales
+                   of the per-step terms (see the env's docstring)
+``success``        the mission's success criterion (``info["is_success"]``)
 ``termination``    slack tension [N], minimum subsatellite separation [m], halo limit [km]
 ``randomization``  reset-time injection errors [km, m/s], angle and rate perturbations,
                    initial-spin and mass-ratio ranges
@@ -53,7 +55,7 @@ def _spec(default, kind: str, lo=None, hi=None, *, lo_open=False, hi_open=False,
           unit: str = "", doc: str = "", per_tether: bool = False, optional: bool = False):
     """A dataclass field with its validation metadata.
 
-    kind: "float", "int", "str", "floats" (a number or a list of N numbers, broadcast to N),
+    kind: "float", "int", "bool", "str", "floats" (a number or a list of N numbers, broadcast to N),
     "range" (a pair [lo, hi] with lo <= hi, or null when ``optional``), "waypoints".
     """
     meta = dict(kind=kind, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
@@ -135,12 +137,27 @@ class ActuatorConfig:
                                      doc="reel rate at action +-1")
     max_reel_accel_m_s2: float = _spec(2e-10, "float", 0.0, 10.0, lo_open=True,
                                        unit="m/s^2",
-                                       doc="bound on |l''|: over each interval the rate ramps "
-                                           "linearly toward the command, at most this fast; "
-                                           "keep it below the "
-                                           "tether's l (theta'+1)^2 n^2 (1e-9 m/s^2 at 200 m, "
-                                           "10 n), since T = m (l w^2 - l'') slackens a "
-                                           "tether reeled out faster")
+                                       doc="bound on the outward acceleration l'' > 0 (paying "
+                                           "out faster, or braking a reel-in): over each "
+                                           "interval the rate ramps linearly toward the "
+                                           "command, at most this fast; T = m (l w^2 + tidal "
+                                           "- l'') unloads a tether accelerated outward, so "
+                                           "keep it below l (theta'+1)^2 n^2 (1e-9 m/s^2 at "
+                                           "200 m, 10 n)")
+    max_reel_inward_accel_m_s2: float | None = _spec(
+        None, "float", 0.0, 10.0, lo_open=True, unit="m/s^2", optional=True,
+        doc="bound on the inward acceleration -l'' > 0 (reeling in faster, or braking a "
+            "payout), the reel's own hardware limit: it raises the tension, so the tension "
+            "does not bound it; null: the same as max_reel_accel_m_s2 (a symmetric bound)")
+    reel_governor: bool = _spec(True, "bool",
+                                doc="tension governor: over each interval a reel never "
+                                    "accelerates outward faster than keeps every tension at "
+                                    "or above governor_min_tension_n (it brakes, down to "
+                                    "the inward limit, if it must); the agent still commands "
+                                    "reel rates")
+    governor_min_tension_n: float = _spec(1e-11, "float", 0.0, 1e3, unit="N",
+                                          doc="the tension margin the governor keeps at every "
+                                              "integrator step of an interval")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",
@@ -152,52 +169,119 @@ class ActuatorConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights (dimensionless, per step) and scales of the reward terms.
+    """The reward: a success bonus, and bounded shaping that can never outweigh it.
 
-    Every term is bounded: each penalty lies in [-weight, 0], the alive bonus is +alive_reward
-    while the episode continues, and termination costs -termination_penalty once.  The default
-    penalty weights sum to 1.03, about the alive bonus, so a step survived is never worth much
-    less than zero and ending an episode early never pays (with penalties that outweigh the
-    bonus, an agent learns to go slack on purpose: seen in a first PPO trial).
+    Per episode the return is R = Q + P + F + T + S (see the env's docstring):
+
+    - Q in [0, ``quality_budget``]: each step that does not terminate pays
+      ``quality_budget``/H (H the horizon in steps) times 1 - (sum_k w_k bad_k)/(sum_k w_k),
+      where each badness bad_k is in [0, 1] and the w_k are the ``*_weight`` keys below
+      (relative weights: only their ratios matter);
+    - P in [-``potential_budget``, ``potential_budget``]: potential-based shaping
+      Phi(s') - Phi(s) toward the schedule and the halo (Ng, Harada & Russell 1999, with
+      gamma = 1, so it telescopes to Phi(s_T) - Phi(s_0));
+    - F in [0, ``final_length_budget``]: on the step that reaches the horizon, how close the
+      lengths are to the final waypoint;
+    - T = -``termination_penalty`` on a terminating step (slack, collision, halo, numerics);
+    - S = ``success_bonus`` on the last step of a successful episode (``info["is_success"]``).
+
+    So a successful episode returns at least S - P_max and a failed one at most Q_max +
+    P_max + F_max: with the defaults (10; 0.5 + 0.1 + 0.1 + 0.1 for the rest), two policies
+    whose success rates differ by 10 points or more always rank by success, whatever else
+    they do (10 x 0.1 > 0.5 + 2 x 0.1 + 0.1 + 0.1).
     """
 
+    success_bonus: float = _spec(10.0, "float", 0.0, 1e6,
+                                 doc="paid on the last step of a successful episode")
+    quality_budget: float = _spec(0.5, "float", 0.0, 1e6,
+                                  doc="the most the per-step terms can add up to over an "
+                                      "episode (each surviving step pays up to budget/H)")
+    potential_budget: float = _spec(0.1, "float", 0.0, 1e6,
+                                    doc="scale of the shaping potential Phi in [-budget, 0] "
+                                        "(half the schedule error, half the halo deviation)")
+    final_length_budget: float = _spec(0.1, "float", 0.0, 1e6,
+                                       doc="paid on the step that reaches the horizon: budget "
+                                           "x (1 - mean length error to the final waypoint, "
+                                           "saturating at length_scale_m)")
+    termination_penalty: float = _spec(0.1, "float", 0.0, 1e6,
+                                       doc="cost of a terminating failure (slack, collision, "
+                                           "halo limit, numerical failure)")
     spin_weight: float = _spec(0.2, "float", 0.0, 1e3,
-                               doc="shortfall of the mean spin below target_spin_n")
+                               doc="relative weight: shortfall of the mean spin below "
+                                   "target_spin_n")
     spin_floor_weight: float = _spec(0.2, "float", 0.0, 1e3,
-                                     doc="barrier as the slowest tether's spin falls toward "
-                                         "spin_floor_n")
+                                     doc="relative weight: barrier as the slowest tether's "
+                                         "spin falls toward spin_floor_n")
     spin_floor_n: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
                                 doc="spin floor of the barrier (which ramps from 2x this to "
                                     "1x); at theta = 90 deg the tension is m l n^2 "
                                     "((theta'+1)^2 - 4), zero at theta' = 1 n")
-    plane_weight: float = _spec(0.2, "float", 0.0, 1e3, doc="out-of-plane angle phi_i - 90 deg")
+    plane_weight: float = _spec(0.2, "float", 0.0, 1e3,
+                                doc="relative weight: out-of-plane angle phi_i - 90 deg")
     plane_scale_deg: float = _spec(10.0, "float", 0.0, 90.0, lo_open=True, unit="deg",
                                    doc="|phi - 90| at which the plane term saturates")
     config_weight: float = _spec(0.2, "float", 0.0, 1e3,
-                                 doc="in-plane spacing against 360/N deg")
+                                 doc="relative weight: in-plane spacing against 360/N deg")
     spacing_scale_deg: float = _spec(10.0, "float", 0.0, 180.0, lo_open=True, unit="deg",
                                      doc="spacing error at which the term saturates")
-    halo_weight: float = _spec(0.1, "float", 0.0, 1e3, doc="parent deviation from the halo")
+    halo_weight: float = _spec(0.1, "float", 0.0, 1e3,
+                               doc="relative weight: parent deviation from the halo")
     halo_scale_km: float = _spec(100.0, "float", 0.0, 1e7, lo_open=True, unit="km",
                                  doc="deviation at which the halo term is half its weight")
     length_weight: float = _spec(0.1, "float", 0.0, 1e3,
-                                 doc="length error against the schedule")
-    final_length_weight: float = _spec(0.0, "float", 0.0, 1e6,
-                                       doc="paid once, on the step that reaches the horizon: "
-                                           "the mean length error against the final "
-                                           "waypoint, saturating at length_scale_m")
+                                 doc="relative weight: length error against the schedule")
     length_scale_m: float = _spec(20.0, "float", 0.0, 1e9, lo_open=True, unit="m",
-                                  doc="length error at which the length term saturates")
+                                  doc="length error at which the length terms saturate")
     thrust_weight: float = _spec(0.02, "float", 0.0, 1e3,
-                                 doc="thrust used this step as a fraction of the maximum "
-                                     "(i.e. Delta-v against the most the thruster can give)")
+                                 doc="relative weight: thrust used this step as a fraction of "
+                                     "the maximum")
     reel_power_weight: float = _spec(0.01, "float", 0.0, 1e3,
-                                     doc="reel power |T_i l_i'| against max tension x max rate")
-    alive_reward: float = _spec(1.0, "float", 0.0, 1e3,
-                                doc="bonus per step while the episode continues")
-    termination_penalty: float = _spec(100.0, "float", 0.0, 1e6,
-                                       doc="cost of a terminating failure (slack, collision, "
-                                           "halo limit, numerical failure)")
+                                     doc="relative weight: reel power |T_i l_i'| against max "
+                                         "tension x max rate")
+
+    @property
+    def rank_margin(self) -> float:
+        """success_bonus/10 minus the widest spread the shaping can give two episodes.
+
+        Positive: a policy with a success rate 10 points higher always has the higher mean
+        return (see the class docstring).
+        """
+        spread = (self.quality_budget + 2.0 * self.potential_budget
+                  + self.final_length_budget + self.termination_penalty)
+        return 0.1 * self.success_bonus - spread
+
+
+@dataclass(frozen=True)
+class SuccessConfig:
+    """The mission's success criterion, checked by the env (``info["is_success"]`` on the last
+    step) and read by the evaluator: every condition must hold.
+
+    The episode must reach its horizon (no slack, collision, halo exit or numerical failure);
+    the other conditions are the keys below.
+    """
+
+    length_tolerance_m: float = _spec(1.0, "float", 0.0, 1e9, unit="m",
+                                      doc="every final length within max(this, "
+                                          "length_tolerance_fraction x target) of the last "
+                                          "waypoint; so is every length at an intermediate "
+                                          "waypoint, at the first control step at or after "
+                                          "its time")
+    length_tolerance_fraction: float = _spec(0.02, "float", 0.0, 1.0,
+                                             doc="relative length tolerance (see above)")
+    max_phi_deviation_deg: float = _spec(20.0, "float", 0.0, 90.0, unit="deg",
+                                         doc="largest |phi_i - 90 deg| of the episode, over "
+                                             "every integrator step")
+    max_spacing_error_deg: float = _spec(20.0, "float", 0.0, 180.0, unit="deg",
+                                         doc="largest in-plane spacing error of the episode, "
+                                             "over every integrator step")
+    min_final_spin_n: float = _spec(1.0, "float", 0.0, 1e4, unit="n",
+                                    doc="mean spin at the end at least this, when the "
+                                        "scenario asks for spin (task.target_spin_n > 0); 1 n "
+                                        "is what a tether across the tidal axis needs to stay "
+                                        "taut")
+    halo_tolerance_km: float = _spec(1000.0, "float", 0.0, 1e7, unit="km",
+                                     doc="largest distance of the parent from the reference "
+                                         "over the episode")
 
 
 @dataclass(frozen=True)
@@ -262,6 +346,7 @@ SECTIONS: dict[str, type] = {
     "task": TaskConfig,
     "actuators": ActuatorConfig,
     "reward": RewardConfig,
+    "success": SuccessConfig,
     "termination": TerminationConfig,
     "randomization": RandomizationConfig,
     "physics": PhysicsConfig,
@@ -278,6 +363,8 @@ for _sec, _cls in SECTIONS.items():
 
 
 def _range_text(meta) -> str:
+    if meta["kind"] == "bool":
+        return "true or false"
     if meta["choices"] is not None:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     lo, hi = meta["lo"], meta["hi"]
@@ -322,6 +409,10 @@ def _check_value(key: str, v, meta):
         raise ConfigError(f"{key} = null is not allowed: expected {kind} in {_range_text(meta)}")
     if kind == "float":
         return _check_number(key, v, meta)
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise ConfigError(f"{key} = {v!r} has the wrong type: expected true or false")
+        return v
     if kind == "int":
         return _check_number(key, v, meta, integer=True)
     if kind == "str":
@@ -389,6 +480,7 @@ class ScenarioConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     actuators: ActuatorConfig = field(default_factory=ActuatorConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
+    success: SuccessConfig = field(default_factory=SuccessConfig)
     termination: TerminationConfig = field(default_factory=TerminationConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)

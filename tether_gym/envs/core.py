@@ -1,17 +1,22 @@
 """The batched transition of the formation environment: one compiled kernel for every env.
 
 :class:`FormationBatch` holds B independent formations (B = 1 for the scalar env, B =
-``num_envs`` for the vector env) as flat arrays and advances them all with one call of the
-compiled :func:`step_batch`, which for each formation
+``num_envs`` for the vector env) as named arrays (:class:`BatchState`, :class:`BatchOutput`)
+and advances them all with one call of the compiled :func:`step_batch`, which for each
+formation
 
 1. scales the action to reel-rate commands and a parent thrust (clipping it),
 2. turns the commands into the reel actuator's length history: each rate ramps linearly
-   over the interval toward its command, with |l''| bounded (so l'' is constant within an
-   interval and jumps only at the control instants, which are integration breakpoints),
+   over the interval toward its command, with l'' bounded by ``max_reel_accel_m_s2``
+   outward (l'' > 0, which unloads a tether) and ``max_reel_inward_accel_m_s2`` inward
+   (l'' constant within an interval, so the control instants are integration breakpoints),
 3. integrates the full nonlinear formation equations (:mod:`tether_gym.physics`) over the
-   control interval with the compiled DOP853 stepper, recording the minimum tension,
-4. computes the observation, every reward term, the SI mission metrics and the termination
-   reason.
+   control interval with the compiled DOP853 stepper, recording the minimum tension and the
+   extremes of the geometry (out-of-plane angle, spacing, separation) over every integrator
+   step; with the tension governor on, an interval whose tension falls below the margin is
+   flown again with less outward acceleration (:func:`_step_member`),
+4. computes the observation (:mod:`.observation`), every reward term, the SI mission
+   metrics, the success criterion and the termination reason.
 
 The physics is the physics core's, called from here; nothing of the dynamics is repeated.
 State layout of each formation: the internal state ``y`` of :mod:`tether_gym.physics.eom`
@@ -28,68 +33,124 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from tether_gym.physics import eom, halo, statics, units
-from tether_gym.physics.integrate import dop853_interval
+from tether_gym.physics.integrate import dop853_interval, init_geometry
 from tether_gym.physics.laws import SEG_POLY, eval_segments
 
+from . import observation as ob
 from .config import RandomizationConfig, ScenarioConfig, _check_value
 
-# ------------------------------------------------------------------------------------------
-# Layout of the parameter vector (scalars shared by the batch), nondimensional unless noted
-# ------------------------------------------------------------------------------------------
-P_DT = 0  # control interval [tau]
-P_VMAX = 1  # reel rate at |action| = 1
-P_AMAX = 2  # reel acceleration bound
-P_FMAX = 3  # parent thrust at |action| = 1, per unit total mass
-P_LMIN = 4
-P_LMAX = 5
-P_PERIOD = 6  # reference period [tau]
-P_HAS_PHASE = 7  # 1 for a halo, 0 for the L2 point
-P_T_REF0 = 8  # time at which the reference is at phase 0 [tau]
-P_HORIZON = 9  # steps per episode
-P_TARGET_SPIN = 10  # [n]
-P_SPIN_SCALE = 11  # [n] scale of the rate observations
-P_TENSION_REF = 12  # nominal tension per unit m_i (obs and reel-power scale)
-P_MTOT = 13  # total mass [kg]
-P_W_SPIN = 14
-P_W_FLOOR = 15
-P_SPIN_FLOOR = 16  # [n]
-P_W_PLANE = 17
-P_PLANE_SCALE = 18  # [deg]
-P_W_CONFIG = 19
-P_SPACING_SCALE = 20  # [deg]
-P_W_HALO = 21
-P_HALO_SCALE_KM = 22
-P_W_LENGTH = 23
-P_LENGTH_SCALE_M = 24
-P_W_THRUST = 25
-P_W_REEL = 26
-P_ALIVE = 27
-P_TERM_PENALTY = 28
-P_SLACK_N = 29
-P_MIN_SEP_M = 30
-P_LIMIT_KM = 31
-P_RTOL = 32
-P_ATOL = 33
-P_MAX_STEPS = 34
-P_INTERP = 35  # 0 linear, 1 exponential
-P_OBS_POS_DEN = 36  # asinh(limit / OBS_POS_SMALL_KM)
-P_W_FINAL_LENGTH = 37  # weight of the length error at the horizon (last step only)
-N_PARAMS = 38
 
-#: Observation scales of the halo deviation: asinh(d / small) / asinh(max / small).
-OBS_POS_SMALL_KM = 1.0
-OBS_VEL_SMALL_M_S = 1e-4
-OBS_VEL_MAX_M_S = 1.0
+# ------------------------------------------------------------------------------------------
+# named data of the kernel
+# ------------------------------------------------------------------------------------------
+class Params(NamedTuple):
+    """Scalars shared by the batch, nondimensional (Hill units) unless the name says."""
 
-# reward terms, in info["reward_<name>"] order
-REWARD_TERMS = ("spin", "plane", "config", "halo", "length", "effort", "alive", "termination")
+    dt: float  # control interval [tau]
+    horizon: int  # steps per episode
+    interp: int  # schedule between waypoints: 0 linear (Eq. 26), 1 exponential (Eq. 27)
+    vmax: float  # reel rate at |action| = 1
+    accel_out: float  # bound on l'' > 0
+    accel_in: float  # bound on -l'' > 0
+    fmax: float  # parent thrust at |action| = 1, per unit total mass
+    lmin: float
+    lmax: float
+    governor: bool
+    governor_min_tension_n: float
+    period: float  # reference period [tau]
+    has_phase: bool  # a halo (True) or the L2 point
+    t_ref0: float  # time at which the reference is at phase 0 [tau]
+    target_spin_n: float
+    total_mass_kg: float
+    # reward
+    success_bonus: float
+    quality_budget: float
+    potential_budget: float
+    final_length_budget: float
+    termination_penalty: float
+    w_spin: float
+    w_floor: float
+    spin_floor_n: float
+    w_plane: float
+    plane_scale_deg: float
+    w_config: float
+    spacing_scale_deg: float
+    w_halo: float
+    halo_scale_km: float
+    w_length: float
+    length_scale_m: float
+    w_thrust: float
+    w_reel: float
+    # success criterion
+    length_tol_m: float
+    length_tol_frac: float
+    max_phi_deg: float
+    max_spacing_deg: float
+    min_final_spin_n: float
+    max_halo_km: float
+    # termination
+    slack_tension_n: float
+    min_separation_m: float
+    halo_limit_km: float
+    # integrator
+    rtol: float
+    atol: float
+    max_steps: int
+
+
+class TaskArrays(NamedTuple):
+    """Arrays of the scenario shared by the batch."""
+
+    wt: np.ndarray  # (K,) waypoint times [tau]
+    wl: np.ndarray  # (K, N) waypoint lengths
+    ref_states: np.ndarray  # (M+1, 6) reference halo samples (or the L2 point)
+    ref_acc: np.ndarray  # (M+1, 3)
+
+
+class BatchState(NamedTuple):
+    """The state of B formations (B leading)."""
+
+    y: np.ndarray  # (B, 6+6N) internal physics state (eom's layout)
+    l: np.ndarray  # (B, N) tether lengths
+    ld: np.ndarray  # (B, N) reel rates
+    ldd: np.ndarray  # (B, N) reel accelerations over the last interval
+    steps: np.ndarray  # (B,) int64 control steps since the reset
+    hs: np.ndarray  # (B,) integrator step estimate (<= 0: none)
+    mu: np.ndarray  # (B, N) mass ratios m_i/m
+    dv: np.ndarray  # (B,) parent Delta-v so far
+    tens: np.ndarray  # (B, N) tensions per unit m_i at the last control instant
+    tens_min: np.ndarray  # (B, N) their minimum over the last interval
+    ep: np.ndarray  # (B, EP_SIZE) episode extremes (EP_* columns)
+    potential: np.ndarray  # (B,) shaping potential Phi of the current state
+    wp_next: np.ndarray  # (B,) int64 next intermediate waypoint to check
+    wp_fail: np.ndarray  # (B,) int64 intermediate waypoints missed
+    governed: np.ndarray  # (B,) bool: the governor changed the last interval
+
+
+class BatchOutput(NamedTuple):
+    """What a step returns for B formations."""
+
+    obs: np.ndarray  # (B, O) float32
+    terms: np.ndarray  # (B, R) reward terms (REWARD_TERMS)
+    metrics: np.ndarray  # (B, M) SI metrics (METRICS)
+    tm: np.ndarray  # (B, T, N) per-tether SI metrics (TETHER_METRICS)
+    reason: np.ndarray  # (B,) int64 termination reason
+    success: np.ndarray  # (B,) bool: the episode has ended and succeeded
+    failures: np.ndarray  # (B,) int64 bit mask of failed success conditions (FAIL_*)
+
+
+# reward terms, in info["reward_<name>"] order (the reward is their sum, in this order)
+REWARD_TERMS = ("spin", "plane", "config", "halo", "length", "effort", "alive", "potential",
+                "final", "termination", "success")
 REWARD_KEYS = tuple(f"reward_{t}" for t in REWARD_TERMS)
-R_SPIN, R_PLANE, R_CONFIG, R_HALO, R_LENGTH, R_EFFORT, R_ALIVE, R_TERM = range(8)
+(R_SPIN, R_PLANE, R_CONFIG, R_HALO, R_LENGTH, R_EFFORT, R_ALIVE, R_POTENTIAL, R_FINAL, R_TERM,
+ R_SUCCESS) = range(len(REWARD_TERMS))
 
 # scalar metrics (SI), info keys
 METRICS = (
@@ -97,23 +158,43 @@ METRICS = (
     "max_phi_deviation_deg", "max_spacing_error_deg", "spin_n", "delta_v_m_s", "thrust_n",
     "min_separation_m", "episode_max_halo_deviation_km", "episode_min_tension_n",
     "episode_max_phi_deviation_deg", "episode_max_spacing_error_deg",
+    "episode_min_separation_m", "governor_engaged",
 )
 (M_TIME, M_HALO_KM, M_HALO_VEL, M_MIN_TENSION, M_PHI, M_SPACING, M_SPIN, M_DV, M_THRUST,
- M_SEP, M_EP_HALO, M_EP_TENSION, M_EP_PHI, M_EP_SPACING) = range(len(METRICS))
+ M_SEP, M_EP_HALO, M_EP_TENSION, M_EP_PHI, M_EP_SPACING, M_EP_SEP, M_GOVERNED) = \
+    range(len(METRICS))
+
+# episode extremes
+EP_HALO, EP_TENSION, EP_PHI, EP_SPACING, EP_SEP = range(5)
+EP_SIZE = 5
 
 # per-tether metrics (SI), info keys, each an array of N
 TETHER_METRICS = ("tether_length_m", "tether_rate_m_s", "tension_n", "tether_spin_n",
-                  "phi_deviation_deg", "spacing_error_deg", "scheduled_length_m")
-(T_LENGTH, T_RATE, T_TENSION, T_SPIN, T_PHI, T_SPACING, T_SCHED) = range(len(TETHER_METRICS))
+                  "phi_deviation_deg", "spacing_error_deg", "scheduled_length_m",
+                  "reel_accel_m_s2")
+(T_LENGTH, T_RATE, T_TENSION, T_SPIN, T_PHI, T_SPACING, T_SCHED, T_ACCEL) = \
+    range(len(TETHER_METRICS))
 
 # termination reasons
 TERMINATION_REASONS = ("", "slack_tether", "subsatellite_collision", "halo_deviation",
                        "numerical_failure")
 REASON_NONE, REASON_SLACK, REASON_COLLISION, REASON_HALO, REASON_NUMERICAL = range(5)
 
-OBS_PER_TETHER = 10
+# success conditions (bits of BatchOutput.failures)
+FAILURE_NAMES = ("ended", "final length", "waypoint", "plane", "spacing", "spin", "halo")
+FAIL_ENDED, FAIL_FINAL, FAIL_WAYPOINT, FAIL_PLANE, FAIL_SPACING, FAIL_SPIN, FAIL_HALO = \
+    (1 << k for k in range(len(FAILURE_NAMES)))
+
+#: Governor: re-flights of an interval before the last resort (full inward acceleration).
+GOVERNOR_ITERATIONS = 6
+#: The governor aims at this multiple of the tension margin when it corrects an interval.
+GOVERNOR_AIM = 1.5
 
 PARALLEL_MIN_BATCH = 64
+
+# kept for the callers that size observations
+OBS_PER_TETHER = ob.OBS_PER_TETHER
+observation_size = ob.observation_size
 
 
 def horizon_steps(task) -> int:
@@ -121,37 +202,13 @@ def horizon_steps(task) -> int:
     return max(1, int(round(task.horizon_days / task.control_interval_days)))
 
 
-def observation_size(n_tethers: int) -> int:
-    """6 halo deviation + 2 phase + 10 per tether + 1 horizon fraction."""
-    return 6 + 2 + OBS_PER_TETHER * n_tethers + 1
-
-
-#: Bound of the asinh-scaled components (asinh(x) = 50 at x ~ 2.6e21).
-ASINH_BOUND = 50.0
-
-
-def observation_bounds(cfg: ScenarioConfig, lscale_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) float32 bounds that no observation of the scenario can leave.
-
-    The asinh-scaled components are bounded by ASINH_BOUND (unreachable), the trigonometric and
-    angle ones by 1, the length ones by (l_max + l_min)/L_i + 1 (the reel keeps l within a
-    fraction of l_min of [l_min, l_max]) and the rate ones by 1 (reels never exceed the
-    commanded rate; 1.01 for round-off).
-    """
-    n = cfg.n_tethers
-    high = np.empty(observation_size(n))
-    high[0:6] = ASINH_BOUND
-    high[6:8] = 1.0
-    a = cfg.actuators
-    for i in range(n):
-        base = 8 + OBS_PER_TETHER * i
-        length_bound = (a.max_tether_length_m + a.min_tether_length_m) / lscale_m[i] + 1.0
-        high[base:base + OBS_PER_TETHER] = (1.0, 1.0, 1.0, 1.0, ASINH_BOUND, ASINH_BOUND,
-                                            length_bound, length_bound, 1.01, ASINH_BOUND)
-    high[-1] = 1.0
-    low = -high
-    low[-1] = 0.0
-    return low.astype(np.float32), high.astype(np.float32)
+def failure_text(mask: int, reason: str = "") -> str:
+    """The failed success conditions of a bit mask, comma-separated ("" for a success)."""
+    out = []
+    for k, name in enumerate(FAILURE_NAMES):
+        if mask & (1 << k):
+            out.append(f"ended: {reason}" if name == "ended" and reason else name)
+    return ", ".join(out)
 
 
 # ------------------------------------------------------------------------------------------
@@ -164,7 +221,7 @@ def _wrap(a):
 
 
 @njit(cache=True)
-def _schedule(wt, wl, interp, t, sched, target):
+def schedule_at(wt, wl, interp, t, sched, target):
     """Scheduled lengths at t and the target (the next waypoint's lengths)."""
     k_last = wt.shape[0] - 1
     n = wl.shape[1]
@@ -188,201 +245,269 @@ def _schedule(wt, wl, interp, t, sched, target):
 
 
 @njit(cache=True)
-def _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, thrust_frac, ep, prm, wt, wl, lscale,
-             ref_states, ref_acc, obs, metrics, tm):
-    """Observation row, scalar metrics and per-tether metrics of formation b."""
-    n = l.shape[1]
-    yb = y[b]
-    dt = prm[P_DT]
-    t = steps[b] * dt
+def _observe(b, s, out, p, sc, task, thrust_frac, geo):
+    """Observation row, scalar and per-tether metrics, episode extremes and the potential of
+    formation b; ``geo`` holds the geometry extremes of the interval (or of the state)."""
+    n = s.l.shape[1]
+    yb = s.y[b]
+    t = s.steps[b] * p.dt
     len_m = units.LENGTH_UNIT_M
     vel_m_s = units.VELOCITY_UNIT_M_S
     acc_u = units.ACCELERATION_UNIT_M_S2
-    mtot = prm[P_MTOT]
+    mtot = p.total_mass_kg
     # reference halo at the same time phase
     ref = np.empty(6)
-    halo.hermite_reference_state(ref_states, ref_acc, prm[P_PERIOD], t - prm[P_T_REF0], ref)
+    halo.hermite_reference_state(task.ref_states, task.ref_acc, p.period, t - p.t_ref0, ref)
+    dpos = np.empty(3)
+    dvel = np.empty(3)
     dpos2 = 0.0
     dvel2 = 0.0
-    pos_den = prm[P_OBS_POS_DEN]
-    vel_den = math.asinh(OBS_VEL_MAX_M_S / OBS_VEL_SMALL_M_S)
     for c in range(3):
-        dp_km = (yb[c] - ref[c]) * len_m / 1000.0
-        dv_ms = (yb[3 + c] - ref[3 + c]) * vel_m_s
-        dpos2 += dp_km * dp_km
-        dvel2 += dv_ms * dv_ms
-        obs[b, c] = math.asinh(dp_km / OBS_POS_SMALL_KM) / pos_den
-        obs[b, 3 + c] = math.asinh(dv_ms / OBS_VEL_SMALL_M_S) / vel_den
-    if prm[P_HAS_PHASE] > 0.0:
-        ph = 2.0 * math.pi * (t - prm[P_T_REF0]) / prm[P_PERIOD]
-        obs[b, 6] = math.sin(ph)
-        obs[b, 7] = math.cos(ph)
-    else:
-        obs[b, 6] = 0.0
-        obs[b, 7] = 1.0
+        dpos[c] = (yb[c] - ref[c]) * len_m / 1000.0
+        dvel[c] = (yb[3 + c] - ref[3 + c]) * vel_m_s
+        dpos2 += dpos[c] * dpos[c]
+        dvel2 += dvel[c] * dvel[c]
     sched = np.empty(n)
     target = np.empty(n)
-    _schedule(wt, wl, int(prm[P_INTERP]), t, sched, target)
+    schedule_at(task.wt, task.wl, p.interp, t, sched, target)
+    u = np.empty((n, 3))
+    ud = np.empty((n, 3))
     theta = np.empty(n)
-    spin_scale = prm[P_SPIN_SCALE]
-    tref = prm[P_TENSION_REF]
+    spacing = np.zeros(n)
+    err_target = np.empty(n)
+    err_sched = np.empty(n)
     spin_sum = 0.0
-    max_phi = 0.0
-    max_sp = 0.0
     min_t = math.inf
     for i in range(n):
         o = 6 + 6 * i
-        ux, uy, uz = yb[o], yb[o + 1], yb[o + 2]
-        vx, vy, vz = yb[o + 3], yb[o + 4], yb[o + 5]
-        sp2 = max(ux * ux + uy * uy, 1e-24)
+        for c in range(3):
+            u[i, c] = yb[o + c]
+            ud[i, c] = yb[o + 3 + c]
+        sp2 = max(u[i, 0] ** 2 + u[i, 1] ** 2, 1e-24)
         sp = math.sqrt(sp2)
-        theta[i] = math.atan2(uy, ux)
-        phi = math.atan2(sp, uz)
-        thd = (ux * vy - uy * vx) / sp2
-        phd = -vz / sp
-        dphi = phi - 0.5 * math.pi
-        base = 8 + OBS_PER_TETHER * i
-        obs[b, base] = uy / sp
-        obs[b, base + 1] = ux / sp
-        obs[b, base + 3] = dphi / (0.5 * math.pi)
-        obs[b, base + 4] = math.asinh(thd / spin_scale)
-        obs[b, base + 5] = math.asinh(phd / spin_scale)
-        obs[b, base + 6] = (l[b, i] - target[i]) / lscale[i]
-        obs[b, base + 7] = (l[b, i] - sched[i]) / lscale[i]
-        obs[b, base + 8] = ld[b, i] / prm[P_VMAX]
-        obs[b, base + 9] = math.asinh(tens[b, i] / tref)
-        m_i = mu[b, i] * mtot
-        tm[b, T_LENGTH, i] = l[b, i] * len_m
-        tm[b, T_RATE, i] = ld[b, i] * vel_m_s
-        tm[b, T_TENSION, i] = tens[b, i] * m_i * acc_u
-        tm[b, T_SPIN, i] = thd
-        tm[b, T_PHI, i] = math.degrees(dphi)
-        tm[b, T_SCHED, i] = sched[i] * len_m
+        theta[i] = math.atan2(u[i, 1], u[i, 0])
+        thd = (u[i, 0] * ud[i, 1] - u[i, 1] * ud[i, 0]) / sp2
+        dphi = math.atan2(sp, u[i, 2]) - 0.5 * math.pi
+        err_target[i] = s.l[b, i] - target[i]
+        err_sched[i] = s.l[b, i] - sched[i]
+        m_i = s.mu[b, i] * mtot
+        out.tm[b, T_LENGTH, i] = s.l[b, i] * len_m
+        out.tm[b, T_RATE, i] = s.ld[b, i] * vel_m_s
+        out.tm[b, T_TENSION, i] = s.tens[b, i] * m_i * acc_u
+        out.tm[b, T_SPIN, i] = thd
+        out.tm[b, T_PHI, i] = math.degrees(dphi)
+        out.tm[b, T_SCHED, i] = sched[i] * len_m
+        out.tm[b, T_ACCEL, i] = s.ldd[b, i] * acc_u
         spin_sum += thd
-        max_phi = max(max_phi, abs(math.degrees(dphi)))
-        min_t = min(min_t, tens_min[b, i] * m_i * acc_u)
-    for i in range(n):
-        if n > 1:
-            sp_err = _wrap(theta[(i + 1) % n] - theta[i] - 2.0 * math.pi / n)
-        else:
-            sp_err = 0.0
-        obs[b, 8 + OBS_PER_TETHER * i + 2] = sp_err / math.pi
-        tm[b, T_SPACING, i] = math.degrees(sp_err)
-        max_sp = max(max_sp, abs(math.degrees(sp_err)))
-    # closest pair of subsatellites
-    sep = math.inf
-    for i in range(n):
-        for j in range(i + 1, n):
-            d2 = 0.0
-            for c in range(3):
-                d = l[b, i] * yb[6 + 6 * i + c] - l[b, j] * yb[6 + 6 * j + c]
-                d2 += d * d
-            sep = min(sep, math.sqrt(d2) * len_m)
-    obs[b, obs.shape[1] - 1] = 1.0 - steps[b] / prm[P_HORIZON]
-    halo_km = math.sqrt(dpos2)
-    metrics[b, M_TIME] = t / units.TAU_PER_DAY
-    metrics[b, M_HALO_KM] = halo_km
-    metrics[b, M_HALO_VEL] = math.sqrt(dvel2)
-    metrics[b, M_MIN_TENSION] = min_t
-    metrics[b, M_PHI] = max_phi
-    metrics[b, M_SPACING] = max_sp
-    metrics[b, M_SPIN] = spin_sum / n
-    metrics[b, M_DV] = dv[b] * vel_m_s
-    metrics[b, M_THRUST] = thrust_frac * prm[P_FMAX] * mtot * acc_u
-    metrics[b, M_SEP] = sep
-    ep[b, 0] = max(ep[b, 0], halo_km)
-    ep[b, 1] = min(ep[b, 1], min_t)
-    ep[b, 2] = max(ep[b, 2], max_phi)
-    ep[b, 3] = max(ep[b, 3], max_sp)
-    metrics[b, M_EP_HALO] = ep[b, 0]
-    metrics[b, M_EP_TENSION] = ep[b, 1]
-    metrics[b, M_EP_PHI] = ep[b, 2]
-    metrics[b, M_EP_SPACING] = ep[b, 3]
-
-
-@njit(cache=True)
-def _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, reason, terms, wl, at_end):
-    """Reward terms of formation b from its fresh metrics (see the env's docstring)."""
-    n = l.shape[1]
-    target = prm[P_TARGET_SPIN]
-    floor = prm[P_SPIN_FLOOR]
-    spin_min = math.inf
-    plane = 0.0
-    config = 0.0
-    length = 0.0
-    reel = 0.0
-    for i in range(n):
-        spin_min = min(spin_min, tm[b, T_SPIN, i])
-        plane += min(1.0, (tm[b, T_PHI, i] / prm[P_PLANE_SCALE]) ** 2)
-        if n > 1:
-            config += min(1.0, (tm[b, T_SPACING, i] / prm[P_SPACING_SCALE]) ** 2)
-        err_m = abs(tm[b, T_LENGTH, i] - tm[b, T_SCHED, i])
-        length += min(1.0, err_m / prm[P_LENGTH_SCALE_M])
-        reel += min(1.0, abs(tens[b, i] * ld[b, i]) / (prm[P_TENSION_REF] * prm[P_VMAX]))
-    spin = 0.0
-    if target > 0.0:
-        spin -= prm[P_W_SPIN] * min(1.0, max(0.0, (target - metrics[b, M_SPIN]) / target))
-    spin -= prm[P_W_FLOOR] * min(1.0, max(0.0, (2.0 * floor - spin_min) / floor))
-    d = metrics[b, M_HALO_KM]
-    terms[b, R_SPIN] = spin
-    terms[b, R_PLANE] = -prm[P_W_PLANE] * plane / n
-    terms[b, R_CONFIG] = -prm[P_W_CONFIG] * config / n
-    terms[b, R_HALO] = -prm[P_W_HALO] * d / (d + prm[P_HALO_SCALE_KM])
-    terms[b, R_LENGTH] = -prm[P_W_LENGTH] * length / n
-    if at_end and reason == REASON_NONE:
-        # the step that reaches the horizon also pays for the distance to the final targets
-        final = 0.0
-        k_last = wl.shape[0] - 1
+        min_t = min(min_t, s.tens_min[b, i] * m_i * acc_u)
+    if n > 1:
         for i in range(n):
-            err_m = abs(l[b, i] - wl[k_last, i]) * units.LENGTH_UNIT_M
-            final += min(1.0, err_m / prm[P_LENGTH_SCALE_M])
-        terms[b, R_LENGTH] -= prm[P_W_FINAL_LENGTH] * final / n
-    terms[b, R_EFFORT] = -prm[P_W_THRUST] * thrust_frac - prm[P_W_REEL] * reel / n
-    if reason == REASON_NONE:
-        terms[b, R_ALIVE] = prm[P_ALIVE]
-        terms[b, R_TERM] = 0.0
-    else:
-        terms[b, R_ALIVE] = 0.0
-        terms[b, R_TERM] = -prm[P_TERM_PENALTY]
+            spacing[i] = _wrap(theta[(i + 1) % n] - theta[i] - 2.0 * math.pi / n)
+    for i in range(n):
+        out.tm[b, T_SPACING, i] = math.degrees(spacing[i])
+    ob.encode(out.obs[b], sc, dpos, dvel, 2.0 * math.pi * (t - p.t_ref0) / p.period,
+              p.has_phase, u, ud, spacing, err_target, err_sched, s.ld[b], s.tens[b],
+              s.steps[b])
+    # extremes over the interval's integrator steps (geo), SI
+    max_phi = 0.0
+    for i in range(n):
+        max_phi = max(max_phi, math.degrees(math.asin(min(1.0, geo[i]))))
+    max_sp = math.degrees(geo[n])
+    sep = geo[n + 1] * len_m
+    halo_km = math.sqrt(dpos2)
+    mt = out.metrics
+    mt[b, M_TIME] = t / units.TAU_PER_DAY
+    mt[b, M_HALO_KM] = halo_km
+    mt[b, M_HALO_VEL] = math.sqrt(dvel2)
+    mt[b, M_MIN_TENSION] = min_t
+    mt[b, M_PHI] = max_phi
+    mt[b, M_SPACING] = max_sp
+    mt[b, M_SPIN] = spin_sum / n
+    mt[b, M_DV] = s.dv[b] * vel_m_s
+    mt[b, M_THRUST] = thrust_frac * p.fmax * mtot * acc_u
+    mt[b, M_SEP] = sep
+    mt[b, M_GOVERNED] = 1.0 if s.governed[b] else 0.0
+    ep = s.ep
+    ep[b, EP_HALO] = max(ep[b, EP_HALO], halo_km)
+    ep[b, EP_TENSION] = min(ep[b, EP_TENSION], min_t)
+    ep[b, EP_PHI] = max(ep[b, EP_PHI], max_phi)
+    ep[b, EP_SPACING] = max(ep[b, EP_SPACING], max_sp)
+    ep[b, EP_SEP] = min(ep[b, EP_SEP], sep)
+    mt[b, M_EP_HALO] = ep[b, EP_HALO]
+    mt[b, M_EP_TENSION] = ep[b, EP_TENSION]
+    mt[b, M_EP_PHI] = ep[b, EP_PHI]
+    mt[b, M_EP_SPACING] = ep[b, EP_SPACING]
+    mt[b, M_EP_SEP] = ep[b, EP_SEP]
 
 
 @njit(cache=True)
-def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, prm, model, wt, wl,
-                 lscale, ref_states, ref_acc, obs, terms, metrics, tm, reason):
-    n = l.shape[1]
-    dim = y.shape[1]
-    dt = prm[P_DT]
-    vmax = prm[P_VMAX]
-    amax = prm[P_AMAX]
-    lmin = prm[P_LMIN]
-    lmax = prm[P_LMAX]
-    t0 = steps[b] * dt
+def _potential(b, out, p, n):
+    """Shaping potential Phi in [-potential_budget, 0]: half the saturated schedule error,
+    half the saturated halo deviation."""
+    length = 0.0
+    for i in range(n):
+        err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
+        length += min(1.0, err_m / p.length_scale_m)
+    d = out.metrics[b, M_HALO_KM]
+    return -p.potential_budget * (0.5 * length / n + 0.5 * d / (d + p.halo_scale_km))
+
+
+@njit(cache=True)
+def _length_ok(l_nd, target_nd, p):
+    err_m = abs(l_nd - target_nd) * units.LENGTH_UNIT_M
+    tol = max(p.length_tol_m, p.length_tol_frac * target_nd * units.LENGTH_UNIT_M)
+    return err_m <= tol
+
+
+@njit(cache=True)
+def _check_waypoints(b, s, p, task, t_check):
+    """Check every intermediate waypoint whose time is at or before t_check (once)."""
+    n = s.l.shape[1]
+    k_last = task.wt.shape[0] - 1
+    while s.wp_next[b] < k_last and task.wt[s.wp_next[b]] <= t_check * (1.0 + 1e-12):
+        k = s.wp_next[b]
+        ok = True
+        for i in range(n):
+            if not _length_ok(s.l[b, i], task.wl[k, i], p):
+                ok = False
+        if not ok:
+            s.wp_fail[b] += 1
+        s.wp_next[b] += 1
+
+
+@njit(cache=True)
+def _failures(b, s, out, p, task, reason):
+    """Bit mask of the success conditions the ended episode b fails (0: success)."""
+    n = s.l.shape[1]
+    mask = 0
+    if reason != REASON_NONE:
+        mask |= FAIL_ENDED
+    k_last = task.wt.shape[0] - 1
+    for i in range(n):
+        if not _length_ok(s.l[b, i], task.wl[k_last, i], p):
+            mask |= FAIL_FINAL
+    # waypoints the episode ended before (within the horizon) are missed
+    t_last = p.horizon * p.dt
+    missed = s.wp_fail[b]
+    k = s.wp_next[b]
+    while k < k_last and task.wt[k] <= t_last * (1.0 + 1e-12):
+        missed += 1
+        k += 1
+    if missed > 0:
+        mask |= FAIL_WAYPOINT
+    if s.ep[b, EP_PHI] > p.max_phi_deg:
+        mask |= FAIL_PLANE
+    if s.ep[b, EP_SPACING] > p.max_spacing_deg:
+        mask |= FAIL_SPACING
+    if p.target_spin_n > 0.0 and out.metrics[b, M_SPIN] < p.min_final_spin_n:
+        mask |= FAIL_SPIN
+    if s.ep[b, EP_HALO] > p.max_halo_km:
+        mask |= FAIL_HALO
+    return mask
+
+
+@njit(cache=True)
+def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
+    """Reward terms of formation b from its fresh metrics (see the env's docstring)."""
+    n = s.l.shape[1]
+    terms = out.terms
+    for k in range(terms.shape[1]):
+        terms[b, k] = 0.0
+    phi_new = _potential(b, out, p, n)
+    terms[b, R_POTENTIAL] = phi_new - s.potential[b]
+    s.potential[b] = phi_new
+    if reason != REASON_NONE:
+        terms[b, R_TERM] = -p.termination_penalty
+    else:
+        # bounded per-step quality: unit x (1 - weighted mean badness), each badness in [0, 1]
+        wsum = (p.w_spin + p.w_floor + p.w_plane + p.w_config + p.w_halo + p.w_length
+                + p.w_thrust + p.w_reel)
+        unit = p.quality_budget / p.horizon
+        c = unit / wsum if wsum > 0.0 else 0.0
+        spin_min = math.inf
+        plane = 0.0
+        config = 0.0
+        length = 0.0
+        reel = 0.0
+        for i in range(n):
+            spin_min = min(spin_min, out.tm[b, T_SPIN, i])
+            plane += min(1.0, (out.tm[b, T_PHI, i] / p.plane_scale_deg) ** 2)
+            if n > 1:
+                config += min(1.0, (out.tm[b, T_SPACING, i] / p.spacing_scale_deg) ** 2)
+            err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
+            length += min(1.0, err_m / p.length_scale_m)
+            reel += min(1.0, abs(s.tens[b, i] * s.ld[b, i]) / (sc.tension_ref * p.vmax))
+        shortfall = 0.0
+        if p.target_spin_n > 0.0:
+            shortfall = min(1.0, max(0.0, (p.target_spin_n - out.metrics[b, M_SPIN])
+                                     / p.target_spin_n))
+        floor = min(1.0, max(0.0, (2.0 * p.spin_floor_n - spin_min) / p.spin_floor_n))
+        d = out.metrics[b, M_HALO_KM]
+        terms[b, R_SPIN] = -c * (p.w_spin * shortfall + p.w_floor * floor)
+        terms[b, R_PLANE] = -c * p.w_plane * plane / n
+        terms[b, R_CONFIG] = -c * p.w_config * config / n
+        terms[b, R_HALO] = -c * p.w_halo * d / (d + p.halo_scale_km)
+        terms[b, R_LENGTH] = -c * p.w_length * length / n
+        terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n)
+        terms[b, R_ALIVE] = unit
+        if at_end:
+            k_last = task.wt.shape[0] - 1
+            final = 0.0
+            for i in range(n):
+                err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
+                final += min(1.0, err_m / p.length_scale_m)
+            terms[b, R_FINAL] = p.final_length_budget * (1.0 - final / n)
+    ended = at_end or reason != REASON_NONE
+    if ended:
+        mask = _failures(b, s, out, p, task, reason)
+        out.failures[b] = mask
+        out.success[b] = mask == 0
+        if mask == 0:
+            terms[b, R_SUCCESS] = p.success_bonus
+    else:
+        out.failures[b] = 0
+        out.success[b] = False
+
+
+@njit(cache=True)
+def _reel_segments(seg, t0, l, ld, acc):
+    for i in range(l.shape[0]):
+        seg[i, 0] = SEG_POLY
+        seg[i, 1] = t0
+        seg[i, 2] = l[i]
+        seg[i, 3] = ld[i]
+        seg[i, 4] = acc[i]
+
+
+@njit(cache=True)
+def _step_member(b, actions, s, out, p, sc, task, model):
+    n = s.l.shape[1]
+    dim = s.y.shape[1]
+    dt = p.dt
+    a_out = p.accel_out
+    a_in = p.accel_in
+    t0 = s.steps[b] * dt
     t1 = t0 + dt
     a = actions[b]
     # 1. reel commands, clipped to the rate limit and to what keeps the length in range: the
     #    end-of-interval length, and a discrete braking curve (from the end of this interval
-    #    the reel can still stop, one interval late, at the bounded deceleration:
-    #    s^2/(2a) + 1.5 s dt <= distance left, s the speed toward the limit)
-    seg = np.zeros((n, 5))
+    #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
+    #    the speed toward the limit; braking an inward motion is an outward acceleration)
+    acc = np.empty(n)
     for i in range(n):
-        c = min(1.0, max(-1.0, a[i])) * vmax
-        li = l[b, i]
-        ldi = ld[b, i]
-        room_in = max(li - lmin + 0.5 * ldi * dt, 0.0)
-        room_out = max(lmax - li - 0.5 * ldi * dt, 0.0)
-        s_in = amax * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / amax) - 1.5 * dt)
-        s_out = amax * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / amax) - 1.5 * dt)
-        lo = max(-s_in, 2.0 * (lmin - li) / dt - ldi)
-        hi = min(s_out, 2.0 * (lmax - li) / dt - ldi)
+        c = min(1.0, max(-1.0, a[i])) * p.vmax
+        li = s.l[b, i]
+        ldi = s.ld[b, i]
+        room_in = max(li - p.lmin + 0.5 * ldi * dt, 0.0)
+        room_out = max(p.lmax - li - 0.5 * ldi * dt, 0.0)
+        s_in = a_out * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / a_out) - 1.5 * dt)
+        s_out = a_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / a_in) - 1.5 * dt)
+        lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
+        hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
         c = max(min(c, hi), lo)
         # 2. reel actuator: the rate ramps linearly over the interval toward the command,
-        #    |l''| <= amax (one smooth polynomial piece per interval: l'' is constant)
-        acc = min(amax, max(-amax, (c - ldi) / dt))
-        seg[i, 0] = SEG_POLY
-        seg[i, 1] = t0
-        seg[i, 2] = li
-        seg[i, 3] = ldi
-        seg[i, 4] = acc
+        #    -a_in <= l'' <= a_out (one smooth polynomial piece per interval)
+        acc[i] = min(a_out, max(-a_in, (c - ldi) / dt))
     # parent thrust: the action's last three components, clipped to the unit ball
     fp = np.empty(3)
     nrm = 0.0
@@ -390,100 +515,148 @@ def _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, pr
         fp[k] = min(1.0, max(-1.0, a[n + k]))
         nrm += fp[k] * fp[k]
     nrm = math.sqrt(nrm)
-    scale = prm[P_FMAX] * (1.0 / nrm if nrm > 1.0 else 1.0)
+    scale = p.fmax * (1.0 / nrm if nrm > 1.0 else 1.0)
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
-    # 3. integrate the interval
-    y_save = y[b].copy()
+    # 3. integrate the interval; the governor flies it again with less outward acceleration
+    #    on every tether whose tension fell below the margin at some integrator step
+    #    (T_i/m_i = ... - l_i'', so one unit less l'' gives about one unit more tension:
+    #    a secant step per tether; the last resort is the full inward acceleration)
+    y_save = s.y[b].copy()
+    h0 = s.hs[b]
+    seg = np.zeros((n, 5))
     fsub = np.zeros((n, 3))
     tend = np.empty(n)
     tmin_step = np.empty(n)
-    h, _, _, status = dop853_interval(y[b], t0, t1, seg, mu[b], fp, fsub, model, prm[P_RTOL],
-                                      prm[P_ATOL], hs[b], int(prm[P_MAX_STEPS]), True,
-                                      tmin_step, tend)
-    if status == 0:
-        hs[b] = h
+    geo = np.empty(n + 2)
+    margin = np.empty(n)
+    acc_prev = np.zeros(n)
+    tmin_prev = np.zeros(n)
+    have_prev = np.zeros(n, dtype=np.bool_)
+    # the reel never pays in below half the floor, whatever the governor asks (l > 0)
+    acc_floor = np.empty(n)
+    for i in range(n):
+        margin[i] = p.governor_min_tension_n / (s.mu[b, i] * p.total_mass_kg
+                                                * units.ACCELERATION_UNIT_M_S2)
+        acc_floor[i] = max(-a_in, 2.0 * (0.5 * p.lmin - s.l[b, i] - s.ld[b, i] * dt)
+                           / (dt * dt))
+    governed = False
+    h = h0
+    status = 0
+    for it in range(GOVERNOR_ITERATIONS + 2):
+        if it > 0:
+            for k in range(dim):
+                s.y[b, k] = y_save[k]
+        _reel_segments(seg, t0, s.l[b], s.ld[b], acc)
+        h, _, _, status = dop853_interval(s.y[b], t0, t1, seg, s.mu[b], fp, fsub, model,
+                                          p.rtol, p.atol, h0, p.max_steps, True, tmin_step,
+                                          tend, geo)
+        if status != 0 or not p.governor:
+            break
+        violated = False
         for i in range(n):
-            tens_min[b, i] = tmin_step[i]
+            if tmin_step[i] < margin[i] and acc[i] > acc_floor[i]:
+                violated = True
+        if not violated or it == GOVERNOR_ITERATIONS + 1:
+            break
+        governed = True
+        for i in range(n):
+            if not (tmin_step[i] < margin[i] and acc[i] > acc_floor[i]):
+                continue
+            want = GOVERNOR_AIM * margin[i] - tmin_step[i]  # > 0: tension to gain
+            new = acc[i] - want
+            if it == GOVERNOR_ITERATIONS:
+                new = acc_floor[i]
+            elif have_prev[i] and acc_prev[i] != acc[i]:
+                slope = (tmin_step[i] - tmin_prev[i]) / (acc[i] - acc_prev[i])
+                if slope < 0.0:
+                    new = acc[i] - want / (-slope)
+                else:
+                    new = acc[i] - 2.0 * want
+            new = min(new, acc[i] - 1e-6 * abs(acc[i]) - 1e-300)
+            acc_prev[i] = acc[i]
+            tmin_prev[i] = tmin_step[i]
+            have_prev[i] = True
+            acc[i] = max(acc_floor[i], new)
+    s.governed[b] = governed
+    l1 = np.empty(n)
+    ld1 = np.empty(n)
+    ldd1 = np.empty(n)
     if status == 0:
-        l1 = np.empty(n)
-        ld1 = np.empty(n)
-        ldd1 = np.empty(n)
         eval_segments(seg, t1, l1, ld1, ldd1)
         for i in range(n):
             if not (l1[i] > 0.0 and math.isfinite(tend[i])):
                 status = eom.STATUS_NONFINITE
         for k in range(dim):
-            if not math.isfinite(y[b, k]):
+            if not math.isfinite(s.y[b, k]):
                 status = eom.STATUS_NONFINITE
     if status != 0:
         # the state is undefined: restore the last good one and report the failure
         for k in range(dim):
-            y[b, k] = y_save[k]
+            s.y[b, k] = y_save[k]
         for i in range(n):
-            tens_min[b, i] = tens[b, i]
-        hs[b] = -1.0
-        _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, 0.0, ep, prm, wt, wl, lscale,
-                 ref_states, ref_acc, obs, metrics, tm)
-        reason[b] = REASON_NUMERICAL
-        _reward(b, l, ld, tens, prm, metrics, tm, 0.0, REASON_NUMERICAL, terms, wl, False)
+            s.tens_min[b, i] = s.tens[b, i]
+        s.hs[b] = -1.0
+        init_geometry(s.y[b], s.l[b], geo)
+        _observe(b, s, out, p, sc, task, 0.0, geo)
+        out.reason[b] = REASON_NUMERICAL
+        _reward(b, s, out, p, task, 0.0, REASON_NUMERICAL, False, sc)
         return
+    s.hs[b] = h
     for i in range(n):
-        l[b, i] = l1[i]
-        ld[b, i] = ld1[i]
-        tens[b, i] = tend[i]
-    steps[b] += 1
+        s.tens_min[b, i] = tmin_step[i]
+        s.l[b, i] = l1[i]
+        s.ld[b, i] = ld1[i]
+        s.ldd[b, i] = acc[i]
+        s.tens[b, i] = tend[i]
+    s.steps[b] += 1
     mu_p = 1.0
     for i in range(n):
-        mu_p -= mu[b, i]
-    dv[b] += thrust_frac * prm[P_FMAX] / mu_p * dt  # parent Delta-v: |F|/m_P dt
-    _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, thrust_frac, ep, prm, wt, wl, lscale,
-             ref_states, ref_acc, obs, metrics, tm)
+        mu_p -= s.mu[b, i]
+    s.dv[b] += thrust_frac * p.fmax / mu_p * dt  # parent Delta-v: |F|/m_P dt
+    _observe(b, s, out, p, sc, task, thrust_frac, geo)
+    _check_waypoints(b, s, p, task, s.steps[b] * dt)
     r = REASON_NONE
-    if metrics[b, M_MIN_TENSION] <= prm[P_SLACK_N]:
+    mt = out.metrics
+    if mt[b, M_MIN_TENSION] <= p.slack_tension_n:
         r = REASON_SLACK
-    elif metrics[b, M_SEP] < prm[P_MIN_SEP_M]:
+    elif mt[b, M_SEP] < p.min_separation_m:
         r = REASON_COLLISION
-    elif metrics[b, M_HALO_KM] > prm[P_LIMIT_KM]:
+    elif mt[b, M_HALO_KM] > p.halo_limit_km:
         r = REASON_HALO
     else:
-        for k in range(obs.shape[1]):
-            if not math.isfinite(obs[b, k]):
+        for k in range(out.obs.shape[1]):
+            if not math.isfinite(out.obs[b, k]):
                 r = REASON_NUMERICAL
-    reason[b] = r
-    _reward(b, l, ld, tens, prm, metrics, tm, thrust_frac, r, terms, wl,
-            steps[b] >= prm[P_HORIZON])
+    out.reason[b] = r
+    _reward(b, s, out, p, task, thrust_frac, r, s.steps[b] >= p.horizon, sc)
 
 
 @njit(cache=True)
-def step_batch_serial(active, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, prm,
-                      model, wt, wl, lscale, ref_states, ref_acc, obs, terms, metrics, tm, reason):
+def step_batch_serial(active, actions, s, out, p, sc, task, model):
     """:func:`step_batch` on the calling thread."""
-    for b in range(y.shape[0]):
+    for b in range(s.y.shape[0]):
         if active[b]:
-            _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, prm, model,
-                         wt, wl, lscale, ref_states, ref_acc, obs, terms, metrics, tm, reason)
+            _step_member(b, actions, s, out, p, sc, task, model)
 
 
 @njit(cache=True, parallel=True)
-def step_batch(active, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, prm, model,
-               wt, wl, lscale, ref_states, ref_acc, obs, terms, metrics, tm, reason):
+def step_batch(active, actions, s, out, p, sc, task, model):
     """One control interval for every active formation b (threads over formations).
 
-    Inputs/outputs (B leading): actions (B, N+3) in [-1, 1] (clipped here); state y (B, 6+6N),
-    l, ld (B, N), steps (B,), hs (B,), mu (B, N), dv (B,), tens, tens_min (B, N), ep (B, 4);
-    outputs obs (B, O) float32, terms (B, 8), metrics (B, M), tm (B, 7, N), reason (B,).
+    actions (B, N+3) in [-1, 1] (clipped here); s: :class:`BatchState` (updated); out:
+    :class:`BatchOutput` (written); p: :class:`Params`; sc: :class:`~.observation.ObsScales`;
+    task: :class:`TaskArrays`; model: the equations (eom's MODEL_*).
     """
-    for b in prange(y.shape[0]):
+    for b in prange(s.y.shape[0]):
         if active[b]:
-            _step_member(b, actions, y, l, ld, steps, hs, mu, dv, tens, tens_min, ep, prm, model,
-                         wt, wl, lscale, ref_states, ref_acc, obs, terms, metrics, tm, reason)
+            _step_member(b, actions, s, out, p, sc, task, model)
 
 
 @njit(cache=True)
 def _tensions_now(y, l, ld, mu, model, tens):
-    """Tensions of one formation at rest reels-wise (l'' = 0) and no thrust; returns status."""
+    """Tensions of one formation with the reels at rest (l'' = 0) and no thrust; status."""
     n = l.shape[0]
     dy = np.empty(y.shape[0])
     return eom.formation_rhs(y, l, ld, np.zeros(n), mu, np.zeros(3), np.zeros((n, 3)), model,
@@ -491,11 +664,18 @@ def _tensions_now(y, l, ld, mu, model, tens):
 
 
 @njit(cache=True)
-def observe_member(b, y, l, ld, steps, mu, tens, tens_min, dv, ep, prm, wt, wl, lscale,
-                   ref_states, ref_acc, obs, metrics, tm):
-    """Observation and metrics of formation b right after a reset."""
-    _observe(b, y, l, ld, steps, mu, tens, tens_min, dv, 0.0, ep, prm, wt, wl, lscale,
-             ref_states, ref_acc, obs, metrics, tm)
+def observe_member(b, s, out, p, sc, task):
+    """Observation, metrics and potential of formation b right after a reset."""
+    n = s.l.shape[1]
+    geo = np.empty(n + 2)
+    init_geometry(s.y[b], s.l[b], geo)
+    _observe(b, s, out, p, sc, task, 0.0, geo)
+    s.potential[b] = _potential(b, out, p, n)
+    _check_waypoints(b, s, p, task, 0.0)
+    for k in range(out.terms.shape[1]):
+        out.terms[b, k] = 0.0
+    out.success[b] = False
+    out.failures[b] = 0
 
 
 # ------------------------------------------------------------------------------------------
@@ -544,6 +724,11 @@ class FormationBatch:
         cfg: the validated scenario.
         num: B >= 1.
         parallel: threads over formations (None: when B >= 64).  Results do not depend on it.
+
+    Attributes:
+        params: the kernel's :class:`Params`; task: its :class:`TaskArrays`; state: the
+            :class:`BatchState`; output: the :class:`BatchOutput` of the last step or reset;
+            obs_scales: the observation's :class:`~.observation.ObsScales`.
     """
 
     def __init__(self, cfg: ScenarioConfig, num: int, parallel: bool | None = None):
@@ -554,8 +739,8 @@ class FormationBatch:
         self.parallel = self.num >= PARALLEL_MIN_BATCH if parallel is None else bool(parallel)
         n = cfg.n_tethers
         self.n_tethers = n
-        f, task, act, rw, term, ph = (cfg.formation, cfg.task, cfg.actuators, cfg.reward,
-                                      cfg.termination, cfg.physics)
+        f, task, act, rw, sc, term, ph = (cfg.formation, cfg.task, cfg.actuators, cfg.reward,
+                                          cfg.success, cfg.termination, cfg.physics)
         self.model = eom._equation_model(ph.equations)
         masses = np.asarray(f.sub_masses_kg, dtype=np.float64)
         self.total_mass_kg = f.parent_mass_kg + float(masses.sum())
@@ -566,77 +751,141 @@ class FormationBatch:
         self.dt = dt
         self.horizon_steps = horizon_steps(task)
         # schedule
-        self.wt = units.days_to_tau(np.array([t for t, _ in task.length_schedule]))
-        self.wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
-        jumps = np.abs(np.diff(self.wl, axis=0)).max(axis=0) if len(self.wl) > 1 else 0.0
-        self.lscale = np.maximum(jumps, 0.1 * self.wl.max(axis=0))
-        spin0 = f.spin_n
-        spin_hi = max(abs(spin0), task.target_spin_n)
+        wt = units.days_to_tau(np.array([t for t, _ in task.length_schedule]))
+        wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
+        jumps = np.abs(np.diff(wl, axis=0)).max(axis=0) if len(wl) > 1 else 0.0
+        lscale = np.maximum(jumps, 0.1 * wl.max(axis=0))
+        spin_hi = max(abs(f.spin_n), task.target_spin_n)
         if cfg.randomization.spin_range_n is not None:
             spin_hi = max(spin_hi, *map(abs, cfg.randomization.spin_range_n))
-        l_ref = float(max(self.l0.max(), self.wl.max()))
-        prm = np.zeros(N_PARAMS)
-        prm[P_DT] = dt
-        prm[P_VMAX] = units.m_s_to_nd(act.max_reel_rate_m_s)
-        prm[P_AMAX] = units.m_s2_to_nd(act.max_reel_accel_m_s2)
-        prm[P_FMAX] = units.force_n_to_nd(act.max_thrust_n, self.total_mass_kg)
-        prm[P_LMIN] = units.m_to_nd(act.min_tether_length_m)
-        prm[P_LMAX] = units.m_to_nd(act.max_tether_length_m)
-        prm[P_PERIOD] = self.reference.period
-        prm[P_HAS_PHASE] = 1.0 if self.reference.has_phase else 0.0
-        prm[P_T_REF0] = -cfg.orbit.start_phase * self.reference.period
-        prm[P_HORIZON] = self.horizon_steps
-        prm[P_TARGET_SPIN] = task.target_spin_n
-        prm[P_SPIN_SCALE] = max(spin_hi, 1.0)
-        # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9 at L2)
-        prm[P_TENSION_REF] = l_ref * ((spin_hi + 1.0) ** 2 + 8.0)
-        prm[P_MTOT] = self.total_mass_kg
-        prm[P_W_SPIN] = rw.spin_weight
-        prm[P_W_FLOOR] = rw.spin_floor_weight
-        prm[P_SPIN_FLOOR] = rw.spin_floor_n
-        prm[P_W_PLANE] = rw.plane_weight
-        prm[P_PLANE_SCALE] = rw.plane_scale_deg
-        prm[P_W_CONFIG] = rw.config_weight
-        prm[P_SPACING_SCALE] = rw.spacing_scale_deg
-        prm[P_W_HALO] = rw.halo_weight
-        prm[P_HALO_SCALE_KM] = rw.halo_scale_km
-        prm[P_W_LENGTH] = rw.length_weight
-        prm[P_W_FINAL_LENGTH] = rw.final_length_weight
-        prm[P_LENGTH_SCALE_M] = rw.length_scale_m
-        prm[P_W_THRUST] = rw.thrust_weight
-        prm[P_W_REEL] = rw.reel_power_weight
-        prm[P_ALIVE] = rw.alive_reward
-        prm[P_TERM_PENALTY] = rw.termination_penalty
-        prm[P_SLACK_N] = term.slack_tension_n
-        prm[P_MIN_SEP_M] = term.min_separation_m
-        prm[P_LIMIT_KM] = term.max_halo_deviation_km
-        prm[P_RTOL] = ph.rtol
-        prm[P_ATOL] = ph.atol
-        prm[P_MAX_STEPS] = ph.max_steps_per_interval
-        prm[P_INTERP] = 1.0 if task.interpolation == "exponential" else 0.0
-        prm[P_OBS_POS_DEN] = max(1.0, math.asinh(term.max_halo_deviation_km / OBS_POS_SMALL_KM))
-        prm.setflags(write=False)
-        self.obs_low, self.obs_high = observation_bounds(cfg, units.nd_to_m(self.lscale))
-        self.prm = prm
+        l_ref = float(max(self.l0.max(), wl.max()))
+        accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
+                    else act.max_reel_inward_accel_m_s2)
+        self.params = Params(
+            dt=dt, horizon=self.horizon_steps,
+            interp=1 if task.interpolation == "exponential" else 0,
+            vmax=units.m_s_to_nd(act.max_reel_rate_m_s),
+            accel_out=units.m_s2_to_nd(act.max_reel_accel_m_s2),
+            accel_in=units.m_s2_to_nd(accel_in),
+            fmax=units.force_n_to_nd(act.max_thrust_n, self.total_mass_kg),
+            lmin=units.m_to_nd(act.min_tether_length_m),
+            lmax=units.m_to_nd(act.max_tether_length_m),
+            governor=bool(act.reel_governor),
+            governor_min_tension_n=act.governor_min_tension_n,
+            period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
+            t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
+            target_spin_n=task.target_spin_n, total_mass_kg=self.total_mass_kg,
+            success_bonus=rw.success_bonus, quality_budget=rw.quality_budget,
+            potential_budget=rw.potential_budget, final_length_budget=rw.final_length_budget,
+            termination_penalty=rw.termination_penalty,
+            w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight, spin_floor_n=rw.spin_floor_n,
+            w_plane=rw.plane_weight, plane_scale_deg=rw.plane_scale_deg,
+            w_config=rw.config_weight, spacing_scale_deg=rw.spacing_scale_deg,
+            w_halo=rw.halo_weight, halo_scale_km=rw.halo_scale_km,
+            w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
+            w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
+            length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
+            max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
+            min_final_spin_n=sc.min_final_spin_n, max_halo_km=sc.halo_tolerance_km,
+            slack_tension_n=term.slack_tension_n, min_separation_m=term.min_separation_m,
+            halo_limit_km=term.max_halo_deviation_km,
+            rtol=ph.rtol, atol=ph.atol, max_steps=int(ph.max_steps_per_interval),
+        )
+        self.task = TaskArrays(wt=wt, wl=wl,
+                               ref_states=np.ascontiguousarray(self.reference.states),
+                               ref_acc=np.ascontiguousarray(self.reference.accelerations))
+        # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9)
+        self.obs_scales = ob.ObsScales(
+            pos_den=max(1.0, math.asinh(term.max_halo_deviation_km / ob.OBS_POS_SMALL_KM)),
+            vel_den=math.asinh(ob.OBS_VEL_MAX_M_S / ob.OBS_VEL_SMALL_M_S),
+            spin_scale=max(spin_hi, 1.0), tension_ref=l_ref * ((spin_hi + 1.0) ** 2 + 8.0),
+            vmax=units.m_s_to_nd(act.max_reel_rate_m_s), lscale=lscale,
+            horizon=self.horizon_steps)
+        for arr in (wt, wl, lscale):
+            arr.setflags(write=False)
+        self.obs_size = ob.observation_size(n)
+        self.obs_low, self.obs_high = ob.observation_bounds(
+            self.obs_scales, n, act.min_tether_length_m, act.max_tether_length_m)
         B = self.num
-        self.obs_size = observation_size(n)
-        self.y = np.zeros((B, 6 + 6 * n))
-        self.l = np.tile(self.l0, (B, 1))
-        self.ld = np.zeros((B, n))
-        self.steps = np.zeros(B, dtype=np.int64)
-        self.hs = -np.ones(B)
-        self.mu = np.tile(self.nominal_mass_ratios, (B, 1))
-        self.dv = np.zeros(B)
-        self.tens = np.zeros((B, n))
-        self.tens_min = np.zeros((B, n))
-        self.ep = np.zeros((B, 4))
-        self.obs = np.zeros((B, self.obs_size), dtype=np.float32)
-        self.terms = np.zeros((B, len(REWARD_TERMS)))
-        self.metrics = np.zeros((B, len(METRICS)))
-        self.tm = np.zeros((B, len(TETHER_METRICS), n))
-        self.reason = np.zeros(B, dtype=np.int64)
+        self.state = BatchState(
+            y=np.zeros((B, 6 + 6 * n)), l=np.tile(self.l0, (B, 1)), ld=np.zeros((B, n)),
+            ldd=np.zeros((B, n)), steps=np.zeros(B, dtype=np.int64), hs=-np.ones(B),
+            mu=np.tile(self.nominal_mass_ratios, (B, 1)), dv=np.zeros(B),
+            tens=np.zeros((B, n)), tens_min=np.zeros((B, n)), ep=np.zeros((B, EP_SIZE)),
+            potential=np.zeros(B), wp_next=np.ones(B, dtype=np.int64),
+            wp_fail=np.zeros(B, dtype=np.int64), governed=np.zeros(B, dtype=np.bool_))
+        self.output = BatchOutput(
+            obs=np.zeros((B, self.obs_size), dtype=np.float32),
+            terms=np.zeros((B, len(REWARD_TERMS))), metrics=np.zeros((B, len(METRICS))),
+            tm=np.zeros((B, len(TETHER_METRICS), n)), reason=np.zeros(B, dtype=np.int64),
+            success=np.zeros(B, dtype=np.bool_), failures=np.zeros(B, dtype=np.int64))
         self._active = np.ones(B, dtype=np.bool_)
         self._kernel = step_batch if self.parallel else step_batch_serial
+
+    # -- views used by the envs, replay and the agents --------------------------------------
+    @property
+    def y(self) -> np.ndarray:
+        return self.state.y
+
+    @property
+    def l(self) -> np.ndarray:  # noqa: E743 (the paper's symbol)
+        return self.state.l
+
+    @property
+    def ld(self) -> np.ndarray:
+        return self.state.ld
+
+    @property
+    def tens(self) -> np.ndarray:
+        return self.state.tens
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self.state.steps
+
+    @property
+    def obs(self) -> np.ndarray:
+        return self.output.obs
+
+    @property
+    def terms(self) -> np.ndarray:
+        return self.output.terms
+
+    @property
+    def reason(self) -> np.ndarray:
+        return self.output.reason
+
+    @property
+    def wt(self) -> np.ndarray:
+        return self.task.wt
+
+    @property
+    def wl(self) -> np.ndarray:
+        return self.task.wl
+
+    @property
+    def lscale(self) -> np.ndarray:
+        return self.obs_scales.lscale
+
+    def schedule_m(self, steps) -> tuple[np.ndarray, np.ndarray]:
+        """(scheduled lengths, next waypoint's lengths) [m], each (..., N), at these steps,
+        evaluated by the kernel's own schedule at steps x dt [tau]."""
+        steps = np.asarray(steps)
+        flat = steps.reshape(-1)
+        n = self.n_tethers
+        sched = np.empty((flat.size, n))
+        target = np.empty((flat.size, n))
+        for j, k in enumerate(flat.tolist()):
+            schedule_at(self.task.wt, self.task.wl, self.params.interp, k * self.dt, sched[j],
+                        target[j])
+        shape = (*steps.shape, n)
+        return (units.nd_to_m(sched).reshape(shape), units.nd_to_m(target).reshape(shape))
+
+    def observation_decoder(self) -> ob.ObservationDecoder:
+        """The inverse of this batch's observation encoding (SI units)."""
+        return ob.ObservationDecoder(self.obs_scales, self.schedule_m,
+                                     self.cfg.task.control_interval_days,
+                                     self.cfg.formation.sub_masses_kg)
 
     # -- reset ---------------------------------------------------------------------------
     def randomization_for(self, options: Mapping | None) -> RandomizationConfig:
@@ -697,7 +946,7 @@ class FormationBatch:
         # the formation's centre of mass starts on the reference (plus the injection error)
         ref = np.empty(6)
         halo.hermite_reference_state(self.reference.states, self.reference.accelerations,
-                                     self.reference.period, -self.prm[P_T_REF0], ref)
+                                     self.reference.period, -self.params.t_ref0, ref)
         com_pos = (mu[:, None] * l[:, None] * u).sum(axis=0)
         com_vel = (mu[:, None] * (l[:, None] * ud + ld[:, None] * u)).sum(axis=0)
         parent = ref.copy()
@@ -709,42 +958,44 @@ class FormationBatch:
         if status != 0 or not np.all(np.isfinite(tens)):
             raise FloatingPointError(f"the initial state of the scenario is not finite "
                                      f"(status {status}); check the formation settings")
-        self.y[b] = y
-        self.l[b] = l
-        self.ld[b] = ld
-        self.steps[b] = 0
-        self.hs[b] = -1.0
-        self.mu[b] = mu
-        self.dv[b] = 0.0
-        self.tens[b] = tens
-        self.tens_min[b] = tens
-        self.ep[b] = (0.0, math.inf, 0.0, 0.0)
-        self.terms[b] = 0.0
-        self.reason[b] = REASON_NONE
-        observe_member(b, self.y, self.l, self.ld, self.steps, self.mu, self.tens, self.tens_min,
-                       self.dv, self.ep, self.prm, self.wt, self.wl, self.lscale,
-                       self.reference.states, self.reference.accelerations, self.obs,
-                       self.metrics, self.tm)
+        st = self.state
+        st.y[b] = y
+        st.l[b] = l
+        st.ld[b] = ld
+        st.ldd[b] = 0.0
+        st.steps[b] = 0
+        st.hs[b] = -1.0
+        st.mu[b] = mu
+        st.dv[b] = 0.0
+        st.tens[b] = tens
+        st.tens_min[b] = tens
+        st.ep[b] = (0.0, math.inf, 0.0, 0.0, math.inf)
+        st.wp_next[b] = 1
+        st.wp_fail[b] = 0
+        st.governed[b] = False
+        self.output.reason[b] = REASON_NONE
+        observe_member(b, st, self.output, self.params, self.obs_scales, self.task)
 
     # -- step ----------------------------------------------------------------------------
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the active formations one control interval (actions (B, N+3) float64)."""
-        self._kernel(self._active if active is None else active, actions, self.y, self.l,
-                     self.ld, self.steps, self.hs, self.mu, self.dv, self.tens, self.tens_min,
-                     self.ep, self.prm, self.model, self.wt, self.wl, self.lscale,
-                     self.reference.states, self.reference.accelerations, self.obs, self.terms,
-                     self.metrics, self.tm, self.reason)
+        self._kernel(self._active if active is None else active, actions, self.state,
+                     self.output, self.params, self.obs_scales, self.task, self.model)
 
     @property
     def truncated(self) -> np.ndarray:
-        return self.steps >= self.horizon_steps
+        return self.state.steps >= self.horizon_steps
 
     def info(self, b: int) -> dict:
-        """The info dict of formation b (SI metrics, reward terms, termination reason)."""
-        info = dict(zip(REWARD_KEYS, self.terms[b].tolist(), strict=True))
-        info.update(zip(METRICS, self.metrics[b].tolist(), strict=True))
-        info.update(zip(TETHER_METRICS, self.tm[b].copy(), strict=True))
-        info["termination_reason"] = TERMINATION_REASONS[self.reason[b]]
+        """The info dict of formation b (SI metrics, reward terms, success, termination)."""
+        out = self.output
+        info = dict(zip(REWARD_KEYS, out.terms[b].tolist(), strict=True))
+        info.update(zip(METRICS, out.metrics[b].tolist(), strict=True))
+        info.update(zip(TETHER_METRICS, out.tm[b].copy(), strict=True))
+        reason = TERMINATION_REASONS[out.reason[b]]
+        info["termination_reason"] = reason
+        info["is_success"] = bool(out.success[b])
+        info["success_failures"] = failure_text(int(out.failures[b]), reason)
         return info
 
     def thrust_action(self, force_n) -> np.ndarray:

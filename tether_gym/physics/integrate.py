@@ -73,6 +73,128 @@ def _project(y, n_sub):
             y[b + 3 + k] -= dot * y[b + k]
 
 
+#: The ``geometry`` argument of :func:`dop853_interval` that tracks nothing.
+NO_GEOMETRY = np.empty(0)
+
+
+@njit(cache=True)
+def _hermite_extrema(p0, m0, p1, m1, h):
+    """(min, max) over [0, h] of the cubic Hermite interpolant of values p0, p1 and
+    derivatives m0, m1 at the ends (the extrema are at the ends or at the real roots of its
+    quadratic derivative inside the step)."""
+    # p(s) = p0 + c1 s + c2 s^2 + c3 s^3, s in [0, 1]
+    c1 = h * m0
+    c2 = 3.0 * (p1 - p0) - h * (2.0 * m0 + m1)
+    c3 = 2.0 * (p0 - p1) + h * (m0 + m1)
+    lo = min(p0, p1)
+    hi = max(p0, p1)
+    # p'(s) = c1 + 2 c2 s + 3 c3 s^2
+    a = 3.0 * c3
+    b = 2.0 * c2
+    if abs(a) > 1e-300:
+        disc = b * b - 4.0 * a * c1
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            q = -0.5 * (b + math.copysign(sq, b))
+            for r in (q / a, c1 / q if q != 0.0 else -1.0):
+                if 0.0 < r < 1.0:
+                    v = p0 + r * (c1 + r * (c2 + r * c3))
+                    lo = min(lo, v)
+                    hi = max(hi, v)
+    elif abs(b) > 1e-300:
+        r = -c1 / b
+        if 0.0 < r < 1.0:
+            v = p0 + r * (c1 + r * c2)
+            lo = min(lo, v)
+            hi = max(hi, v)
+    return lo, hi
+
+
+@njit(cache=True)
+def _wrap_pi(a):
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def _spacing_and_rate(y, i, j, n_sub):
+    """Spacing error theta_j - theta_i - 2 pi/N (wrapped) and its rate, from the state."""
+    a = 6 + 6 * i
+    b = 6 + 6 * j
+    si = max(y[a] ** 2 + y[a + 1] ** 2, 1e-24)
+    sj = max(y[b] ** 2 + y[b + 1] ** 2, 1e-24)
+    th_i = math.atan2(y[a + 1], y[a])
+    th_j = math.atan2(y[b + 1], y[b])
+    rate_i = (y[a] * y[a + 4] - y[a + 1] * y[a + 3]) / si
+    rate_j = (y[b] * y[b + 4] - y[b + 1] * y[b + 3]) / sj
+    return _wrap_pi(th_j - th_i - 2.0 * math.pi / n_sub), rate_j - rate_i
+
+
+@njit(cache=True)
+def _separation_and_rate(y, l, ld, i, j):
+    """|l_i u_i - l_j u_j| between subsatellites i and j, and its rate."""
+    a = 6 + 6 * i
+    b = 6 + 6 * j
+    r2 = 0.0
+    rr = 0.0
+    for c in range(3):
+        d = l[i] * y[a + c] - l[j] * y[b + c]
+        dd = ld[i] * y[a + c] + l[i] * y[a + 3 + c] - ld[j] * y[b + c] - l[j] * y[b + 3 + c]
+        r2 += d * d
+        rr += d * dd
+    r = math.sqrt(r2)
+    return r, (rr / r if r > 0.0 else 0.0)
+
+
+@njit(cache=True)
+def init_geometry(y, l, geometry):
+    """Geometry extremes (see :func:`track_geometry`) of the single state y."""
+    n_sub = l.shape[0]
+    for i in range(n_sub):
+        geometry[i] = abs(y[6 + 6 * i + 2])
+    sp = 0.0
+    sep = math.inf
+    if n_sub > 1:
+        for i in range(n_sub):
+            e, _ = _spacing_and_rate(y, i, (i + 1) % n_sub, n_sub)
+            sp = max(sp, abs(e))
+            for j in range(i + 1, n_sub):
+                r, _ = _separation_and_rate(y, l, l, i, j)
+                sep = min(sep, r)
+    geometry[n_sub] = sp
+    geometry[n_sub + 1] = sep
+
+
+@njit(cache=True)
+def track_geometry(y0, l0, ld0, y1, l1, ld1, h, geometry):
+    """Update the extremes of the formation's geometry with one step from y0 to y1 (span h).
+
+    ``geometry`` (N + 2,): max |u_z,i| per tether (|phi_i - 90 deg| = asin |u_z,i|), the
+    largest |theta_{i+1} - theta_i - 2 pi/N| (wrapped; rad) and the smallest separation
+    |l_i u_i - l_j u_j| of two subsatellites (eps ell).  Each is taken at the step's end and
+    between its ends on the cubic Hermite interpolant of the value and its rate at both ends
+    (the rates come from the state: u_i' is part of it), which is O(h^4) accurate: the
+    extremes of a fast spin between integrator steps are not missed.
+    """
+    n_sub = l1.shape[0]
+    for i in range(n_sub):
+        k = 6 + 6 * i + 2
+        lo, hi = _hermite_extrema(y0[k], y0[k + 3], y1[k], y1[k + 3], h)
+        geometry[i] = max(geometry[i], max(abs(lo), abs(hi)))
+    if n_sub > 1:
+        for i in range(n_sub):
+            j = (i + 1) % n_sub
+            e0, r0 = _spacing_and_rate(y0, i, j, n_sub)
+            e1, r1 = _spacing_and_rate(y1, i, j, n_sub)
+            e1u = e0 + _wrap_pi(e1 - e0)  # continuous across the wrap
+            lo, hi = _hermite_extrema(e0, r0, e1u, r1, h)
+            geometry[n_sub] = max(geometry[n_sub], max(abs(_wrap_pi(lo)), abs(_wrap_pi(hi))))
+            for jj in range(i + 1, n_sub):
+                s0, q0 = _separation_and_rate(y0, l0, ld0, i, jj)
+                s1, q1 = _separation_and_rate(y1, l1, ld1, i, jj)
+                lo, _ = _hermite_extrema(s0, q0, s1, q1, h)
+                geometry[n_sub + 1] = min(geometry[n_sub + 1], max(lo, 0.0))
+
+
 @njit(cache=True)
 def _initial_step(y, n_sub, t_span):
     """A first step of ~1/50 of a tether revolution (the controller refines it)."""
@@ -86,7 +208,8 @@ def _initial_step(y, n_sub, t_span):
 
 @njit(cache=True)
 def dop853_interval(
-    y, t0, t1, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, project, tens_min, tens_end
+    y, t0, t1, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, project, tens_min, tens_end,
+    geometry,
 ):
     """Advance y (in place) from t0 to t1 on one smooth piece of the length law.
 
@@ -100,6 +223,11 @@ def dop853_interval(
         project: renormalise u_i and u_i' after each accepted step.
         tens_min: (N,) overwritten with the minimum tension at step ends.
         tens_end: (N,) overwritten with the tensions at t1.
+        geometry: (N + 2,) array, overwritten with the extremes of the formation's
+            geometry over the interval (:func:`track_geometry`): max |u_z,i| per tether,
+            the largest |spacing error| and the smallest subsatellite separation, taken at
+            t0, at every accepted step's end and between them on the cubic Hermite
+            interpolant of each step.  Empty (``NO_GEOMETRY``): not tracked.
 
     Returns:
         (h_next, n_steps, n_rejected, status); status 0 is success.
@@ -126,6 +254,12 @@ def dop853_interval(
     for i in range(n_sub):
         tens_min[i] = tens[i]
         tens_end[i] = tens[i]
+    track = geometry.shape[0] > 0
+    if track:
+        init_geometry(y, l, geometry)
+        l_old = np.empty(n_sub)
+        ld_old = np.empty(n_sub)
+        y_old = np.empty(n)
     if not (h > 0.0):
         h = _initial_step(y, n_sub, span)
     t = t0
@@ -191,7 +325,12 @@ def dop853_interval(
                 factor = min(10.0, 0.9 * err ** (-1.0 / 8.0))
             if rejected_last:
                 factor = min(1.0, factor)
+            t_old = t
             t = t1 if last else t + h_try
+            if track:
+                for k in range(n):
+                    y_old[k] = y[k]
+                eval_segments(seg, t_old, l_old, ld_old, ldd)
             for k in range(n):
                 y[k] = ynew[k]
             if project:
@@ -204,6 +343,9 @@ def dop853_interval(
             for i in range(n_sub):
                 tens_min[i] = min(tens_min[i], tens[i])
                 tens_end[i] = tens[i]
+            if track:
+                # l, ld hold the lengths at t (the last right-hand side was evaluated there)
+                track_geometry(y_old, l_old, ld_old, y, l, ld, t - t_old, geometry)
             n_steps += 1
             if last and h_try < h:
                 # a step shortened to land on t1 says little about the next one
@@ -224,7 +366,7 @@ def _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs,
     """Formation b of a batch: one :func:`dop853_interval` call, results stored at b."""
     h, ns, _, st = dop853_interval(
         ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
-        max_steps, project, tens_min[b], tens_end[b],
+        max_steps, project, tens_min[b], tens_end[b], NO_GEOMETRY,
     )
     hs[b] = h
     n_steps[b] = ns
@@ -398,7 +540,8 @@ def propagate_fast(
         cuts = [ta] + [t for t in t_out[k:] if ta < t < tb] + [tb]
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             h, ns, _, st = dop853_interval(
-                y, a, b, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, True, tmin, tend
+                y, a, b, seg, mu, fp, fsub, model, rtol, atol, h, max_steps, True, tmin, tend,
+                NO_GEOMETRY,
             )
             steps += ns
             if st != 0:
