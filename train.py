@@ -82,7 +82,7 @@ class Args:
     """the SB3 algorithm: ppo, sac or td3"""
     scenario: str = "HaloDeployment"
     """the env: a short name (HaloDeployment, HaloRetrieval, HaloStationkeeping,
-    L2StaticReconfiguration, Formation), its id (TetherGym/HaloDeployment-v0) or scenario name"""
+    L2StaticReconfiguration, Formation), its id (TetherGym/HaloDeployment-v1) or scenario name"""
     config: str | None = None
     """training YAML keyed by scenario (default: configs/train/<algo>.yaml)"""
     total_timesteps: int | None = None

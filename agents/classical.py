@@ -275,6 +275,15 @@ class ClassicalController:
             reeling (N = 2; 0 turns it off).
         braking_share: share of the reel's maximum acceleration its braking curve toward the
             aim assumes (0 turns the curve off).
+        thrust_lead: fire along the tether line as it will be this fraction through the
+            interval (the line turns while the thrust is held; 0: the line at the start).
+            With 0.5 the station-keeping's spacing failures vanish (worst spacing 28.6 deg ->
+            11.3 deg on HaloStationkeeping's validation seeds).
+        symmetric_reel: never ramp a reel inward faster than ``max_reel_accel_m_s2`` (the
+            outward bound), although the hardware may (``max_reel_inward_accel_m_s2``): the
+            pumping and the damper assume a symmetric ramp (with the fast inward ramp the
+            deployment keeps too little spin: 20 % success on seeds 5000-5019 against 100 %).
+            A static formation uses the fast inward ramp to brake its payout.
     """
 
     def __init__(self, cfg: ScenarioConfig, *, position_scale_km: float = 1.0,
@@ -284,7 +293,8 @@ class ClassicalController:
                  closeout_days: float = 45.0, settle_days: float = 12.0,
                  line_thrust: bool = True, spin_limited_deployment: bool = True,
                  spin_margin_n: float = 3.5, spacing_gain: float = 4.0,
-                 braking_share: float = 0.3):
+                 braking_share: float = 0.3, thrust_lead: float = 0.5,
+                 symmetric_reel: bool = True):
         self.cfg = cfg
         self.spin_gain = spin_gain
         self.tension_share = tension_share
@@ -296,6 +306,12 @@ class ClassicalController:
         self.spin_margin_n = spin_margin_n
         self.spacing_gain = spacing_gain
         self.braking_share = braking_share
+        self.symmetric_reel = symmetric_reel
+        self.thrust_lead = thrust_lead
+        act = cfg.actuators
+        a_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
+                else act.max_reel_inward_accel_m_s2)
+        self.governed = bool(act.reel_governor)
         self.a_max = cfg.actuators.max_reel_accel_m_s2
         b = core.FormationBatch(cfg, 1)
         self.n = cfg.n_tethers
@@ -311,6 +327,8 @@ class ClassicalController:
         # a static formation: no spin asked, none given, none drawn
         self.static = (self.target_spin <= 0.0 and cfg.formation.spin_n == 0.0
                        and cfg.randomization.spin_range_n is None)
+        # a static formation brakes a payout with the reel's (fast) inward limit
+        self.a_brake_payout = a_in if (self.static or not symmetric_reel) else self.a_max
         self.has_phase = b.reference.has_phase
         self.l_final_m = units.nd_to_m(b.wl[-1])
         self.deploying = (spin_limited_deployment and self.target_spin > 0
@@ -370,6 +388,14 @@ class ClassicalController:
         scale = np.minimum(np.minimum(1.0, limits.min(axis=1)), self.f_max / norm)
         scale = np.where(np.all(tension_n > 0, axis=1), scale, 0.0)
         force = force * scale[:, None]
+        if self.line_thrust and n == 2 and self.thrust_lead > 0:
+            # the thrust is held for the whole interval while the line turns (about 10 deg a
+            # day at 10 n): aim it at the line as it will be thrust_lead x through the
+            # interval, or the growing cross-line part scissors the pair
+            beta = self.thrust_lead * thd.mean(axis=1) * self.dt_tau
+            cb, sb = np.cos(beta), np.sin(beta)
+            force = np.stack([cb * force[:, 0] - sb * force[:, 1],
+                              sb * force[:, 0] + cb * force[:, 1], force[:, 2]], axis=1)
         # 2. spin by tidal pumping: l = l_aim (1 - e sin 2 theta) gains 6 e n per tau
         spin = thd.mean(axis=1)
         need = np.zeros(nb)
@@ -421,7 +447,8 @@ class ClassicalController:
         if self.braking_share > 0:
             # never approach the aim faster than the reel can stop in the distance left:
             # |l' - l_aim'| <= sqrt(2 a |err|), a = braking_share x the reel's acceleration
-            a_brake = self.braking_share * self.a_max
+            # (a payout is braked by an inward acceleration, a reel-in by an outward one)
+            a_brake = self.braking_share * np.where(err > 0, self.a_brake_payout, self.a_max)
             approach = np.sign(err) * np.minimum(np.abs(approach),
                                                  np.sqrt(2.0 * a_brake * np.abs(err)))
         rate_cmd = rate_end + approach
@@ -441,9 +468,18 @@ class ClassicalController:
         if self.static:
             # a static formation (no spin asked): the worst-orientation bound is zero below
             # 1 n, but the orientation hardly changes over an interval, so the tension now
-            # bounds it (it already carries the present reel acceleration)
-            hold = self.tension_share * np.maximum(d.tension_per_mass_m_s2, 0.0)
+            # bounds it (it already carries the present reel acceleration); with the env's
+            # tension governor on, the governor bounds it (it flies each interval at the
+            # largest outward acceleration that keeps the tension margin)
+            if self.governed:
+                hold = np.full_like(length_m, np.inf)
+            else:
+                hold = self.tension_share * np.maximum(d.tension_per_mass_m_s2, 0.0)
         rate_cmd = np.minimum(rate_cmd, rate_m_s + hold.min(axis=1, keepdims=True) * dt_s)
+        if self.symmetric_reel and not self.static:
+            # the pumping and the damper are designed for a reel that ramps as fast inward as
+            # outward: do not use the faster inward limit of the hardware
+            rate_cmd = np.maximum(rate_cmd, rate_m_s - self.a_max * dt_s)
         action = np.empty((nb, n + 3))
         action[:, :n] = rate_cmd / self.v_max
         action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0

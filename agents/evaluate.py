@@ -620,7 +620,7 @@ def marker_keys(scenario: str, env_id: str | None) -> list[str]:
     """The names a README's eval markers may use: the scenario name, the short name, the id."""
     keys = [scenario]
     if env_id:
-        keys += [env_id.removeprefix("TetherGym/").removesuffix("-v0"), env_id]
+        keys += [env_id.removeprefix("TetherGym/").removesuffix("-v1"), env_id]
     return keys
 
 

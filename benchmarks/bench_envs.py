@@ -14,7 +14,7 @@ is 0 either way: the machine is shared and timings are noisy).
    env through ``gymnasium.make(id)`` (with its default wrappers), stepped with zero
    actions ``np.zeros(env.action_space.shape, np.float32)`` and reset when terminated or
    truncated (resets are inside the timing).
-2. The native vector env ``gymnasium.make_vec("TetherGym/HaloStationkeeping-v0",
+2. The native vector env ``gymnasium.make_vec("TetherGym/HaloStationkeeping-v1",
    num_envs=B, vectorization_mode="vector_entry_point")`` at B = 1, 16, 256, zero
    actions of shape (B, 5), autoreset by the env itself (next-step mode); one call counts
    B env-steps.  For B >= 64 the kernel runs numba threads over the formations; B = 256 is
@@ -57,7 +57,7 @@ import numpy as np
 
 from tether_gym.envs import SCENARIOS  # importing tether_gym.envs registers the ids
 
-VEC_ID = "TetherGym/HaloStationkeeping-v0"
+VEC_ID = "TetherGym/HaloStationkeeping-v1"
 CARTPOLE_ID = "CartPole-v1"
 VEC_SIZES = (1, 16, 256)
 SB3_B = 256
@@ -211,7 +211,7 @@ def _label(row: dict) -> str:
 
 
 def ratios(res: dict) -> list[dict]:
-    single = res["single"]["TetherGym/HaloStationkeeping-v0"]["steps_per_s"]
+    single = res["single"]["TetherGym/HaloStationkeeping-v1"]["steps_per_s"]
     cart = res["cartpole"]["steps_per_s"]
     vec = {r["num_envs"]: r["steps_per_s"] for r in res["vector"] if r.get("parallel_arg") is None}
     rows = [

@@ -5,7 +5,7 @@ Run as::
     python benchmarks/bench_replay.py            # one 360-day HaloStationkeeping episode
     python benchmarks/bench_replay.py --quick    # a 60-day episode
 
-One episode of ``TetherGym/HaloStationkeeping-v0`` (``horizon_days`` 360, or 60 with
+One episode of ``TetherGym/HaloStationkeeping-v1`` (``horizon_days`` 360, or 60 with
 ``--quick``), zero actions, ``reset(seed=0)`` inside the timing, is timed three ways, best of
 ``--repeats`` (default 3) with :func:`time.perf_counter`:
 
@@ -33,7 +33,7 @@ import numpy as np
 import tether_gym  # noqa: F401  (registers the ids)
 from tether_gym.replay import RecordEpisodes
 
-ENV_ID = "TetherGym/HaloStationkeeping-v0"
+ENV_ID = "TetherGym/HaloStationkeeping-v1"
 GOAL = 2.0
 
 
@@ -64,7 +64,7 @@ def policy_episode(horizon: float, repeats: int) -> None:
     HaloDeployment (what a replay of a controller or agent costs)."""
     from agents.classical import ClassicalController
 
-    env_id = "TetherGym/HaloDeployment-v0"
+    env_id = "TetherGym/HaloDeployment-v1"
     with tempfile.TemporaryDirectory() as folder:
         bare = gym.make(env_id, horizon_days=horizon)
         on = RecordEpisodes(gym.make(env_id, horizon_days=horizon), folder)

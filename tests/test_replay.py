@@ -12,7 +12,7 @@ from rerun.chunk import RrdReader  # noqa: E402
 from tether_gym.envs import core  # noqa: E402
 from tether_gym.replay import RecordEpisodes, record_episode, resolve_env_id  # noqa: E402
 
-ENV_ID = "TetherGym/HaloDeployment-v0"
+ENV_ID = "TetherGym/HaloDeployment-v1"
 N_TETHERS = 2
 
 
@@ -228,8 +228,8 @@ def test_max_steps_and_names(tmp_path):
     summary = record_episode(ZeroPolicy(), "halo_deployment", tmp_path / "sub" / "ep.rrd",
                              seed=0, max_steps=2)
     assert summary["steps"] == 2 and summary["termination_reason"] == "max_steps"
-    assert resolve_env_id("HaloRetrieval") == "TetherGym/HaloRetrieval-v0"
-    assert resolve_env_id("TetherGym/HaloRetrieval-v0") == "TetherGym/HaloRetrieval-v0"
+    assert resolve_env_id("HaloRetrieval") == "TetherGym/HaloRetrieval-v1"
+    assert resolve_env_id("TetherGym/HaloRetrieval-v1") == "TetherGym/HaloRetrieval-v1"
     with pytest.raises(ValueError, match="HaloDeployment"):
         resolve_env_id("HaloDeploy")
 

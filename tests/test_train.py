@@ -56,7 +56,7 @@ def test_smoke_subprocess(tmp_path):
     assert not list(run_dir.rglob(".*.tmp*")), "a temporary file was left behind"
 
     meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloDeployment-v0"
+    assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloDeployment-v1"
     assert meta["seed"] == 1 and meta["total_timesteps"] == 2048
     assert meta["residual"] == "classical" and meta["sb3_version"]  # configs/train/ppo.yaml
     assert meta["train_config"]["n_steps"] == 64 and meta["train_config"]["n_envs"] == 2
@@ -231,9 +231,9 @@ def test_committed_configs_are_valid():
         blocks = train.load_train_yaml(train.CONFIG_DIR / f"{algo}.yaml", algo)
         assert set(blocks) >= {"default", "HaloDeployment"}
         args = train.Args(algo=algo)
-        cfg = train.resolve_train_config(args, "TetherGym/HaloDeployment-v0")
+        cfg = train.resolve_train_config(args, "TetherGym/HaloDeployment-v1")
         assert 0.99 <= cfg["gamma"] <= 0.995  # episodes are ~460 steps
         kwargs = train.sb3_kwargs(cfg, n_actions=5)
         assert set(kwargs) <= set(train.sb3_defaults(algo))
-    ppo = train.resolve_train_config(train.Args(), "TetherGym/HaloDeployment-v0")
+    ppo = train.resolve_train_config(train.Args(), "TetherGym/HaloDeployment-v1")
     assert ppo["norm_obs"] and ppo["norm_reward"] and ppo["n_envs"] == 16

@@ -1,6 +1,6 @@
 """tether-gym: tethered satellite formations near the Sun-Earth L2 point.
 
-``import tether_gym`` registers the Gymnasium ids ``TetherGym/*-v0`` (see
+``import tether_gym`` registers the Gymnasium ids ``TetherGym/*-v1`` (see
 :mod:`tether_gym.envs`); the physics core is :mod:`tether_gym.physics`.
 """
 

@@ -96,7 +96,7 @@ class Predictor(Protocol):
 
 
 def short_name(env_id: str) -> str:
-    """``"TetherGym/HaloDeployment-v0"`` -> ``"HaloDeployment"``."""
+    """``"TetherGym/HaloDeployment-v1"`` -> ``"HaloDeployment"``."""
     return env_id.removeprefix("TetherGym/").rsplit("-v", 1)[0]
 
 
@@ -293,7 +293,7 @@ class RecordEpisodes(gym.Wrapper):
     the reason ``"reset"`` / ``"closed"``.  ``recorded`` lists the summaries of the files
     written (see :meth:`EpisodeRecorder.write`).
 
-    >>> env = RecordEpisodes(gym.make("TetherGym/HaloDeployment-v0"), "videos",
+    >>> env = RecordEpisodes(gym.make("TetherGym/HaloDeployment-v1"), "videos",
     ...                      episode_trigger=lambda k: k % 100 == 0)   # doctest: +SKIP
     """
 

@@ -39,8 +39,13 @@ termination:
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0
 randomization:
-  injection_position_km: 1.0      # per axis; along-line thrust often cannot catch it (agents/classical.py)
-  injection_velocity_m_s: 1.0e-4
+  # per axis.  Feasible by construction: the largest error along the halo's unstable mode
+  # this box can make is 0.417 km (x-equivalent), against 0.626 km that 1e-7 N fired along
+  # the turning tether line can still catch (0.916 km in the best direction); v0's
+  # +-1 km / +-1e-4 m/s reached 1.391 km, beyond any policy on 10 % of the box
+  # (docs/environments.md, "Why each task can be won").
+  injection_position_km: 0.3
+  injection_velocity_m_s: 3.0e-5
   theta_noise_deg: 5.0
   phi_noise_deg: 2.0
   theta_rate_noise_n: 0.5

@@ -37,7 +37,7 @@ def test_exponential_deployment_fails_on_slack_as_in_the_paper():
 def test_exponential_retrieval_reaches_the_horizon_spun_up():
     """Retrieval keeps the plane (Fig. 12) and spins up ~100-fold by angular momentum."""
     result = evaluate({"exp": ExponentialLawPolicy(load_scenario("halo_retrieval"))},
-                      "TetherGym/HaloRetrieval-v0", n_episodes=4)
+                      "TetherGym/HaloRetrieval-v1", n_episodes=4)
     ev = result.policies["exp"]
     print("\n" + result.to_markdown())
     assert all(e.end_reason == "truncated" and e.time_days == 460.0 for e in ev.episodes)

@@ -105,12 +105,12 @@ def test_decode_observation_rejects_a_wrong_size():
 
 
 def test_resolve_scenario_accepts_ids_short_names_and_scenario_names():
-    assert resolve_scenario("HaloDeployment") == ("TetherGym/HaloDeployment-v0",
+    assert resolve_scenario("HaloDeployment") == ("TetherGym/HaloDeployment-v1",
                                                   "halo_deployment")
-    assert resolve_scenario("TetherGym/HaloRetrieval-v0") == ("TetherGym/HaloRetrieval-v0",
+    assert resolve_scenario("TetherGym/HaloRetrieval-v1") == ("TetherGym/HaloRetrieval-v1",
                                                               "halo_retrieval")
     assert resolve_scenario("l2_static_reconfiguration")[0] == \
-        "TetherGym/L2StaticReconfiguration-v0"
+        "TetherGym/L2StaticReconfiguration-v1"
     with pytest.raises(ValueError, match="unknown scenario 'Halo'.*HaloDeployment"):
         resolve_scenario("Halo")
 

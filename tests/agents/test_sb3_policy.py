@@ -15,7 +15,7 @@ from agents.sb3_policy import SB3Policy, sidecar_paths
 from tether_gym.envs import load_scenario
 from tether_gym.envs.sb3 import SB3VecEnv
 
-ENV_ID = "TetherGym/HaloStationkeeping-v0"
+ENV_ID = "TetherGym/HaloStationkeeping-v1"
 
 
 @pytest.fixture(scope="module")

@@ -68,7 +68,7 @@ def test_bad_yaml_file(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("task:\n  horizon_dayz: 10\n")
     with pytest.raises(ConfigError, match=r"unknown key task\.horizon_dayz .*horizon_days"):
-        gym.make("TetherGym/Formation-v0", config=str(path))
+        gym.make("TetherGym/Formation-v1", config=str(path))
     path.write_text("tasks:\n  horizon_days: 10\n")
     with pytest.raises(ConfigError, match=r"unknown section 'tasks'.*did you mean 'task'"):
         load_scenario(config=path)
@@ -85,7 +85,7 @@ def test_user_file_through_formation_v0(tmp_path):
         "formation": {"sub_masses_kg": [50.0, 50.0, 50.0], "tether_length_m": 300.0},
         "task": {"length_schedule": [[0.0, 300.0]], "horizon_days": 20.0},
     }))
-    env = gym.make("TetherGym/Formation-v0", config=str(path), control_interval_days=2.0)
+    env = gym.make("TetherGym/Formation-v1", config=str(path), control_interval_days=2.0)
     assert env.action_space.shape == (6,)
     assert env.observation_space.shape == (6 + 2 + 10 * 3 + 1,)
     cfg = env.unwrapped.config

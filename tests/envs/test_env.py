@@ -34,7 +34,7 @@ def test_sb3_check_env(env_id):
 
 def test_check_env_with_rgb_array_rendering():
     with WarningsAsFailures():
-        env = gym.make("TetherGym/HaloDeployment-v0", render_mode="rgb_array")
+        env = gym.make("TetherGym/HaloDeployment-v1", render_mode="rgb_array")
         check_env(env.unwrapped)
         env.reset(seed=0)
         frame = env.render()
@@ -45,7 +45,7 @@ def test_check_env_with_rgb_array_rendering():
 def test_record_video_writes_an_mp4(tmp_path):
     from gymnasium.wrappers import RecordVideo
 
-    env = gym.make("TetherGym/HaloDeployment-v0", render_mode="rgb_array", horizon_days=10.0)
+    env = gym.make("TetherGym/HaloDeployment-v1", render_mode="rgb_array", horizon_days=10.0)
     env = RecordVideo(env, str(tmp_path), episode_trigger=lambda ep: True, name_prefix="deploy")
     env.reset(seed=0)
     done = False
@@ -79,7 +79,7 @@ def test_same_seed_same_episode_and_pickling(env_id):
     obs_b, rew_b, info_b = rollout(env_b, 7, 30)
     assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
     rz = env_a.unwrapped.config.randomization
-    if rz.theta_noise_deg > 0.0:  # Formation-v0's defaults draw nothing
+    if rz.theta_noise_deg > 0.0:  # Formation-v1's defaults draw nothing
         obs_c, _, _ = rollout(env_b, 8, 3)
         assert not np.array_equal(obs_a[0], obs_c[0])  # the randomisation does something
     # an unpickled env continues identically
@@ -94,7 +94,7 @@ def test_same_seed_same_episode_and_pickling(env_id):
 
 
 def test_reward_is_the_sum_of_its_terms_and_types_are_plain():
-    env = gym.make("TetherGym/HaloDeployment-v0")
+    env = gym.make("TetherGym/HaloDeployment-v1")
     env.reset(seed=0)
     rng = np.random.default_rng(1)
     for a in random_actions(rng, 20, 5):
@@ -110,7 +110,7 @@ def test_reward_is_the_sum_of_its_terms_and_types_are_plain():
 
 
 def test_info_carries_si_metrics():
-    env = gym.make("TetherGym/HaloStationkeeping-v0")
+    env = gym.make("TetherGym/HaloStationkeeping-v1")
     _, info = env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 10.0})
     assert info["tether_length_m"] == pytest.approx([200.0, 200.0])
     # the spin is 10 n at the start, exactly (no perturbation)
@@ -131,7 +131,7 @@ def test_info_carries_si_metrics():
 
 
 def test_actions_are_clipped_and_bad_actions_raise():
-    env = gym.make("TetherGym/HaloDeployment-v0")
+    env = gym.make("TetherGym/HaloDeployment-v1")
     env.reset(seed=0)
     big = env.step(np.array([-5, -5, 0, 3, 0], np.float32))[0]
     env.reset(seed=0)
@@ -147,7 +147,7 @@ def test_actions_are_clipped_and_bad_actions_raise():
 
 
 def test_reset_options_override_randomisation_for_one_episode():
-    env = gym.make("TetherGym/HaloDeployment-v0")
+    env = gym.make("TetherGym/HaloDeployment-v1")
     _, info = env.reset(seed=0, options={"spin_range_n": 25.0, "theta_rate_noise_n": 0.0})
     assert info["tether_spin_n"] == pytest.approx([25.0, 25.0], rel=1e-12)
     _, info = env.reset(seed=0)  # back to the scenario's range [28, 32]
@@ -159,7 +159,7 @@ def test_reset_options_override_randomisation_for_one_episode():
 
 
 def test_injection_errors_are_drawn_within_their_ranges():
-    env = gym.make("TetherGym/HaloStationkeeping-v0")
+    env = gym.make("TetherGym/HaloStationkeeping-v1")
     for seed in range(5):
         _, info = env.reset(seed=seed, options={"theta_noise_deg": 0.0, "phi_noise_deg": 0.0})
         # +-1 km per axis (plus the parent's ~m offset from the centre of mass)
@@ -168,7 +168,7 @@ def test_injection_errors_are_drawn_within_their_ranges():
 
 
 def test_truncation_at_the_horizon_and_step_after_end():
-    env = gym.make("TetherGym/HaloStationkeeping-v0", horizon_days=5.0)
+    env = gym.make("TetherGym/HaloStationkeeping-v1", horizon_days=5.0)
     env.reset(seed=0)
     flags = [env.step(np.zeros(5, np.float32))[2:4] for _ in range(5)]
     assert flags == [(False, False)] * 4 + [(False, True)]
@@ -178,14 +178,14 @@ def test_truncation_at_the_horizon_and_step_after_end():
 
 def test_termination_reasons():
     # slack: a spin-free formation far from the tidal axis (theta = 90 deg) has no tension
-    env = gym.make("TetherGym/Formation-v0", spin_n=0.0, theta_deg=[90.0, 270.0],
+    env = gym.make("TetherGym/Formation-v1", spin_n=0.0, theta_deg=[90.0, 270.0],
                    phi_deg=90.0, target_spin_n=0.0)
     env.reset(seed=0)
     *_, term, trunc, info = env.step(np.zeros(5, np.float32))
     assert term and not trunc and info["termination_reason"] == "slack_tether"
     assert info["reward_termination"] == -100.0 and info["reward_alive"] == 0.0
     # halo: uncontrolled injection error of 0.5 m/s leaves a 10 km box within days
-    env = gym.make("TetherGym/HaloStationkeeping-v0", max_halo_deviation_km=10.0,
+    env = gym.make("TetherGym/HaloStationkeeping-v1", max_halo_deviation_km=10.0,
                    injection_velocity_m_s=0.5)
     env.reset(seed=0)
     for _ in range(30):
@@ -195,7 +195,7 @@ def test_termination_reasons():
     assert info["termination_reason"] == "halo_deviation"
     assert info["halo_deviation_km"] > 10.0
     # collision: two subsatellites at 10 m on nearly the same side
-    env = gym.make("TetherGym/Formation-v0", theta_deg=[0.0, 2.0], tether_length_m=100.0,
+    env = gym.make("TetherGym/Formation-v1", theta_deg=[0.0, 2.0], tether_length_m=100.0,
                    length_schedule=[[0.0, 100.0]], min_separation_m=5.0)
     env.reset(seed=0)
     *_, term, _, info = env.step(np.zeros(5, np.float32))
@@ -204,7 +204,7 @@ def test_termination_reasons():
 
 
 def test_reel_actuator_tracks_commands_with_bounded_acceleration():
-    env = gym.make("TetherGym/HaloDeployment-v0").unwrapped
+    env = gym.make("TetherGym/HaloDeployment-v1").unwrapped
     env.reset(seed=0)
     accel = env.config.actuators.max_reel_accel_m_s2
     rate = 1e-5  # m/s, reached at the end of the day: l'' = rate/86400 s < the bound
@@ -229,7 +229,7 @@ def test_reel_actuator_tracks_commands_with_bounded_acceleration():
 def test_static_tension_at_l2_is_the_closed_form():
     # a static tether along x at the L2 equilibrium: T = m_i l n^2 (1 + 2 c2) = 9 m_i l n^2
     # (Hill's L2, c2 = 4), for the symmetric formation whose parent sits at the centre of mass
-    env = gym.make("TetherGym/L2StaticReconfiguration-v0", theta_deg=[0.0, 180.0],
+    env = gym.make("TetherGym/L2StaticReconfiguration-v1", theta_deg=[0.0, 180.0],
                    phi_deg=90.0)
     _, info = env.reset(seed=0, options=NO_NOISE)
     n = 1.99099e-7
@@ -245,7 +245,7 @@ def test_bad_render_mode_raises():
 
 
 def test_final_length_term_is_paid_once_at_the_horizon():
-    env = gym.make("TetherGym/HaloDeployment-v0", horizon_days=3.0, final_length_weight=50.0,
+    env = gym.make("TetherGym/HaloDeployment-v1", horizon_days=3.0, final_length_weight=50.0,
                    length_weight=0.0)
     env.reset(seed=0)
     lengths = []

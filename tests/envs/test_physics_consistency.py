@@ -42,7 +42,7 @@ def core_run(law, t_days):
 
 def test_exponential_retrieval_through_actions_matches_the_prescribed_law_run():
     """Eq. 27 with lambda_e = -0.3 (500 -> 50 m, 30 n, southern Genesis halo, no thrust)."""
-    env = gym.make("TetherGym/HaloRetrieval-v0").unwrapped
+    env = gym.make("TetherGym/HaloRetrieval-v1").unwrapped
     _, info0 = env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 30.0})
     assert info0["tether_spin_n"] == pytest.approx([30.0, 30.0], rel=1e-12)
     law = laws.ExponentialLaw(np.full(2, units.m_to_nd(500.0)), -0.3,
@@ -63,7 +63,7 @@ def test_exponential_retrieval_through_actions_matches_the_prescribed_law_run():
 
 def test_constant_length_stationkeeping_matches_the_core_run_closely():
     """No reel motion, no thrust: the env's states are the core propagator's."""
-    env = gym.make("TetherGym/HaloStationkeeping-v0").unwrapped
+    env = gym.make("TetherGym/HaloStationkeeping-v1").unwrapped
     env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 10.0})
     y0 = env.state
     for _ in range(60):

@@ -110,7 +110,7 @@ def test_vector_env_errors():
 def test_sb3_adapter_rollouts_and_training():
     from stable_baselines3 import PPO
 
-    venv = SB3VecEnv("TetherGym/HaloStationkeeping-v0", 4, horizon_days=3.0)
+    venv = SB3VecEnv("TetherGym/HaloStationkeeping-v1", 4, horizon_days=3.0)
     venv.seed(3)
     obs = venv.reset()
     assert obs.shape == (4, venv.observation_space.shape[0]) and obs.dtype == np.float32
@@ -127,7 +127,7 @@ def test_sb3_adapter_rollouts_and_training():
     # the same seeds as scalar envs: first observation of sub-env 1 = scalar env seeded 4
     venv.seed(3)
     first = venv.reset()
-    scalar = gym.make("TetherGym/HaloStationkeeping-v0", horizon_days=3.0)
+    scalar = gym.make("TetherGym/HaloStationkeeping-v1", horizon_days=3.0)
     assert np.array_equal(first[1], scalar.reset(seed=4)[0])
     with WarningsAsFailures():
         model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0,

@@ -49,9 +49,9 @@ class TetherFormationEnv(gym.Env):
     keeping, deployment, retrieval) and stays on the halo.  Between actions the full
     nonlinear equations are integrated with an adaptive DOP853 (``rtol`` 1e-10 by default).
 
-    Registered scenarios (``configs/scenarios/*.yaml``): ``TetherGym/HaloStationkeeping-v0``,
-    ``TetherGym/HaloDeployment-v0``, ``TetherGym/HaloRetrieval-v0``,
-    ``TetherGym/L2StaticReconfiguration-v0`` and ``TetherGym/Formation-v0`` (anything, from
+    Registered scenarios (``configs/scenarios/*.yaml``): ``TetherGym/HaloStationkeeping-v1``,
+    ``TetherGym/HaloDeployment-v1``, ``TetherGym/HaloRetrieval-v1``,
+    ``TetherGym/L2StaticReconfiguration-v1`` and ``TetherGym/Formation-v1`` (anything, from
     a config file or keywords).
 
     ## Action Space
@@ -153,9 +153,9 @@ class TetherFormationEnv(gym.Env):
     ```python
     import gymnasium as gym
     import tether_gym  # registers the ids
-    env = gym.make("TetherGym/HaloDeployment-v0", spin_weight=2.0, horizon_days=100)
-    env = gym.make("TetherGym/Formation-v0", config="my_scenario.yaml")
-    envs = gym.make_vec("TetherGym/HaloRetrieval-v0", num_envs=16,
+    env = gym.make("TetherGym/HaloDeployment-v1", spin_weight=2.0, horizon_days=100)
+    env = gym.make("TetherGym/Formation-v1", config="my_scenario.yaml")
+    envs = gym.make_vec("TetherGym/HaloRetrieval-v1", num_envs=16,
                         vectorization_mode="vector_entry_point")
     ```
 

@@ -3,7 +3,7 @@
 SB3 expects its own vectorised API (``step_async``/``step_wait``, ``dones``, a list of info
 dicts with ``terminal_observation`` and ``TimeLimit.truncated``, resets within the step).
 :class:`SB3VecEnv` provides it on top of :class:`TetherFormationVectorEnv` in same-step
-autoreset mode, so ``PPO("MlpPolicy", SB3VecEnv("TetherGym/HaloDeployment-v0", 16))`` trains
+autoreset mode, so ``PPO("MlpPolicy", SB3VecEnv("TetherGym/HaloDeployment-v1", 16))`` trains
 on one compiled call per step.  Each info dict also carries ``"episode": {"r", "l", "t"}`` when
 an episode ends (as SB3's ``Monitor``/``VecMonitor`` would write), the scalar SI metrics,
 every ``reward_<term>`` and ``termination_reason``.
@@ -30,7 +30,7 @@ class SB3VecEnv(VecEnv):
     """SB3 view of ``num_envs`` formations.
 
     Args:
-        env_id_or_scenario: a registered id (``"TetherGym/HaloDeployment-v0"``), a scenario
+        env_id_or_scenario: a registered id (``"TetherGym/HaloDeployment-v1"``), a scenario
             name or a YAML path.
         num_envs: B.
         **kwargs: passed to :class:`TetherFormationVectorEnv` (overrides, ``parallel``,

@@ -190,9 +190,10 @@ class TetherFormationVectorEnv(VectorEnv):
     def _infos(self) -> dict[str, Any]:
         b = self._batch
         ones = self._ones
-        terms = b.terms.copy()
-        metrics = b.metrics.copy()
-        tm = b.tm.copy()
+        out = b.output
+        terms = out.terms.copy()
+        metrics = out.metrics.copy()
+        tm = out.tm.copy()
         info: dict[str, Any] = {}
         for k, key in enumerate(core.REWARD_KEYS):
             info[key] = terms[:, k]
@@ -203,8 +204,14 @@ class TetherFormationVectorEnv(VectorEnv):
         for k, key in enumerate(core.TETHER_METRICS):
             info[key] = tm[:, k, :]
             info[f"_{key}"] = ones
-        info["termination_reason"] = _REASONS[b.reason]
+        info["termination_reason"] = _REASONS[out.reason]
         info["_termination_reason"] = ones
+        info["is_success"] = out.success.copy()
+        info["_is_success"] = ones
+        info["success_failures"] = np.array(
+            [core.failure_text(int(m), str(r)) for m, r in zip(out.failures, _REASONS[out.reason],
+                                                              strict=True)], dtype=object)
+        info["_success_failures"] = ones
         return info
 
     def render(self):
