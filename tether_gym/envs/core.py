@@ -500,7 +500,15 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         ldi = s.ld[b, i]
         room_in = max(li - p.lmin + 0.5 * ldi * dt, 0.0)
         room_out = max(p.lmax - li - 0.5 * ldi * dt, 0.0)
-        s_in = a_out * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / a_out) - 1.5 * dt)
+        # braking a reel-in unloads the tether: with the governor on, assume no more than
+        # half the tension the tether would carry at l'' = 0 (T/m_i + l''), scaled down to the
+        # floor's length (a static tether's tension is ~ 9 n^2 l), so the reel can always
+        # stop before the floor without slackening its tether
+        b_in = a_out
+        if p.governor:
+            t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
+            b_in = min(a_out, max(0.5 * t0_i * min(1.0, p.lmin / li), 1e-6 * a_out))
+        s_in = b_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / b_in) - 1.5 * dt)
         s_out = a_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / a_in) - 1.5 * dt)
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
         hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
@@ -534,13 +542,15 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     acc_prev = np.zeros(n)
     tmin_prev = np.zeros(n)
     have_prev = np.zeros(n, dtype=np.bool_)
-    # the reel never pays in below half the floor, whatever the governor asks (l > 0)
+    # the governor never reels in past the floor or faster than the reel's rate limit (nor
+    # below the command, if that already does)
     acc_floor = np.empty(n)
     for i in range(n):
         margin[i] = p.governor_min_tension_n / (s.mu[b, i] * p.total_mass_kg
                                                 * units.ACCELERATION_UNIT_M_S2)
-        acc_floor[i] = max(-a_in, 2.0 * (0.5 * p.lmin - s.l[b, i] - s.ld[b, i] * dt)
-                           / (dt * dt))
+        lim = max(-a_in, 2.0 * (p.lmin - s.l[b, i] - s.ld[b, i] * dt) / (dt * dt),
+                  (-p.vmax - s.ld[b, i]) / dt)
+        acc_floor[i] = min(acc[i], lim)
     governed = False
     h = h0
     status = 0
