@@ -16,13 +16,34 @@ from tether_gym.physics import units
 from . import core
 from .config import ScenarioConfig, load_scenario
 
+_ACTION_DTYPES = ("real numbers: float16/32/64 or integer arrays, or (nested) lists of numbers")
+_REJECTED_KINDS = {
+    "b": "bool is not a reel rate or a thrust; cast explicitly, e.g. a.astype(np.float32)",
+    "c": "complex values would lose their imaginary part",
+    "O": "object arrays are not numeric",
+}
+
 
 def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
-    """float64 copy of ``action`` with the expected shape; NaN or infinite entries raise."""
+    """float64 copy of ``action`` with the expected shape; NaN or infinite entries raise.
+
+    Bool, complex, object, string and other non-real dtypes raise ``ValueError`` (NumPy would
+    turn bools into 0/1 and drop imaginary parts); so do bools inside a list of numbers.
+    """
     try:
-        a = np.asarray(action, dtype=np.float64)
+        a = np.asarray(action)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"action must be numeric with shape {shape}, got {action!r}") from exc
+    kind = a.dtype.kind
+    if kind not in "fiu":
+        why = _REJECTED_KINDS.get(kind, "not a number")
+        raise ValueError(f"action must be numeric: dtype {a.dtype} is not allowed ({why}); "
+                         f"allowed {_ACTION_DTYPES}")
+    if isinstance(action, list | tuple) and any(
+            isinstance(v, bool | np.bool_) for v in np.asarray(action, dtype=object).flat):
+        raise ValueError(f"action must be numeric: the list contains bools ({_REJECTED_KINDS['b']}"
+                         f"); allowed {_ACTION_DTYPES}")
+    a = np.asarray(a, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"action has shape {a.shape}, expected {shape} "
                          "(N reel rates, then the parent thrust x, y, z), each in [-1, 1]")

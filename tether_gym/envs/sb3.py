@@ -69,7 +69,12 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        # no dtype conversion here: the vector env validates (and rejects bool, complex...)
+        shape = (self.num_envs, self.action_space.shape[0])
+        if isinstance(actions, np.ndarray) and actions.shape != shape \
+                and actions.size == shape[0] * shape[1]:
+            actions = actions.reshape(shape)
+        self._actions = actions
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, terminated, truncated, infos = self.venv.step(self._actions)
