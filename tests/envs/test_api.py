@@ -18,10 +18,47 @@ from tether_gym.envs.vector_env import TetherFormationVectorEnv
 from .conftest import ENV_IDS, WarningsAsFailures
 
 ANY_ID = ENV_IDS[0]
+NOISY = {"theta_noise_deg": 5.0, "phi_noise_deg": 2.0}  # so that the seed shows in the state
 
 
 def scenario_of(env_id: str) -> str:
     return SCENARIOS[env_id]
+
+
+# --- 2. reset options validated before the generator is touched ------------------------------
+def _bad_options(n_tethers: int) -> list:
+    return [{"bogus": 1.0}, {"theta_noise_deg": -1.0}, ["theta_noise_deg"],
+            # each bound is valid, but mu_i >= 1/N leaves the parent no mass (drawn after seeding)
+            {"mass_ratio_range": [1.2 / max(n_tethers, 2), 1.4 / max(n_tethers, 2)]}]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_bad_reset_options_raise_before_seeding(env_id):
+    env, ref = gym.make(env_id), gym.make(env_id)
+    env.reset(seed=1, options=NOISY)
+    ref.reset(seed=1, options=NOISY)
+    for bad in _bad_options(env.unwrapped.n_tethers):
+        with pytest.raises(ValueError):
+            env.reset(seed=2, options=bad)
+    # the failed resets neither reseeded nor advanced the generator
+    assert np.array_equal(env.reset(options=NOISY)[0], ref.reset(options=NOISY)[0])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_bad_vector_reset_changes_nothing(env_id):
+    venv = TetherFormationVectorEnv(2, scenario_of(env_id))
+    ref = TetherFormationVectorEnv(2, scenario_of(env_id))
+    venv.reset(seed=1, options=NOISY)
+    ref.reset(seed=1, options=NOISY)
+    states = venv.states
+    bad_calls = [dict(seed=2, options=o) for o in _bad_options(venv.n_tethers)]
+    bad_calls += [dict(seed=2, options="theta_noise_deg"), dict(seed=[2, -1]),
+                  dict(seed=2, options={"reset_mask": np.array([True])})]
+    for kwargs in bad_calls:
+        with pytest.raises((ValueError, gym.error.Error)):
+            venv.reset(**kwargs)
+        assert np.array_equal(venv.states, states)
+    assert np.array_equal(venv.reset(options=NOISY)[0], ref.reset(options=NOISY)[0])
 
 
 # --- 4. actions of non-real dtypes ------------------------------------------------------------

@@ -14,7 +14,7 @@ from gymnasium import spaces
 from tether_gym.physics import units
 
 from . import core
-from .config import ScenarioConfig, load_scenario
+from .config import ConfigError, ScenarioConfig, load_scenario
 
 _ACTION_DTYPES = ("real numbers: float16/32/64 or integer arrays, or (nested) lists of numbers")
 _REJECTED_KINDS = {
@@ -53,6 +53,18 @@ def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
         raise ValueError(f"action contains NaN or infinite entries at {idx}: actions must be "
                          "finite (values outside [-1, 1] are clipped, non-finite ones are not)")
     return a
+
+
+def check_reset_options(batch: core.FormationBatch, options) -> None:
+    """Validate one episode's reset ``options`` without drawing anything (call before seeding)."""
+    rz = batch.randomization_for(options)
+    mrr = rz.mass_ratio_range
+    if options and "mass_ratio_range" in options and mrr is not None \
+            and mrr[1] * batch.n_tethers >= 1.0:
+        n = batch.n_tethers
+        raise ConfigError(f"options['mass_ratio_range'] = {list(mrr)!r} is out of range: with "
+                          f"N = {n} subsatellites allowed mu_i < 1/N = {1.0 / n:.4g} (the "
+                          "parent keeps some mass)")
 
 
 class TetherFormationEnv(gym.Env):
@@ -219,6 +231,7 @@ class TetherFormationEnv(gym.Env):
 
     # ---------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        check_reset_options(self._batch, options)  # before seeding: bad options change nothing
         super().reset(seed=seed)
         self._batch.reset_member(0, self.np_random, options)
         self._done_reason = None

@@ -15,7 +15,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import core
 from .config import ScenarioConfig, load_scenario
-from .formation_env import validate_actions
+from .formation_env import check_reset_options, validate_actions
 
 _REASONS = np.array(core.TERMINATION_REASONS, dtype=object)
 
@@ -113,6 +113,11 @@ class TetherFormationVectorEnv(VectorEnv):
         ``options``: randomisation overrides for this episode (as the scalar env), plus an
         optional ``reset_mask`` (B,) bool.
         """
+        # everything is validated before any generator or state changes: a reset that raises
+        # leaves the sub-envs and their random streams as they were
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict of randomization keys (and reset_mask), "
+                             f"got {options!r}")
         opts = dict(options or {})
         mask = opts.pop("reset_mask", None)
         if mask is None:
@@ -122,11 +127,15 @@ class TetherFormationVectorEnv(VectorEnv):
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape "
                                  f"({self.num_envs},), got {mask!r}")
+        check_reset_options(self._batch, opts)
         seeds = self._seeds(seed)
-        for i in np.flatnonzero(mask):
-            if seeds[i] is not None or not self._reset_done:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
-            self._batch.reset_member(int(i), self._rngs[i], opts)
+        members = [int(i) for i in np.flatnonzero(mask)]
+        new_rngs = {i: seeding.np_random(seeds[i])[0] for i in members
+                    if seeds[i] is not None or not self._reset_done}
+        for i, rng in new_rngs.items():
+            self._rngs[i] = rng
+        for i in members:
+            self._batch.reset_member(i, self._rngs[i], opts)
             self._last_options[i] = opts
         if seed is not None:
             self._np_random_seed = seeds[0]
