@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections import deque
 from collections.abc import Mapping
@@ -55,6 +56,46 @@ def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
     return a
 
 
+def _sets_horizon_days(overrides: Mapping) -> bool:
+    task = overrides.get("task")
+    return "horizon_days" in overrides or (isinstance(task, Mapping) and "horizon_days" in task)
+
+
+def resolve_config(scenario, config, max_episode_steps, overrides: Mapping) -> ScenarioConfig:
+    """The env's config: ``load_scenario(scenario, config, **overrides)``, horizon set in steps.
+
+    ``max_episode_steps = K`` sets ``task.horizon_days`` to K x ``control_interval_days`` (of
+    the resolved config), so the env truncates itself after exactly K steps and the
+    observation's horizon fraction counts down over them.  It applies on top of ``config`` like
+    any keyword override.  Given with a ``horizon_days`` keyword, both must give the same number
+    of steps, else ``ConfigError``.  ``None`` or ``-1`` (gymnasium's "no time limit") keep the
+    configured horizon.
+    """
+    cfg = load_scenario(scenario, config, **overrides)
+    k = max_episode_steps
+    if k is None or (isinstance(k, int | np.integer) and not isinstance(k, bool) and k == -1):
+        return cfg
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+        raise ConfigError(f"max_episode_steps = {k!r} must be an integer >= 1 (control steps "
+                          "per episode), or None / -1 to keep task.horizon_days")
+    k = int(k)
+    dt = cfg.task.control_interval_days
+    if _sets_horizon_days(overrides):
+        steps = core.horizon_steps(cfg.task)
+        if steps != k:
+            raise ConfigError(
+                f"max_episode_steps = {k} conflicts with horizon_days = {cfg.task.horizon_days!r}"
+                f" ({steps} steps of control_interval_days = {dt!r}): give one of them, or a "
+                f"pair that agrees (horizon_days = {k * dt!r})")
+        return cfg
+    try:
+        return cfg.replace(horizon_days=k * dt)
+    except ConfigError as exc:
+        raise ConfigError(f"max_episode_steps = {k} sets task.horizon_days = {k * dt!r} "
+                          f"(x control_interval_days = {dt!r}), which is not allowed: {exc}"
+                          ) from exc
+
+
 def check_reset_options(batch: core.FormationBatch, options) -> None:
     """Validate one episode's reset ``options`` without drawing anything (call before seeding)."""
     rz = batch.randomization_for(options)
@@ -65,6 +106,13 @@ def check_reset_options(batch: core.FormationBatch, options) -> None:
         raise ConfigError(f"options['mass_ratio_range'] = {list(mrr)!r} is out of range: with "
                           f"N = {n} subsatellites allowed mu_i < 1/N = {1.0 / n:.4g} (the "
                           "parent keeps some mass)")
+
+
+def spec_with_horizon(spec, steps: int):
+    """``spec`` with ``max_episode_steps = steps`` (the env's own horizon; a copy if changed)."""
+    if spec is None or spec.max_episode_steps == steps:
+        return spec
+    return dataclasses.replace(spec, max_episode_steps=int(steps))
 
 
 class TetherFormationEnv(gym.Env):
@@ -172,7 +220,8 @@ class TetherFormationEnv(gym.Env):
     ``"halo_deviation"`` (parent farther than ``max_halo_deviation_km`` from the reference) or
     ``"numerical_failure"`` (the integrator failed; the last good state is returned).
     ``truncated`` after ``horizon_days`` (the env truncates itself: no ``TimeLimit`` wrapper,
-    so a changed horizon takes effect; the observation carries the fraction left).
+    so a changed horizon takes effect; the observation carries the fraction left).  The horizon
+    in steps is ``env.unwrapped.horizon_steps``, and ``spec.max_episode_steps`` states it.
 
     ``info`` carries the reward terms and the mission metrics in SI: ``halo_deviation_km``,
     ``min_tension_n`` (over the interval), ``max_phi_deviation_deg``,
@@ -197,6 +246,14 @@ class TetherFormationEnv(gym.Env):
       applied on top;
     - ``render_mode``: ``None`` or ``"rgb_array"`` (the formation in its spin plane with an
       orbit inset; ``RecordVideo`` works with it);
+    - ``max_episode_steps``: the horizon in control steps, K (sets ``horizon_days`` to K x
+      ``control_interval_days``; with a ``horizon_days`` keyword, both must agree).  The
+      vector env takes it too, so ``gym.make_vec(id, B, max_episode_steps=K)`` reaches it in
+      the default and ``"vector_entry_point"`` modes.  ``gym.make(id, max_episode_steps=K)``
+      and make_vec's ``"sync"``/``"async"`` modes do not pass it to the env: gymnasium
+      consumes it and adds its ``TimeLimit`` wrapper, a maximum, so episodes end at
+      min(K, horizon) and the observation counts down to the env's own horizon; pass
+      ``horizon_days`` there to move the horizon itself;
     - ``**overrides``: any leaf key of the config (``horizon_days=30``, ``spin_weight=2.0``,
       ``max_thrust_n=2e-7``) or a section dict (``reward={...}``); validated, with an error
       naming the key, the value and the allowed range.
@@ -208,14 +265,16 @@ class TetherFormationEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+    _spec = None
 
     def __init__(self, scenario: str | os.PathLike | None = None,
                  config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
-                 render_mode: str | None = None, **overrides: Any):
+                 render_mode: str | None = None, max_episode_steps: int | None = None,
+                 **overrides: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is not supported: allowed None or "
                              f"{self.metadata['render_modes']}")
-        self.config = load_scenario(scenario, config, **overrides)
+        self.config = resolve_config(scenario, config, max_episode_steps, overrides)
         self.render_mode = render_mode
         self._batch = core.FormationBatch(self.config, 1, parallel=False)
         n = self.config.n_tethers
@@ -228,6 +287,20 @@ class TetherFormationEnv(gym.Env):
         self._done_reason: str | None = None
         self._trail: deque = deque(maxlen=200)
         self._reset_called = False
+
+    @property
+    def horizon_steps(self) -> int:
+        """Control steps per episode (the env truncates itself after them)."""
+        return self._batch.horizon_steps
+
+    @property
+    def spec(self):
+        return self._spec
+
+    @spec.setter
+    def spec(self, value):
+        # gymnasium.make sets max_episode_steps=None (no TimeLimit); state the env's own horizon
+        self._spec = spec_with_horizon(value, self.horizon_steps)
 
     # ---------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

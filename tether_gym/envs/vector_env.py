@@ -14,8 +14,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import core
-from .config import ScenarioConfig, load_scenario
-from .formation_env import check_reset_options, validate_actions
+from .config import ScenarioConfig
+from .formation_env import check_reset_options, resolve_config, spec_with_horizon, validate_actions
 
 _REASONS = np.array(core.TERMINATION_REASONS, dtype=object)
 
@@ -47,18 +47,24 @@ class TetherFormationVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of formations B >= 1.
-        scenario, config, **overrides: as :class:`TetherFormationEnv`.
+        scenario, config, max_episode_steps, **overrides: as :class:`TetherFormationEnv`
+            (``gym.make_vec(id, B, max_episode_steps=K)`` in the default or
+            ``"vector_entry_point"`` mode passes K here: every sub-env truncates itself after K
+            steps, and ``spec.max_episode_steps`` states the horizon).
         autoreset_mode: see above.
         parallel: numba threads over formations (None: when B >= 64); results do not depend
             on it.
         render_mode: ``None`` or ``"rgb_array"`` (a tuple of one frame per sub-env).
     """
 
+    _spec = None  # see the spec property
+
     def __init__(self, num_envs: int = 1, scenario: str | os.PathLike | None = None,
                  config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
                  render_mode: str | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 parallel: bool | None = None, **overrides: Any):
+                 parallel: bool | None = None, max_episode_steps: int | None = None,
+                 **overrides: Any):
         if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         if isinstance(autoreset_mode, str):
@@ -70,7 +76,7 @@ class TetherFormationVectorEnv(VectorEnv):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r} is not supported: allowed None or "
                              "'rgb_array'")
-        self.config = load_scenario(scenario, config, **overrides)
+        self.config = resolve_config(scenario, config, max_episode_steps, overrides)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": 15,
@@ -92,6 +98,20 @@ class TetherFormationVectorEnv(VectorEnv):
         self._reset_done = False
         self._action_shape = (self.num_envs, n + 3)
         self._last_options: list[Mapping | None] = [None] * self.num_envs
+
+    @property
+    def horizon_steps(self) -> int:
+        """Control steps per episode (every sub-env truncates itself after them)."""
+        return self._batch.horizon_steps
+
+    @property
+    def spec(self):
+        return self._spec
+
+    @spec.setter
+    def spec(self, value):
+        # make_vec copies the registered max_episode_steps (None); state the env's own horizon
+        self._spec = spec_with_horizon(value, self.horizon_steps)
 
     # ---------------------------------------------------------------------------------------
     def _seeds(self, seed) -> list[int | None]:
