@@ -10,6 +10,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from tether_gym.envs import SCENARIOS, TetherFormationEnv, core, load_scenario
 from tether_gym.envs.config import ConfigError
@@ -177,6 +180,137 @@ def test_bad_vector_reset_changes_nothing(env_id):
             venv.reset(**kwargs)
         assert np.array_equal(venv.states, states)
     assert np.array_equal(venv.reset(options=NOISY)[0], ref.reset(options=NOISY)[0])
+
+
+# --- 3. SB3VecEnv -----------------------------------------------------------------------------
+def test_sb3_get_attr_and_env_method_act_per_sub_env():
+    dt = dt_days(ANY_ID)
+    venv = SB3VecEnv(ANY_ID, 3, horizon_days=2 * dt, render_mode="rgb_array")
+    n_act = venv.action_space.shape[0]
+    actions = np.zeros((3, n_act), np.float32)
+    actions[:, 0] = [-0.5, 0.0, 0.5]  # rows differ
+    venv.seed(10)
+    venv.reset()
+    venv.step(actions)
+    # row 2 is the scalar env seeded 12 and given row 2's action
+    scalar = TetherFormationEnv(scenario_of(ANY_ID), horizon_days=2 * dt)
+    scalar.reset(seed=12)
+    scalar.step(actions[2])
+    for name in ("state", "tether_length_m", "tether_rate_m_s", "time_days",
+                 "parent_position_km"):
+        assert np.array_equal(venv.get_attr(name, indices=2)[0], getattr(scalar, name)), name
+    assert not np.array_equal(*venv.get_attr("tether_rate_m_s", indices=[0, 2]))
+    assert venv.get_attr("config") == [venv.config] * 3  # shared by the batch
+    rate = np.full(scalar.n_tethers, 1e-5)
+    out = venv.env_method("reel_action", rate, indices=[0, 2])
+    assert len(out) == 2 and all(np.array_equal(o, scalar.reel_action(rate)) for o in out)
+    frames = venv.env_method("render", indices=[1, 2])
+    assert all(np.array_equal(f, g) for f, g in zip(frames, venv.get_images()[1:], strict=True))
+    for method in ("reset", "step", "no_such_method"):
+        with pytest.raises(AttributeError, match="rows of one TetherFormationVectorEnv batch"):
+            venv.env_method(method, indices=0)
+    with pytest.raises(AttributeError, match="share its config"):
+        venv.set_attr("spin_weight", 2.0, indices=1)
+    with pytest.raises(IndexError, match="out of range"):
+        venv.get_attr("state", indices=3)
+    # Monitor's accessors, per sub-env
+    venv.step(actions)
+    assert venv.env_method("get_episode_lengths") == [[2], [2], [2]]
+    assert venv.env_method("get_total_steps", indices=[0]) == [2]
+    rewards = venv.env_method("get_episode_rewards", indices=1)
+    assert len(rewards) == 1 and len(rewards[0]) == 1
+
+
+class _ZeroPolicy:
+    def __init__(self, n_act: int):
+        self.n_act = n_act
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(obs), self.n_act), np.float32), None
+
+
+class _ScaledRewards(VecEnvWrapper):
+    """A reward-modifying wrapper: evaluate_policy must still report the true returns."""
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        return obs, 10.0 * rewards, dones, infos
+
+
+def test_evaluate_policy_sees_monitor_statistics_without_warning():
+    dt = dt_days(ANY_ID)
+    venv = SB3VecEnv(ANY_ID, 2, horizon_days=3 * dt)
+    assert venv.env_is_wrapped(Monitor) == [True, True]
+    assert venv.env_is_wrapped(gym.wrappers.TimeLimit, indices=0) == [False]
+    venv.seed(5)
+    wrapped = _ScaledRewards(venv)
+    with WarningsAsFailures():
+        returns, lengths = evaluate_policy(_ZeroPolicy(venv.action_space.shape[0]), wrapped,
+                                           n_eval_episodes=2, return_episode_rewards=True)
+    assert lengths == [3, 3]
+    # the true (unscaled) returns of sub-envs seeded 5 and 6
+    for seed, ret in zip((5, 6), returns, strict=True):
+        env = TetherFormationEnv(scenario_of(ANY_ID), horizon_days=3 * dt)
+        env.reset(seed=seed)
+        expected = sum(env.step(zero_action(env))[1] for _ in range(3))
+        assert ret == pytest.approx(expected, rel=1e-12)
+
+
+def test_is_success_and_success_failures_reach_sb3(monkeypatch):
+    """SB3VecEnv copies ``is_success`` (bool) and ``success_failures`` (str) into its infos.
+
+    The vector env may not report these keys yet (another change adds them to its info); when
+    its info lacks them this test injects fake ones (sub-env 0 succeeds at every episode end,
+    sub-env 1 fails with "fake"), which says nothing about the real success criterion.  Either
+    way it checks that SB3VecEnv passes the final info's values through and that SB3 counts
+    them in ``ep_success_buffer`` (logged as ``rollout/success_rate``).
+    """
+    from stable_baselines3 import PPO
+
+    b = 2
+    venv = SB3VecEnv(ANY_ID, b, horizon_days=2 * dt_days(ANY_ID))
+    inner = venv.venv
+    step = inner.step
+    faked = []
+    seen: list[dict] = []
+
+    def recording_step(actions):
+        obs, rewards, terminated, truncated, info = step(actions)
+        src = info.get("final_info", info)
+        if "is_success" not in src:
+            faked.append(True)
+            done = terminated | truncated
+            fake = {"is_success": done & (np.arange(b) == 0), "_is_success": np.ones(b, bool),
+                    "success_failures": np.where(done & (np.arange(b) == 1), "fake", "")
+                    .astype(object), "_success_failures": np.ones(b, bool)}
+            info.update(fake)
+            if "final_info" in info:
+                info["final_info"].update(fake)
+        seen.append({k: src[k].copy() for k in ("is_success", "success_failures")})
+        return obs, rewards, terminated, truncated, info
+
+    monkeypatch.setattr(inner, "step", recording_step)
+    venv.reset()
+    for _ in range(2):
+        _, _, dones, infos = venv.step(np.zeros((b, venv.action_space.shape[0]), np.float32))
+    assert dones.all()
+    for i, info in enumerate(infos):
+        assert type(info["is_success"]) is bool and type(info["success_failures"]) is str
+        assert info["is_success"] == bool(seen[-1]["is_success"][i])
+        assert info["success_failures"] == str(seen[-1]["success_failures"][i])
+    if faked:
+        assert [info["is_success"] for info in infos] == [True, False]
+        assert [info["success_failures"] for info in infos] == ["", "fake"]
+    with WarningsAsFailures():
+        model = PPO("MlpPolicy", venv, n_steps=4, batch_size=8, n_epochs=1, seed=0,
+                    device="cpu")
+        model.learn(8)  # 4 steps per sub-env: two episodes each
+    assert len(model.ep_success_buffer) == 4
+    if faked:
+        assert list(model.ep_success_buffer) == [True, False, True, False]
 
 
 # --- 4. actions of non-real dtypes ------------------------------------------------------------

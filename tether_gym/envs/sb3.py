@@ -6,24 +6,50 @@ dicts with ``terminal_observation`` and ``TimeLimit.truncated``, resets within t
 autoreset mode, so ``PPO("MlpPolicy", SB3VecEnv("TetherGym/HaloDeployment-v1", 16))`` trains
 on one compiled call per step.  Each info dict also carries ``"episode": {"r", "l", "t"}`` when
 an episode ends (as SB3's ``Monitor``/``VecMonitor`` would write), the scalar SI metrics,
-every ``reward_<term>`` and ``termination_reason``.
+every ``reward_<term>``, ``termination_reason`` and, when the env reports them,
+``is_success`` (SB3 logs its mean as ``rollout/success_rate``) and ``success_failures``.
+
+Monitor: the adapter does what SB3's ``Monitor`` does for every sub-env (``info["episode"]``
+with the undiscounted return, the length and the wall time at each episode end, and
+``get_episode_rewards``/``_lengths``/``_times``/``get_total_steps`` through ``env_method``), so
+``env_is_wrapped(Monitor)`` answers True: ``evaluate_policy`` then reads the true episode
+returns from ``info["episode"]`` (unchanged by ``VecNormalize`` or other wrappers above) and
+does not warn.  It writes no Monitor CSV file; wrap it in ``VecMonitor(venv, filename)`` for
+one (which warns, truthfully, that it overwrites these statistics).
+
+Sub-envs are rows of one batch, not separate env objects.  ``get_attr`` returns row i's value
+for the scalar env's state attributes (``state``, ``tether_length_m``, ``tether_rate_m_s``,
+``time_days``, ``parent_position_km``) and the batch's shared value for anything else (the
+config, spaces, ``render_mode``...).  ``env_method`` acts once per index on its row for
+``render``, ``reel_action``, ``thrust_action`` and Monitor's accessors, and raises otherwise;
+``set_attr`` always raises: settings are shared by the batch and fixed at construction.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from . import core
 from .vector_env import TetherFormationVectorEnv
 
 _SCALAR_KEYS = core.REWARD_KEYS + core.METRICS
+#: optional keys of the vector env's info copied into each sub-env's info dict
+_OPTIONAL_KEYS = (("is_success", bool), ("success_failures", str))
+#: the scalar env's attributes that differ between sub-envs -> the vector env's (B, ...) one
+_ROW_ATTRS = {"state": "states", "tether_length_m": "tether_length_m",
+              "tether_rate_m_s": "tether_rate_m_s", "time_days": "time_days",
+              "parent_position_km": "parent_position_km"}
+#: methods that env_method calls once per index; the others act on the whole batch
+_ROW_METHODS = ("render", "reel_action", "thrust_action", "get_episode_rewards",
+                "get_episode_lengths", "get_episode_times", "get_total_steps")
 
 
 class SB3VecEnv(VecEnv):
@@ -52,6 +78,11 @@ class SB3VecEnv(VecEnv):
         self._ep_return = np.zeros(num_envs)
         self._ep_length = np.zeros(num_envs, dtype=np.int64)
         self._t_start = time.perf_counter()
+        # Monitor's per-env history
+        self._total_steps = np.zeros(num_envs, dtype=np.int64)
+        self._episode_returns: list[list[float]] = [[] for _ in range(num_envs)]
+        self._episode_lengths: list[list[int]] = [[] for _ in range(num_envs)]
+        self._episode_times: list[list[float]] = [[] for _ in range(num_envs)]
 
     @property
     def config(self):
@@ -81,18 +112,32 @@ class SB3VecEnv(VecEnv):
         dones = terminated | truncated
         self._ep_return += rewards
         self._ep_length += 1
+        self._total_steps += 1
         src = infos.get("final_info", infos) if dones.any() else infos
         table = np.stack([src[k] for k in _SCALAR_KEYS], axis=1).tolist()
         reasons = src["termination_reason"]
+        optional = []
+        for key, cast in _OPTIONAL_KEYS:
+            if key in src:
+                mask = src.get(f"_{key}")
+                optional.append((key, [cast(v) for v in np.asarray(src[key]).tolist()],
+                                 None if mask is None or np.all(mask) else mask))
         out: list[dict] = []
         for i in range(self.num_envs):
             d = dict(zip(_SCALAR_KEYS, table[i], strict=True))
             d["termination_reason"] = reasons[i]
+            for key, values, mask in optional:
+                if mask is None or mask[i]:
+                    d[key] = values[i]
             d["TimeLimit.truncated"] = bool(truncated[i])
             if dones[i]:
                 d["terminal_observation"] = infos["final_obs"][i]
-                d["episode"] = {"r": float(self._ep_return[i]), "l": int(self._ep_length[i]),
-                                "t": round(time.perf_counter() - self._t_start, 6)}
+                r, n, t = (float(self._ep_return[i]), int(self._ep_length[i]),
+                           round(time.perf_counter() - self._t_start, 6))
+                d["episode"] = {"r": r, "l": n, "t": t}
+                self._episode_returns[i].append(r)
+                self._episode_lengths[i].append(n)
+                self._episode_times[i].append(t)
                 self._ep_return[i] = 0.0
                 self._ep_length[i] = 0
             out.append(d)
@@ -105,23 +150,61 @@ class SB3VecEnv(VecEnv):
         frames = self.venv.render()
         return list(frames) if frames is not None else [None] * self.num_envs
 
-    # the sub-envs are rows of one batch: attributes are the batch's, shared by all rows
-    def _indices(self, indices: VecEnvIndices) -> Iterable[int]:
-        return self._get_indices(indices)
+    # the sub-envs are rows of one batch (see the module docstring)
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        out = []
+        for i in self._get_indices(indices):
+            if not (isinstance(i, int | np.integer) and -self.num_envs <= i < self.num_envs):
+                raise IndexError(f"sub-env index {i!r} is out of range for num_envs = "
+                                 f"{self.num_envs}")
+            out.append(int(i) % self.num_envs)
+        return out
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.venv, attr_name)
-        return [value for _ in self._indices(indices)]
+        idx = self._indices(indices)
+        if attr_name in _ROW_ATTRS:
+            rows = getattr(self.venv, _ROW_ATTRS[attr_name])
+            return [rows[i] for i in idx]
+        value = getattr(self.venv, attr_name)  # shared by the batch
+        return [value for _ in idx]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError(f"cannot set {attr_name!r} on individual sub-envs of a batched env; "
-                             "create a new SB3VecEnv with the setting as an override")
+        self._indices(indices)
+        raise AttributeError(
+            f"cannot set {attr_name!r} on sub-envs of SB3VecEnv: its {self.num_envs} sub-envs are "
+            "rows of one TetherFormationVectorEnv batch and share its config (frozen), spaces, "
+            "render_mode and every other attribute, all fixed at construction; create a new "
+            "SB3VecEnv with the setting as an override instead")
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None,
                    **method_kwargs) -> list[Any]:
-        method = getattr(self.venv, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+        idx = self._indices(indices)
+        if method_name not in _ROW_METHODS:
+            raise AttributeError(
+                f"env_method({method_name!r}) is not available per sub-env: the "
+                f"{self.num_envs} sub-envs of SB3VecEnv are rows of one "
+                "TetherFormationVectorEnv batch, not separate envs; reset, step, seed, close "
+                "and the config act on the whole batch (call them on SB3VecEnv or its .venv). "
+                f"Per sub-env methods: {', '.join(_ROW_METHODS)}")
+        if method_name == "render":
+            if method_args or method_kwargs:
+                raise TypeError("render() takes no arguments")
+            frames = self.venv.render()
+            return [None if frames is None else frames[i] for i in idx]
+        if method_name in ("reel_action", "thrust_action"):
+            # a pure function of the shared config: the same answer for every row
+            method = getattr(self.venv, method_name)
+            return [method(*method_args, **method_kwargs) for _ in idx]
+        if method_args or method_kwargs:
+            raise TypeError(f"{method_name}() takes no arguments")
+        history = {"get_episode_rewards": self._episode_returns,
+                   "get_episode_lengths": self._episode_lengths,
+                   "get_episode_times": self._episode_times}
+        if method_name == "get_total_steps":
+            return [int(self._total_steps[i]) for i in idx]
+        return [list(history[method_name][i]) for i in idx]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
+        # Monitor's statistics are built in (see the module docstring); no other wrapper is
+        return [wrapper_class is Monitor for _ in self._indices(indices)]

@@ -273,3 +273,32 @@ class TetherFormationVectorEnv(VectorEnv):
         from tether_gym.physics import units
 
         return units.nd_to_m(self._batch.l)
+
+    @property
+    def tether_rate_m_s(self) -> np.ndarray:
+        """(B, N) reel rates l_i' [m/s]."""
+        from tether_gym.physics import units
+
+        return units.nd_to_m_s(self._batch.ld)
+
+    @property
+    def time_days(self) -> np.ndarray:
+        """(B,) time since each sub-env's reset [days]."""
+        from tether_gym.physics import units
+
+        return units.tau_to_days(self._batch.steps * self._batch.dt)
+
+    @property
+    def parent_position_km(self) -> np.ndarray:
+        """(B, 3) parent positions in the rotating frame [km]."""
+        from tether_gym.physics import units
+
+        return self._batch.y[:, :3] * units.LENGTH_UNIT_M / 1000.0
+
+    def reel_action(self, rate_m_s) -> np.ndarray:
+        """Action components (before clipping) commanding reel rates ``rate_m_s`` [m/s]."""
+        return self._batch.reel_action(rate_m_s)
+
+    def thrust_action(self, force_n) -> np.ndarray:
+        """Action components commanding a parent thrust ``force_n`` [N] (x, y, z)."""
+        return self._batch.thrust_action(force_n)
