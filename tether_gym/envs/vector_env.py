@@ -14,8 +14,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import core
-from .config import ScenarioConfig, load_scenario
-from .formation_env import validate_actions
+from .config import ScenarioConfig
+from .formation_env import check_reset_options, resolve_config, spec_with_horizon, validate_actions
 
 _REASONS = np.array(core.TERMINATION_REASONS, dtype=object)
 
@@ -47,18 +47,24 @@ class TetherFormationVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of formations B >= 1.
-        scenario, config, **overrides: as :class:`TetherFormationEnv`.
+        scenario, config, max_episode_steps, **overrides: as :class:`TetherFormationEnv`
+            (``gym.make_vec(id, B, max_episode_steps=K)`` in the default or
+            ``"vector_entry_point"`` mode passes K here: every sub-env truncates itself after K
+            steps, and ``spec.max_episode_steps`` states the horizon).
         autoreset_mode: see above.
         parallel: numba threads over formations (None: when B >= 64); results do not depend
             on it.
         render_mode: ``None`` or ``"rgb_array"`` (a tuple of one frame per sub-env).
     """
 
+    _spec = None  # see the spec property
+
     def __init__(self, num_envs: int = 1, scenario: str | os.PathLike | None = None,
                  config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
                  render_mode: str | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 parallel: bool | None = None, **overrides: Any):
+                 parallel: bool | None = None, max_episode_steps: int | None = None,
+                 **overrides: Any):
         if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
             raise ValueError(f"num_envs = {num_envs!r} must be an integer >= 1")
         if isinstance(autoreset_mode, str):
@@ -70,7 +76,7 @@ class TetherFormationVectorEnv(VectorEnv):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r} is not supported: allowed None or "
                              "'rgb_array'")
-        self.config = load_scenario(scenario, config, **overrides)
+        self.config = resolve_config(scenario, config, max_episode_steps, overrides)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": 15,
@@ -93,6 +99,20 @@ class TetherFormationVectorEnv(VectorEnv):
         self._action_shape = (self.num_envs, n + 3)
         self._last_options: list[Mapping | None] = [None] * self.num_envs
 
+    @property
+    def horizon_steps(self) -> int:
+        """Control steps per episode (every sub-env truncates itself after them)."""
+        return self._batch.horizon_steps
+
+    @property
+    def spec(self):
+        return self._spec
+
+    @spec.setter
+    def spec(self, value):
+        # make_vec copies the registered max_episode_steps (None); state the env's own horizon
+        self._spec = spec_with_horizon(value, self.horizon_steps)
+
     # ---------------------------------------------------------------------------------------
     def _seeds(self, seed) -> list[int | None]:
         if seed is None:
@@ -113,6 +133,11 @@ class TetherFormationVectorEnv(VectorEnv):
         ``options``: randomisation overrides for this episode (as the scalar env), plus an
         optional ``reset_mask`` (B,) bool.
         """
+        # everything is validated before any generator or state changes: a reset that raises
+        # leaves the sub-envs and their random streams as they were
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict of randomization keys (and reset_mask), "
+                             f"got {options!r}")
         opts = dict(options or {})
         mask = opts.pop("reset_mask", None)
         if mask is None:
@@ -122,11 +147,15 @@ class TetherFormationVectorEnv(VectorEnv):
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape "
                                  f"({self.num_envs},), got {mask!r}")
+        check_reset_options(self._batch, opts)
         seeds = self._seeds(seed)
-        for i in np.flatnonzero(mask):
-            if seeds[i] is not None or not self._reset_done:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
-            self._batch.reset_member(int(i), self._rngs[i], opts)
+        members = [int(i) for i in np.flatnonzero(mask)]
+        new_rngs = {i: seeding.np_random(seeds[i])[0] for i in members
+                    if seeds[i] is not None or not self._reset_done}
+        for i, rng in new_rngs.items():
+            self._rngs[i] = rng
+        for i in members:
+            self._batch.reset_member(i, self._rngs[i], opts)
             self._last_options[i] = opts
         if seed is not None:
             self._np_random_seed = seeds[0]
@@ -244,3 +273,32 @@ class TetherFormationVectorEnv(VectorEnv):
         from tether_gym.physics import units
 
         return units.nd_to_m(self._batch.l)
+
+    @property
+    def tether_rate_m_s(self) -> np.ndarray:
+        """(B, N) reel rates l_i' [m/s]."""
+        from tether_gym.physics import units
+
+        return units.nd_to_m_s(self._batch.ld)
+
+    @property
+    def time_days(self) -> np.ndarray:
+        """(B,) time since each sub-env's reset [days]."""
+        from tether_gym.physics import units
+
+        return units.tau_to_days(self._batch.steps * self._batch.dt)
+
+    @property
+    def parent_position_km(self) -> np.ndarray:
+        """(B, 3) parent positions in the rotating frame [km]."""
+        from tether_gym.physics import units
+
+        return self._batch.y[:, :3] * units.LENGTH_UNIT_M / 1000.0
+
+    def reel_action(self, rate_m_s) -> np.ndarray:
+        """Action components (before clipping) commanding reel rates ``rate_m_s`` [m/s]."""
+        return self._batch.reel_action(rate_m_s)
+
+    def thrust_action(self, force_n) -> np.ndarray:
+        """Action components commanding a parent thrust ``force_n`` [N] (x, y, z)."""
+        return self._batch.thrust_action(force_n)
