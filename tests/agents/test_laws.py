@@ -169,8 +169,8 @@ def test_linear_law_commands_the_papers_rate_on_the_static_scenario():
     # action = rate / max_reel_rate (0.02 m/s)
     assert policy.predict(env.reset(seed=0)[0])[0][0] == pytest.approx(paper_rate / 0.02,
                                                                          rel=2e-4)
-    # the reel lags behind (its acceleration is bounded): it is still speeding up
-    assert 0.0 < infos[-1]["tether_rate_m_s"][0] < paper_rate
+    # the tension-governed reel (l'' up to the tidal tension, 9 n^2 l) reaches the rate
+    assert 0.0 < infos[-1]["tether_rate_m_s"][0] <= paper_rate * (1.0 + 1e-4)
     # the second leg reels in at the same rate, then the law stops
     obs = env.reset(seed=0)[0]
     h = policy._decoder.horizon_steps
@@ -239,8 +239,10 @@ def test_exponential_retrieval_ends_at_50_m_with_the_angular_momentum_spin():
 
 
 def test_exponential_deployment_loses_the_spin_then_a_tether_slackens():
-    """Eq. 27, lambda = +0.3 from 30 n: the paper's failure (Fig. 11)."""
-    env = TetherFormationEnv("halo_deployment")
+    """Eq. 27, lambda = +0.3 from 30 n: the paper's failure (Fig. 11), with v0's reel (no
+    tension governor, a symmetric acceleration bound)."""
+    env = TetherFormationEnv("halo_deployment", reel_governor=False,
+                             max_reel_inward_accel_m_s2=None)
     policy = ExponentialLawPolicy(env.config)
     infos, _, terminated = fly(env, policy, options=NOMINAL)
     assert terminated
@@ -257,3 +259,16 @@ def test_exponential_deployment_loses_the_spin_then_a_tether_slackens():
 def test_length_law_policy_is_abstract():
     with pytest.raises(TypeError):
         LengthLawPolicy(load_scenario("halo_retrieval"))  # type: ignore[abstract]
+
+
+def test_governed_exponential_deployment_stays_taut_but_loses_the_spin():
+    """The same law on HaloDeployment-v1: the tension governor keeps both tethers taut (it
+    holds the payout back), but the spin is still lost, so the mission fails."""
+    env = TetherFormationEnv("halo_deployment")
+    policy = ExponentialLawPolicy(env.config)
+    infos, _, terminated = fly(env, policy, options=NOMINAL)
+    end = infos[-1]
+    assert not terminated and end["episode_min_tension_n"] > 0.0
+    assert max(i["governor_engaged"] for i in infos) == 1.0
+    assert end["spin_n"] < 1.0  # the success floor
+    assert end["is_success"] is False and "spin" in end["success_failures"]

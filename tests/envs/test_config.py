@@ -53,7 +53,9 @@ def test_paper_parameters_of_the_scenarios():
         (dict(max_steps_per_interval=1.5), ["physics.max_steps_per_interval", "1.5",
                                             "integer"]),
         (dict(equations="printed"), ["physics.equations", "'paper'"]),
-        (dict(reward={"alive": 1.0}), ["reward.alive", "alive_reward"]),
+        (dict(reward={"succes_bonus": 1.0}), ["reward.succes_bonus", "success_bonus"]),
+        (dict(reel_governor="yes"), ["actuators.reel_governor", "'yes'", "true or false"]),
+        (dict(alive_reward=1.0), ["alive_reward", "unknown setting"]),
         (dict(spin_range_n=[5.0, 1.0]), ["randomization.spin_range_n", "lo <= hi"]),
     ],
 )

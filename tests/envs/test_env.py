@@ -103,8 +103,9 @@ def test_reward_is_the_sum_of_its_terms_and_types_are_plain():
         assert obs.dtype == np.float32
         terms = [info[f"reward_{t}"] for t in core.REWARD_TERMS]
         assert r == pytest.approx(sum(terms), rel=1e-12, abs=1e-12)
-        assert info["reward_alive"] == (0.0 if term else 1.0)
-        assert info["reward_termination"] == (-100.0 if term else 0.0)
+        # v1: each surviving step pays at most quality_budget / horizon (0.5 / 460)
+        assert info["reward_alive"] == (0.0 if term else 0.5 / 460)
+        assert info["reward_termination"] == (-0.1 if term else 0.0)
         if term or trunc:
             break
 
@@ -178,12 +179,15 @@ def test_truncation_at_the_horizon_and_step_after_end():
 
 def test_termination_reasons():
     # slack: a spin-free formation far from the tidal axis (theta = 90 deg) has no tension
+    # (without the tension governor, which would reel in to hold the tension)
     env = gym.make("TetherGym/Formation-v1", spin_n=0.0, theta_deg=[90.0, 270.0],
-                   phi_deg=90.0, target_spin_n=0.0)
+                   phi_deg=90.0, target_spin_n=0.0, reel_governor=False)
     env.reset(seed=0)
     *_, term, trunc, info = env.step(np.zeros(5, np.float32))
     assert term and not trunc and info["termination_reason"] == "slack_tether"
-    assert info["reward_termination"] == -100.0 and info["reward_alive"] == 0.0
+    assert info["reward_termination"] == -0.1 and info["reward_alive"] == 0.0
+    assert info["is_success"] is False
+    assert info["success_failures"].startswith("ended: slack_tether")
     # halo: uncontrolled injection error of 0.5 m/s leaves a 10 km box within days
     env = gym.make("TetherGym/HaloStationkeeping-v1", max_halo_deviation_km=10.0,
                    injection_velocity_m_s=0.5)
@@ -245,13 +249,16 @@ def test_bad_render_mode_raises():
 
 
 def test_final_length_term_is_paid_once_at_the_horizon():
-    env = gym.make("TetherGym/HaloDeployment-v1", horizon_days=3.0, final_length_weight=50.0,
-                   length_weight=0.0)
+    env = gym.make("TetherGym/HaloDeployment-v1", horizon_days=3.0, final_length_budget=0.5,
+                   length_scale_m=1000.0)
     env.reset(seed=0)
-    lengths = []
+    finals = []
     for _ in range(3):
         *_, trunc, info = env.step(np.zeros(5, np.float32))
-        lengths.append(info["reward_length"])
-    assert lengths[:2] == [0.0, 0.0] and trunc
-    # ~450 m short of 500 m on both tethers: the term saturates at length_scale_m = 50 m
-    assert lengths[2] == pytest.approx(-50.0)
+        finals.append(info["reward_final"])
+    assert finals[:2] == [0.0, 0.0] and trunc
+    # zero actions keep 50 m: 450 m short of 500 m on both tethers, against a 1000 m scale
+    err = np.abs(info["tether_length_m"] - 500.0)
+    assert err == pytest.approx([450.0, 450.0], abs=1e-6)
+    assert finals[2] == pytest.approx(0.5 * (1.0 - err.mean() / 1000.0), rel=1e-12)
+    assert info["is_success"] is False and "final length" in info["success_failures"]

@@ -73,7 +73,8 @@ def _project(y, n_sub):
             y[b + 3 + k] -= dot * y[b + k]
 
 
-#: The ``geometry`` argument of :func:`dop853_interval` that tracks nothing.
+#: The ``geometry`` argument of :func:`dop853_interval` that tracks nothing (from Python; a
+#: compiled caller passes its own ``np.empty(0)``: numba freezes global arrays read-only).
 NO_GEOMETRY = np.empty(0)
 
 
@@ -366,7 +367,7 @@ def _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs,
     """Formation b of a batch: one :func:`dop853_interval` call, results stored at b."""
     h, ns, _, st = dop853_interval(
         ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
-        max_steps, project, tens_min[b], tens_end[b], NO_GEOMETRY,
+        max_steps, project, tens_min[b], tens_end[b], np.empty(0),
     )
     hs[b] = h
     n_steps[b] = ns
