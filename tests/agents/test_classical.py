@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agents import classical
-from agents.evaluate import SuccessCriteria, evaluate
+from agents.evaluate import evaluate
 from tether_gym.envs import core, load_scenario
 from tether_gym.physics import halo
 
@@ -79,26 +79,26 @@ def test_deployment_where_the_paper_law_fails():
 
 def test_spacing_damper_and_braking_are_what_hold_the_deployment():
     """Ablations on 16 tuning seeds: without the differential-reel damper the spacing error
-    passes the 20 deg bound; without the braking curve the final lengths overshoot."""
+    passes the 20 deg bound.  (On v0 the braking curve was needed too: without it the final
+    lengths overshot; on v1, whose reels brake a payout at the fast inward limit, that no
+    longer shows on these seeds: worst final error 4.5 m against the 10 m tolerance.)"""
     cfg = load_scenario("halo_deployment")
     runs = {name: evaluate({name: classical.ClassicalController(cfg, **kw)}, "HaloDeployment",
                            n_episodes=16, seed=100).policies[name]
-            for name, kw in {"full": {}, "no_damper": {"spacing_gain": 0.0},
-                             "no_braking": {"braking_share": 0.0}}.items()}
+            for name, kw in {"full": {}, "no_damper": {"spacing_gain": 0.0}}.items()}
     full = runs["full"]
     assert full.values("max_spacing_error_deg").max() < 20.0
     assert runs["no_damper"].values("max_spacing_error_deg").max() > 20.0
     target = cfg.task.length_schedule[-1][1][0]
-    tol = SuccessCriteria().length_tolerance_fraction * target
+    tol = cfg.success.length_tolerance_fraction * target
     assert full.values("final_target_error_m").max() < tol
-    assert runs["no_braking"].values("final_target_error_m").max() > tol
 
 
 def test_static_formation_reels_out_on_its_tension():
-    """L2StaticReconfiguration (no spin): the worst-orientation tension bound is zero below
-    1 n, so the controller reels out on the observed tension. It stays taut and gets well
-    beyond the initial 10 km by the 50 km turnaround (51.79 days)."""
+    """L2StaticReconfiguration-v1 (no spin): the controller leaves the outward acceleration to
+    the env's tension governor, which flies the payout at the tidal tension (l'' up to
+    9 n^2 l): it stays taut, reaches the 50 km turnaround by 51.79 days and comes back."""
     res = evaluate(["classical"], "L2StaticReconfiguration", n_episodes=4, seed=100)
     for ep in res.policies["classical"].episodes:
         assert ep.end_reason == "truncated" and ep.min_tension_n > 0.0
-        assert min(ep.waypoint_lengths_m[0]) > 20_000.0
+        assert ep.success

@@ -146,11 +146,15 @@ class TetherFormationEnv(gym.Env):
 
     The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_n``).  Reel actuator:
     over each control interval (``control_interval_days``) a reel's rate ramps linearly toward
-    its command, l'' = clip((command - l')/dt, +-``max_reel_accel_m_s2``), so l and l' are
-    continuous and l'' is bounded and constant within the interval; the command is first
-    limited so that the length stays in [``min_tether_length_m``, ``max_tether_length_m``]
-    (end of interval and braking curve).  The rate thus reaches a command one interval later;
-    a gentle ramp matters because reeling out at l'' > l w^2 slackens the tether.  The thrust
+    its command, l'' = clip((command - l')/dt, -``max_reel_inward_accel_m_s2``,
+    ``max_reel_accel_m_s2``) (outward acceleration unloads a tether, so its bound is set by the
+    tension; inward, the reel's hardware sets it), so l and l' are continuous and l'' is
+    bounded and constant within the interval; the command is first limited so that the length
+    stays in [``min_tether_length_m``, ``max_tether_length_m``] (end of interval and braking
+    curves; a reel-in is braked within the tension).  With ``reel_governor`` (on in every v1
+    task) an interval whose tension fell below ``governor_min_tension_n`` at any integrator
+    step is flown again with less outward acceleration on that tether, down to the inward
+    limit (docs/environments.md); ``info["reel_accel_m_s2"]`` is what was flown.  The thrust
     is held constant over the interval (in the rotating frame).
 
     ## Observation Space
@@ -180,27 +184,45 @@ class TetherFormationEnv(gym.Env):
 
     ## Rewards
 
-    ``reward = spin + plane + config + halo + length + effort + alive + termination``, each
-    term in ``info["reward_<term>"]``; the weights are the ``reward`` section of the scenario,
-    each a typed keyword argument of the env (:class:`~tether_gym.envs.config.RewardConfig`):
+    A success bonus, and bounded shaping that can never outweigh it
+    (:class:`~tether_gym.envs.config.RewardConfig`; each weight and budget is a typed keyword
+    argument of the env). ``reward = spin + plane + config + halo + length + effort + alive +
+    potential + final + termination + success``, each term in ``info["reward_<term>"]``, with
+    H the horizon in steps, u = ``quality_budget``/H and W the sum of the relative weights:
 
-    - spin = -w_spin clip((Omega* - mean theta')/Omega*, 0, 1) - w_floor clip((2 Omega_f -
-      min theta')/Omega_f, 0, 1): shortfall below the target spin Omega* (``target_spin_n``;
-      spinning faster is not penalised, retrieval spins up by itself) and a barrier as the
-      slowest tether nears ``spin_floor_n``, below which the tidal field can unload a tether;
-    - plane = -w_plane mean_i min(1, ((phi_i - 90 deg)/``plane_scale_deg``)^2);
-    - config = -w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
-    - halo = -w_halo d/(d + ``halo_scale_km``), d the parent's distance [km] from the reference
-      at the same phase;
-    - length = -w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``), and on the
-      step that reaches the horizon also -``final_length_weight`` mean_i min(1, |l_i -
-      l_final,i|/``length_scale_m``) (the mission's end state; 0 unless a scenario sets it);
-    - effort = -w_thrust |F|/F_max - w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
-    - alive = +``alive_reward`` on every step that does not terminate;
-    - termination = -``termination_penalty`` on the step that terminates.
+    - alive = +u on every step that does not terminate; the next six terms subtract from it
+      u w_k bad_k / W, each badness bad_k in [0, 1], so a step's quality lies in [0, u]:
+    - spin: w_spin clip((Omega* - mean theta')/Omega*, 0, 1) + w_floor clip((2 Omega_f -
+      min theta')/Omega_f, 0, 1): shortfall below ``target_spin_n`` (spinning faster is not
+      penalised) and a barrier as the slowest tether nears ``spin_floor_n``;
+    - plane: w_plane mean_i min(1, ((phi_i - 90 deg)/``plane_scale_deg``)^2);
+    - config: w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
+    - halo: w_halo d/(d + ``halo_scale_km``), d the parent's distance [km] from the reference;
+    - length: w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``);
+    - effort: w_thrust |F|/F_max + w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
+    - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i min(1, |l_i -
+      l_sched,i|/``length_scale_m``)/2 + d/(d + ``halo_scale_km``)/2): potential-based shaping
+      toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
+    - final = ``final_length_budget`` (1 - mean_i min(1, |l_i - l_final,i|/``length_scale_m``))
+      on the step that reaches the horizon;
+    - termination = -``termination_penalty`` on a terminating step (no quality is paid there);
+    - success = ``success_bonus`` on the last step of a successful episode
+      (``info["is_success"]``).
 
-    Each step's reward lies in [-(sum of the weights) - termination_penalty, alive_reward]; the
-    default penalty weights sum to about the alive bonus, so ending early never pays.
+    Per episode: quality in [0, ``quality_budget``], potential in [-``potential_budget``,
+    ``potential_budget``], final in [0, ``final_length_budget``]. With the defaults (bonus 10,
+    budgets 0.5, 0.1, 0.1, penalty 0.1) a successful episode returns at least 9.9 and a failed
+    one at most 0.7, and two policies whose success rates differ by 10 points or more always
+    rank by success (``RewardConfig.rank_margin`` > 0); ending early never pays.
+
+    The success criterion (the ``success`` section, :class:`~tether_gym.envs.config.
+    SuccessConfig`) is checked in the kernel: the horizon reached; every final length, and
+    every length at an intermediate waypoint (at the first control step at or after it),
+    within max(``length_tolerance_m``, ``length_tolerance_fraction`` x target); max |phi -
+    90 deg| and max spacing error over every integrator step within their bounds; the mean
+    spin at the end >= ``min_final_spin_n`` if the task asks for spin; the parent within
+    ``halo_tolerance_km`` of the reference. The last step's ``info["success_failures"]``
+    names what failed.
 
     ## Starting State
 
@@ -216,7 +238,7 @@ class TetherFormationEnv(gym.Env):
 
     ``terminated`` (with ``info["termination_reason"]``): ``"slack_tether"`` (a tension at or
     below ``slack_tension_n`` at any integrator step of the interval), ``"subsatellite_collision"``
-    (two subsatellites closer than ``min_separation_m`` at a control instant),
+    (two subsatellites closer than ``min_separation_m`` at any integrator step),
     ``"halo_deviation"`` (parent farther than ``max_halo_deviation_km`` from the reference) or
     ``"numerical_failure"`` (the integrator failed; the last good state is returned).
     ``truncated`` after ``horizon_days`` (the env truncates itself: no ``TimeLimit`` wrapper,
@@ -260,6 +282,16 @@ class TetherFormationEnv(gym.Env):
 
     ## Version History
 
+    - v1: a return that ranks by success (success bonus, bounded per-step quality,
+      potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
+      the last info, from the ``success`` section); an asymmetric reel bound (outward by the
+      tension, ``max_reel_inward_accel_m_s2`` inward) and a tension governor
+      (``reel_governor``, ``governor_min_tension_n``); max/min metrics, collision and slack
+      checks over every integrator step; a 45 m floor on HaloRetrieval (bounded step cost);
+      HaloStationkeeping's injection box within the recoverable set (+-0.3 km, +-3e-5 m/s);
+      a tension-governed payout on L2StaticReconfiguration (its round trip becomes
+      feasible); ``max_episode_steps`` sets the horizon; info adds ``reel_accel_m_s2``,
+      ``governor_engaged`` and ``episode_min_separation_m``.  v0 is no longer registered.
     - v0: initial release (corrected equations, reel actuator with bounded acceleration,
       parent thrust, CoM injection on the reference halo).
     """
