@@ -86,6 +86,10 @@ def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
     ids = {v: k for k, v in SCENARIOS.items()}
     if s in SCENARIOS:
         return s, SCENARIOS[s]
+    if s.startswith("TetherGym/") and s.endswith("-v0") and s[:-3] + "-v1" in SCENARIOS:
+        # an agent trained on a v0 task (its metadata names it) acts on the task's v1 form,
+        # whose observation and action layouts are v0's
+        return s[:-3] + "-v1", SCENARIOS[s[:-3] + "-v1"]
     for candidate in (f"TetherGym/{s}", f"TetherGym/{s}-v1"):
         if candidate in SCENARIOS:
             return candidate, SCENARIOS[candidate]
