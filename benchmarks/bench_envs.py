@@ -5,6 +5,7 @@ Run as::
     python benchmarks/bench_envs.py            # full: 3000 steps per timing
     python benchmarks/bench_envs.py --quick    # 300 steps per timing (a few seconds)
     python benchmarks/bench_envs.py --json out.json
+    python benchmarks/bench_envs.py --step-cost     # then benchmarks/bench_step_cost.py
 
 Everything is measured in one run and printed as one table of steps per second with
 ratios; nothing here fails on a time (the goals are printed as PASS / MISS, the exit code
@@ -36,6 +37,13 @@ A single env and a vector env of B = 1 thus do the same number of env-steps.
 Ratios (goals): HaloStationkeeping single / CartPole (>= 0.25), vector B = 256
 env-steps/s / single HaloStationkeeping steps/s (>= 5), vector B = 16 / single (no goal).
 
+4. With ``--step-cost``: then ``benchmarks/bench_step_cost.py`` (``--quick`` passed on) in a
+   fresh process (no numba worker threads left from the threaded timings in its CPU times):
+   steps per CPU-second of every task under zero, saturated, random and bang-bang actions
+   over whole episodes, the worst single step, and the CPU-time ratio of the integrator with
+   the env's dense geometry tracking to the integrator without it.  Its report follows this
+   one, and with ``--json`` its numbers are under the key ``"step_cost"``.
+
 Only ``--json PATH`` writes to disk (atomically: a temporary file in the same directory,
 then :func:`os.replace`).
 """
@@ -47,6 +55,7 @@ import json
 import math
 import os
 import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -275,6 +284,25 @@ def _write_json(path: str, res: dict) -> None:
         raise
 
 
+def run_step_cost(quick: bool, want_json: bool) -> dict | None:
+    """benchmarks/bench_step_cost.py in a fresh process (its report goes to our stdout); its
+    JSON numbers when ``want_json`` (through a temporary directory, removed after)."""
+    cmd = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                        "bench_step_cost.py")]
+    if quick:
+        cmd.append("--quick")
+    print()
+    sys.stdout.flush()
+    if not want_json:
+        subprocess.run(cmd, check=True)
+        return None
+    with tempfile.TemporaryDirectory(prefix="bench_step_cost.") as tmp:
+        path = os.path.join(tmp, "step_cost.json")
+        subprocess.run([*cmd, "--json", path], check=True)
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -285,6 +313,9 @@ def main(argv=None) -> int:
                     help="minimum calls per vector timing (default 300, --quick 30)")
     ap.add_argument("--repeats", type=int, default=3, help="timed repeats, best kept (3)")
     ap.add_argument("--json", metavar="PATH", help="also write the numbers as JSON to PATH")
+    ap.add_argument("--step-cost", action="store_true",
+                    help="then run benchmarks/bench_step_cost.py (step cost under extreme "
+                         "actions, dense-geometry overhead) in a fresh process")
     args = ap.parse_args(argv)
     steps = args.steps if args.steps is not None else (300 if args.quick else 3000)
     vec_calls = args.vec_calls if args.vec_calls is not None else (30 if args.quick else 300)
@@ -323,6 +354,11 @@ def main(argv=None) -> int:
     print_report(res)
     print(f"\ntotal wall time {res['wall_s']:.1f} s, load average {res['load_avg_1min']:.2f} "
           f"before, {res['load_avg_1min_after']:.2f} after")
+    if args.step_cost:
+        res["step_cost"] = run_step_cost(args.quick, args.json is not None)
+    else:
+        print("(step cost under extreme actions and the dense-geometry overhead: "
+              "--step-cost, or python benchmarks/bench_step_cost.py)")
     if args.json:
         _write_json(args.json, res)
         print(f"wrote {args.json}")

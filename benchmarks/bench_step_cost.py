@@ -47,7 +47,9 @@ fails on a time: the goals are printed as PASS / MISS and the exit code is 0 eit
 
    Both variants take the same integrator steps (the tracking only reads the states): the
    benchmark checks that their final states are bitwise equal.  Each chain is timed
-   ``--repeats`` times per variant, alternately, best kept.  Goal: ratio <= 1.20.
+   ``--repeats`` times per variant, alternately, best kept.  Goal: ratio <= 1.20.  (``--quick``
+   runs the intervals from a Python loop instead, which needs no compilation, ~5 s, but adds a
+   Python call to every interval.)
 
 Only ``--json PATH`` writes to disk (atomically).
 """
@@ -209,11 +211,13 @@ def step_cost(episodes: int, scalar_episodes: int, max_steps: int | None) -> lis
 # 2. dense geometry tracking
 # ----------------------------------------------------------------------------
 @njit
-def _run_chain(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo, passes):
+def _run_chain(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo, passes,
+               record):
     """``passes`` times: y0 advanced over the intervals [ta[m], tb[m]] (segments segs[m]), the
     step estimate carried from one interval to the next as the env does; geometry tracked
     (``geo`` of N + 2) or not (``geo`` = ``NO_GEOMETRY``).  Returns the final state, the
-    accepted steps of one pass and the largest |u_z| over the chain (0 when not tracked)."""
+    accepted steps of one pass and (``record``) the largest |u_z| over the chain (0 when not
+    tracked or not recorded; the timed calls do not record)."""
     n_sub = mu.shape[0]
     y = y0.copy()
     tmin = np.empty(n_sub)
@@ -232,14 +236,41 @@ def _run_chain(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo
             if st != 0:
                 return y, -1, 0.0
             steps += ns
-            if track:
+            if track and record:
                 for i in range(n_sub):
                     uz = max(uz, geo[i])
     return y, steps, uz
 
 
+def _run_chain_py(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo, passes,
+                  record):
+    """:func:`_run_chain` as a Python loop over the (compiled) intervals: no compilation, but
+    each interval pays a Python call (~us), which dilutes the ratio (``--quick`` only)."""
+    n_sub = mu.shape[0]
+    y = y0.copy()
+    tmin = np.empty(n_sub)
+    tend = np.empty(n_sub)
+    track = geo.shape[0] > 0
+    steps = 0
+    uz = 0.0
+    for _ in range(passes):
+        y[:] = y0
+        h = -1.0
+        steps = 0
+        uz = 0.0
+        for m in range(ta.shape[0]):
+            h, ns, _, st = dop853_interval(y, ta[m], tb[m], segs[m], mu, fp, fsub, model, rtol,
+                                           atol, h, max_steps, True, tmin, tend, geo)
+            if st != 0:
+                return y, -1, 0.0
+            steps += ns
+            if track and record:
+                uz = max(uz, float(geo[:n_sub].max()))
+    return y, steps, uz
+
+
 def _initial(scenario: str):
-    """(config, y0, mass ratios, l0) of a scenario's seed-0 initial state."""
+    """(config, y0, mass ratios, l0, control interval) of a scenario's seed-0 initial state."""
     cfg = load_scenario(scenario)
     batch = FormationBatch(cfg, 1, parallel=False)
     batch.reset_member(0, np.random.default_rng(0))
@@ -278,8 +309,11 @@ def geometry_chains() -> list[dict]:
     return chains
 
 
-def geometry_overhead(repeats: int, target_s: float) -> list[dict]:
-    """CPU-time ratio of dop853_interval with / without geometry tracking, per chain."""
+def geometry_overhead(repeats: int, target_s: float, compiled: bool = True) -> list[dict]:
+    """CPU-time ratio of dop853_interval with / without geometry tracking, per chain
+    (``compiled``: the chains run by :func:`_run_chain`, which compiles in ~5 s; else by
+    :func:`_run_chain_py`)."""
+    run = _run_chain if compiled else _run_chain_py
     rows = []
     for c in geometry_chains():
         cfg = c["cfg"]
@@ -289,9 +323,9 @@ def geometry_overhead(repeats: int, target_s: float) -> list[dict]:
                 eom._equation_model(cfg.physics.equations), cfg.physics.rtol, cfg.physics.atol,
                 int(cfg.physics.max_steps_per_interval))
         # compile (first chain only), then size the passes to ~target_s per timing
-        y_g, steps, uz = _run_chain(*args, np.empty(n + 2), 1)
+        y_g, steps, uz = run(*args, np.empty(n + 2), 1, True)
         c0 = time.process_time()
-        y_n, steps_n, _ = _run_chain(*args, NO_GEOMETRY, 1)
+        y_n, steps_n, _ = run(*args, NO_GEOMETRY, 1, False)
         one = max(time.process_time() - c0, 1e-6)
         passes = max(1, int(math.ceil(target_s / one)))
         times = {True: [], False: []}
@@ -299,11 +333,12 @@ def geometry_overhead(repeats: int, target_s: float) -> list[dict]:
             for track in (False, True):
                 geo = np.empty(n + 2) if track else NO_GEOMETRY
                 c0 = time.process_time()
-                _run_chain(*args, geo, passes)
+                run(*args, geo, passes, False)
                 times[track].append((time.process_time() - c0) / passes)
         t_geo = min(times[True])
         t_none = min(times[False])
-        rows.append({"chain": c["name"], "intervals": int(ta.size), "steps": int(steps),
+        rows.append({"chain": c["name"], "driver": "compiled" if compiled else "python",
+                     "intervals": int(ta.size), "steps": int(steps),
                      "passes": passes, "repeats": repeats,
                      "cpu_ms_geometry": t_geo * 1e3, "cpu_ms_none": t_none * 1e3,
                      "us_per_step_geometry": t_geo / max(steps, 1) * 1e6,
@@ -410,8 +445,10 @@ def print_report(res: dict) -> None:
         status = "PASS" if r["ratio"] <= GOAL_GEOMETRY_RATIO else "MISS"
         print(f"ratio geometry / none, {r['chain']}: {r['ratio']:.3f}x "
               f"(goal <= {GOAL_GEOMETRY_RATIO:.2f}) {status}")
-    print(f"(CPU time per pass, best of {g[0]['repeats']} timings of {g[0]['passes']}+ passes "
-          "each, alternating)")
+    driver = ("a compiled driver" if g[0]["driver"] == "compiled" else
+              "a Python loop (--quick: each interval's Python call dilutes the ratio)")
+    print(f"(CPU time per pass, best of {g[0]['repeats']} timings of >= "
+          f"{min(r['passes'] for r in g)} passes each, alternating; intervals run by {driver})")
 
 
 def _write_json(path: str, res: dict) -> None:
@@ -443,7 +480,7 @@ def main(argv=None) -> int:
                     help=f"episode horizon in steps (default: each task's own; --quick "
                          f"{QUICK_MAX_STEPS})")
     ap.add_argument("--repeats", type=int, default=None,
-                    help="geometry timings per variant, best kept (default 5, --quick 1)")
+                    help="geometry timings per variant, best kept (default 5, --quick 3)")
     ap.add_argument("--json", metavar="PATH", help="also write the numbers as JSON to PATH")
     args = ap.parse_args(argv)
     episodes = args.episodes if args.episodes is not None else (2 if args.quick else 16)
@@ -451,7 +488,7 @@ def main(argv=None) -> int:
               else (1 if args.quick else 2))
     max_steps = args.max_steps if args.max_steps is not None else (
         QUICK_MAX_STEPS if args.quick else None)
-    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 5)
+    repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     if episodes < 1 or scalar < 0 or repeats < 1 or (max_steps is not None and max_steps < 1):
         ap.error("--episodes, --repeats and --max-steps must be >= 1, --scalar-episodes >= 0")
 
@@ -470,7 +507,8 @@ def main(argv=None) -> int:
     res["warmup_s"] = warm_up()
     res["step_cost"] = step_cost(episodes, scalar, max_steps)
     res["summary"] = summary(res["step_cost"])
-    res["geometry"] = geometry_overhead(repeats, 0.02 if args.quick else 0.3)
+    res["geometry"] = geometry_overhead(repeats, 0.02 if args.quick else 0.3,
+                                        compiled=not args.quick)
     res["load_avg_1min_after"] = _load()
     res["wall_s"] = time.perf_counter() - wall0
     print_report(res)
