@@ -494,6 +494,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
     #    the speed toward the limit; braking an inward motion is an outward acceleration)
     acc = np.empty(n)
+    acc_lo = np.empty(n)  # the inward acceleration the braking curves allow
     for i in range(n):
         c = min(1.0, max(-1.0, a[i])) * p.vmax
         li = s.l[b, i]
@@ -513,6 +514,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
         hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
         c = max(min(c, hi), lo)
+        acc_lo[i] = (lo - ldi) / dt
         # 2. reel actuator: the rate ramps linearly over the interval toward the command,
         #    -a_in <= l'' <= a_out (one smooth polynomial piece per interval)
         acc[i] = min(a_out, max(-a_in, (c - ldi) / dt))
@@ -542,14 +544,14 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     acc_prev = np.zeros(n)
     tmin_prev = np.zeros(n)
     have_prev = np.zeros(n, dtype=np.bool_)
-    # the governor never reels in past the floor or faster than the reel's rate limit (nor
-    # below the command, if that already does)
+    # the governor never reels in past the floor, faster than the reel's rate limit or faster
+    # than the braking curve toward the floor allows (nor below the command, if that does)
     acc_floor = np.empty(n)
     for i in range(n):
         margin[i] = p.governor_min_tension_n / (s.mu[b, i] * p.total_mass_kg
                                                 * units.ACCELERATION_UNIT_M_S2)
         lim = max(-a_in, 2.0 * (p.lmin - s.l[b, i] - s.ld[b, i] * dt) / (dt * dt),
-                  (-p.vmax - s.ld[b, i]) / dt)
+                  (-p.vmax - s.ld[b, i]) / dt, acc_lo[i])
         acc_floor[i] = min(acc[i], lim)
     governed = False
     h = h0
@@ -595,6 +597,13 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     ldd1 = np.empty(n)
     if status == 0:
         eval_segments(seg, t1, l1, ld1, ldd1)
+        for i in range(n):
+            # a reel braked onto its floor creeps toward rest in ever smaller rates; flush
+            # them before they become subnormal floats, which cost ~3x per operation
+            if abs(ld1[i]) < 1e-200:
+                ld1[i] = 0.0
+            if abs(acc[i]) < 1e-200:
+                acc[i] = 0.0
         for i in range(n):
             if not (l1[i] > 0.0 and math.isfinite(tend[i])):
                 status = eom.STATUS_NONFINITE
