@@ -66,8 +66,11 @@ returns the env's action: N reel-rate commands and the parent thrust.
      ``randomization.spin_range_n``) uses the observed tension instead: the
      bound above is zero below 1 n, and a tether that hardly turns keeps its tension over
      an interval. (With the bound, the controller never reeled out on
-     L2StaticReconfiguration.) The 50 km turnaround at 51.8 days is still out of reach: the
-     tension-limited reel gets to about 25 km.
+     L2StaticReconfiguration.) On v0 the 50 km turnaround at 51.8 days stayed out of reach
+     (the tension-limited reel got to about 25 km). On v1 the env's tension governor flies
+     the payout at the tidal tension itself (l'' up to 9 n^2 l, a cosh(3 n t) growth), so the
+     controller no longer caps it: it reaches 50 km in about 46 days, brakes the payout at
+     the reel's inward limit, and succeeds on every validation seed.
 5. **Spacing: damped by differential reeling** (N = 2, ``spacing_gain``). The spacing error
    delta = theta_2 - theta_1 - pi of the pair is a bending mode of the free-hub chain, and
    at the low spins of the deployment (2-5 n) the tidal gradient (-12 cos(2 theta) delta)
