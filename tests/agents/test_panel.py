@@ -1,0 +1,130 @@
+"""The panel: zero, random, the paper's law, classical, noisy classical and the shipped agents
+on every task; its ranking (success and return agree) and its README tables."""
+
+from __future__ import annotations
+
+import itertools
+import re
+from pathlib import Path
+
+import pytest
+
+from agents.evaluate import (
+    PANEL_TASKS,
+    PRETRAINED,
+    evaluate,
+    main,
+    panel_policies,
+    update_readme_panel,
+)
+
+REPO = Path(__file__).resolve().parents[2]
+README = REPO / "README.md"
+
+#: The README's panel: 100 held-out episodes (seeds 10000-10099) per policy and task; the
+#: whole panel takes about 3 minutes on 2 cores.
+EPISODES = 100
+SEED = 10_000
+
+
+def _readme(tasks, filler="old table"):
+    return "# t\n\n" + "".join(f"<!-- panel:{t} start -->\n{filler}\n<!-- panel:{t} end -->\n\n"
+                               for t in tasks) + "after\n"
+
+
+def test_panel_policies_cover_every_task():
+    for task in PANEL_TASKS:
+        labels = list(panel_policies(task))
+        assert labels[:2] == ["zero", "random"] and "classical" in labels
+        assert {"classical:noise=0.01", "classical:noise=0.1"} <= set(labels)
+        assert any(label.startswith("pretrained/") for label in labels) == (task in PRETRAINED)
+    assert "exponential" in panel_policies("HaloDeployment")
+    assert "linear" in panel_policies("L2StaticReconfiguration")
+    assert "constant" in panel_policies("HaloStationkeeping")
+    with pytest.raises(ValueError, match="unknown panel task"):
+        panel_policies("Formation")
+
+
+def test_tiny_panel_regenerates_bit_for_bit(tmp_path, capsys):
+    """Every task, 3 episodes of 10 days: a rerun of the command rewrites the README's panel
+    sections with the same bytes, and leaves the rest of the file alone."""
+    readme = tmp_path / "README.md"
+    readme.write_text(_readme(PANEL_TASKS))
+    argv = ["--panel", "--episodes", "3", "--readme", str(readme), "--out",
+            str(tmp_path / "out"), "--set", "horizon_days=10"]
+    assert main(argv) == 0
+    first = readme.read_bytes()
+    out = capsys.readouterr().out
+    assert "[HaloDeployment-v1] pretrained/halo_deployment_ppo: 3 episodes ..." in out
+    assert "old table" not in first.decode()
+    assert first.decode().startswith("# t\n\n<!-- panel:HaloStationkeeping start -->\n"
+                                     "| policy | success | return (mean ± std) |")
+    assert first.decode().endswith("<!-- panel:L2StaticReconfiguration end -->\n\nafter\n")
+    for task in PANEL_TASKS:
+        section = re.search(rf"panel:{task} start -->\n(.*?)<!-- panel:{task} end", first.decode(),
+                            re.DOTALL).group(1)
+        rows = [line for line in section.splitlines() if line.startswith("| `")]
+        assert [r.split("`")[1] for r in rows] == list(panel_policies(task))
+        assert f"TetherGym/{task}-v1`, 3 episodes per policy (seeds 10000–10002" in section
+    md = (tmp_path / "out/panel.md").read_bytes()
+    assert main(argv) == 0
+    assert readme.read_bytes() == first
+    assert (tmp_path / "out/panel.md").read_bytes() == md
+    csv_lines = (tmp_path / "out/panel.csv").read_text().splitlines()
+    assert len(csv_lines) == 1 + sum(len(panel_policies(t)) for t in PANEL_TASKS)
+
+
+def test_panel_checks_the_markers_before_running(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text(_readme(["HaloDeployment"]))
+    before = readme.read_bytes()
+    with pytest.raises(SystemExit) as exc:
+        main(["--panel", "--readme", str(readme)])  # 100 episodes, if it did not stop first
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "<!-- panel:HaloStationkeeping start -->" in err
+    assert readme.read_bytes() == before
+    with pytest.raises(SystemExit):
+        main(["--panel", "--scenario", "HaloDeployment"])
+    assert "--panel takes" in capsys.readouterr().err
+
+
+_RESULTS: dict = {}
+
+
+def _panel(task):
+    if task not in _RESULTS:
+        _RESULTS[task] = evaluate(panel_policies(task), task, EPISODES, SEED)
+    return _RESULTS[task]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", PANEL_TASKS)
+def test_success_and_return_rank_the_panel_alike(task):
+    """On 100 held-out episodes: of two panel policies whose success rates differ by 10 points
+    or more, the more successful has the higher mean return; and doing nothing (``zero``)
+    returns less than every policy that succeeds at least half the time."""
+    result = _panel(task)
+    print("\n" + result.to_markdown())
+    rate = {n: p.success_rate for n, p in result.policies.items()}
+    ret = {n: float(p.values("episode_return").mean()) for n, p in result.policies.items()}
+    bad = [(a, b) for a, b in itertools.permutations(rate, 2)
+           if rate[a] - rate[b] >= 0.10 - 1e-12 and not ret[a] > ret[b]]
+    assert not bad, f"{task}: more successful but not higher return: {bad} ({rate}, {ret})"
+    strong = [n for n in rate if rate[n] >= 0.5]
+    assert strong, f"{task}: no policy of the panel succeeds half the time ({rate})"
+    assert all(ret["zero"] < ret[n] for n in strong), (task, ret)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", PANEL_TASKS)
+def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
+    """The README's panel table of ``task`` is a fresh run of ``python -m agents.evaluate
+    --panel --readme README.md``, bit for bit."""
+    text = README.read_text(encoding="utf-8")
+    if f"<!-- panel:{task} start -->" not in text:
+        pytest.skip(f"README.md has no panel:{task} markers yet")
+    copy = tmp_path / "README.md"
+    copy.write_text(text, encoding="utf-8")
+    update_readme_panel(copy, {task: _panel(task)})
+    assert copy.read_text(encoding="utf-8") == text
