@@ -43,3 +43,7 @@ randomization:
   theta_rate_noise_n: 0.5
   phi_rate_noise_n: 0.2
   spin_range_n: [28.0, 32.0]
+physics:
+  # an interval needs ~300 integrator steps at the retrieval's 4000 n; a pathological one fails
+  # fast (numerical_failure) instead of costing seconds (the default allows 2,000,000)
+  max_steps_per_interval: 20000

@@ -52,3 +52,7 @@ randomization:
   phi_rate_noise_n: 0.2
   spin_range_n: [9.0, 11.0]
   mass_ratio_range: null
+physics:
+  # an interval needs ~300 integrator steps at the retrieval's 4000 n; a pathological one fails
+  # fast (numerical_failure) instead of costing seconds (the default allows 2,000,000)
+  max_steps_per_interval: 20000

@@ -46,3 +46,7 @@ randomization:
   injection_velocity_m_s: 1.0e-6
   theta_noise_deg: 2.0
   phi_noise_deg: 2.0
+physics:
+  # an interval needs ~300 integrator steps at the retrieval's 4000 n; a pathological one fails
+  # fast (numerical_failure) instead of costing seconds (the default allows 2,000,000)
+  max_steps_per_interval: 20000

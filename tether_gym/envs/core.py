@@ -494,7 +494,6 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
     #    the speed toward the limit; braking an inward motion is an outward acceleration)
     acc = np.empty(n)
-    acc_lo = np.empty(n)  # the inward acceleration the braking curves allow
     for i in range(n):
         c = min(1.0, max(-1.0, a[i])) * p.vmax
         li = s.l[b, i]
@@ -503,8 +502,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         room_out = max(p.lmax - li - 0.5 * ldi * dt, 0.0)
         # braking a reel-in unloads the tether: with the governor on, assume no more than
         # half the tension the tether would carry at l'' = 0 (T/m_i + l''), scaled down to the
-        # floor's length (a static tether's tension is ~ 9 n^2 l), so the reel can always
-        # stop before the floor without slackening its tether
+        # floor's length (a static tether's tension is ~ 9 n^2 l), so the reel can stop
+        # before the floor without slackening its tether
         b_in = a_out
         if p.governor:
             t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
@@ -514,7 +513,6 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
         hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
         c = max(min(c, hi), lo)
-        acc_lo[i] = (lo - ldi) / dt
         # 2. reel actuator: the rate ramps linearly over the interval toward the command,
         #    -a_in <= l'' <= a_out (one smooth polynomial piece per interval)
         acc[i] = min(a_out, max(-a_in, (c - ldi) / dt))
@@ -544,14 +542,16 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     acc_prev = np.zeros(n)
     tmin_prev = np.zeros(n)
     have_prev = np.zeros(n, dtype=np.bool_)
-    # the governor never reels in past the floor, faster than the reel's rate limit or faster
-    # than the braking curve toward the floor allows (nor below the command, if that does)
+    # the governor never reels in past the floor or faster than the reel's rate limit (nor
+    # below the command, if that already does); it may brake a reel-in less than the braking
+    # curve asks (the tension comes first: holding to the curve there slackened the tether
+    # of the classical controller's static round trip)
     acc_floor = np.empty(n)
     for i in range(n):
         margin[i] = p.governor_min_tension_n / (s.mu[b, i] * p.total_mass_kg
                                                 * units.ACCELERATION_UNIT_M_S2)
         lim = max(-a_in, 2.0 * (p.lmin - s.l[b, i] - s.ld[b, i] * dt) / (dt * dt),
-                  (-p.vmax - s.ld[b, i]) / dt, acc_lo[i])
+                  (-p.vmax - s.ld[b, i]) / dt)
         acc_floor[i] = min(acc[i], lim)
     governed = False
     h = h0
