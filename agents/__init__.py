@@ -6,8 +6,9 @@
   exponential Eq. 27) through the env's actions.
 - :mod:`agents.sb3_policy`: a trained SB3 model with its VecNormalize statistics and the
   residual mode.
-- :mod:`agents.evaluate`: held-out-seed evaluation on the vector env, the success criteria
-  and the results table (``python -m agents.evaluate``).
+- :mod:`agents.evaluate`: held-out-seed evaluation on the vector env (success is the env's
+  ``info["is_success"]``), the results tables and the policy panel of every task
+  (``python -m agents.evaluate --panel``).
 
 Submodules are imported on demand, so ``import agents`` stays light.
 """

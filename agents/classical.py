@@ -117,10 +117,12 @@ floor. Pumping is
 what limits it. Too shallow and the angular momentum falls short; too deep and the reels
 slacken the tethers at 2-4 n, where the smallest tensions are 1e-10 to 1e-9 N.
 
-Success here is :class:`agents.evaluate.SuccessCriteria`: the final lengths within 2 % of
-500 m, the tethers taut throughout, the spin at the end >= 1 n, |phi - 90| and the spacing
-error <= 20 deg, and the parent within 1000 km of the halo. The paper's law fails on every
-seed (slack on 84 of them).
+Success here is the env's ``info["is_success"]`` (the scenario's ``success`` section): the
+final lengths within 2 % of 500 m, the tethers taut throughout, the spin at the end >= 1 n,
+|phi - 90| and the spacing error <= 20 deg, and the parent within 1000 km of the halo. The
+paper's law fails on every seed (on v0, slack on 84 of them; on v1 the tension governor
+keeps it taut and it loses the spin). The tuning table above was measured on v0; on v1 the
+defaults succeed on every validation and held-out seed (README panel).
 
 The controller is sensitive to noise on the reels. Gaussian noise of std 0.01 on the reel
 actions (1e-6 m/s, an acceleration of 1.2e-11 m/s^2 over the day) cut the success from 100 to
