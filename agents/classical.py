@@ -284,6 +284,9 @@ class ClassicalController:
             interval (the line turns while the thrust is held; 0: the line at the start).
             With 0.5 the station-keeping's spacing failures vanish (worst spacing 28.6 deg ->
             11.3 deg on HaloStationkeeping's validation seeds).
+        line_turn_max_rad: [rad] along-line firing (and its lead) only while the line turns
+            less than this over an interval; faster, the held thrust averages out across the
+            line and is fired as the LQR asks.
         symmetric_reel: never ramp a reel inward faster than ``max_reel_accel_m_s2`` (the
             outward bound), although the hardware may (``max_reel_inward_accel_m_s2``): the
             pumping and the damper assume a symmetric ramp (with the fast inward ramp the
@@ -299,7 +302,7 @@ class ClassicalController:
                  line_thrust: bool = True, spin_limited_deployment: bool = True,
                  spin_margin_n: float = 3.5, spacing_gain: float = 4.0,
                  braking_share: float = 0.3, thrust_lead: float = 0.5,
-                 symmetric_reel: bool = True):
+                 line_turn_max_rad: float = 1.0, symmetric_reel: bool = True):
         self.cfg = cfg
         self.spin_gain = spin_gain
         self.tension_share = tension_share
@@ -313,6 +316,7 @@ class ClassicalController:
         self.braking_share = braking_share
         self.symmetric_reel = symmetric_reel
         self.thrust_lead = thrust_lead
+        self.line_turn_max_rad = line_turn_max_rad
         act = cfg.actuators
         a_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
                 else act.max_reel_inward_accel_m_s2)
@@ -377,13 +381,18 @@ class ClassicalController:
             k = np.zeros(nb, dtype=np.int64)
         acc_nd = -np.einsum("bij,bj->bi", self.gains[k], dx)
         force = units.nd_to_m_s2(acc_nd) * self.total_mass  # [N]
+        # the line turns by turn = theta' dt over an interval; beyond line_turn_max_rad the
+        # held thrust sweeps across the turning line and averages out across it (no net
+        # scissoring), so it is fired as the LQR asks (at 3000 n the line turns 8 times a day)
+        slow_line = np.abs(thd.mean(axis=1)) * self.dt_tau <= self.line_turn_max_rad
         if self.line_thrust and n == 2:
             # fire only along the tether line: a parent acceleration across the line turns
             # the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i: it scissors the
-            # pair at ~0.7 n per day for 1e-7 N), and one along z tilts both out of plane
+            # pair at ~2.2 n per day for 1e-7 N), and one along z tilts both out of plane
             line = u[:, 0] - u[:, 1]
             line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
-            force = (force * line).sum(axis=1, keepdims=True) * line
+            along = (force * line).sum(axis=1, keepdims=True) * line
+            force = np.where(slow_line[:, None], along, force)
         # cap: thrust F changes tether i's tension by -mu_i F.u_i (the subsatellite must be
         # pulled along); no tension may drop by more than tension_share, |F| <= F_max
         toward = np.einsum("bni,bi->bn", u, force) * self.mu
@@ -397,7 +406,7 @@ class ClassicalController:
             # the thrust is held for the whole interval while the line turns (about 10 deg a
             # day at 10 n): aim it at the line as it will be thrust_lead x through the
             # interval, or the growing cross-line part scissors the pair
-            beta = self.thrust_lead * thd.mean(axis=1) * self.dt_tau
+            beta = np.where(slow_line, self.thrust_lead * thd.mean(axis=1) * self.dt_tau, 0.0)
             cb, sb = np.cos(beta), np.sin(beta)
             force = np.stack([cb * force[:, 0] - sb * force[:, 1],
                               sb * force[:, 0] + cb * force[:, 1], force[:, 2]], axis=1)
