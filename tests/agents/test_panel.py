@@ -122,8 +122,7 @@ def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
     """The README's panel table of ``task`` is a fresh run of ``python -m agents.evaluate
     --panel --readme README.md``, bit for bit."""
     text = README.read_text(encoding="utf-8")
-    if f"<!-- panel:{task} start -->" not in text:
-        pytest.skip(f"README.md has no panel:{task} markers yet")
+    assert f"<!-- panel:{task} start -->" in text, f"README.md has no panel:{task} markers"
     copy = tmp_path / "README.md"
     copy.write_text(text, encoding="utf-8")
     update_readme_panel(copy, {task: _panel(task)})
