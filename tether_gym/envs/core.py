@@ -35,6 +35,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -840,6 +841,12 @@ class FormationBatch:
             success=np.zeros(B, dtype=np.bool_), failures=np.zeros(B, dtype=np.int64))
         self._active = np.ones(B, dtype=np.bool_)
         self._kernel = step_batch if self.parallel else step_batch_serial
+        self._entry = None  # the kernel's compiled entry point, once known
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_entry"] = None  # a compiled entry point does not pickle; found again on use
+        return state
 
     # -- views used by the envs, replay and the agents --------------------------------------
     @property
@@ -998,8 +1005,19 @@ class FormationBatch:
     # -- step ----------------------------------------------------------------------------
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the active formations one control interval (actions (B, N+3) float64)."""
-        self._kernel(self._active if active is None else active, actions, self.state,
-                     self.output, self.params, self.obs_scales, self.task, self.model)
+        args = (self._active if active is None else active, actions, self.state, self.output,
+                self.params, self.obs_scales, self.task, self.model)
+        if self._entry is not None and actions.dtype == np.float64 \
+                and actions.flags.c_contiguous and args[0].dtype == np.bool_:
+            # the compiled specialisation itself: numba's dispatcher spends ~8 us a call
+            # resolving the types of the named tuples, which never change for a batch
+            self._entry(*args)
+            return
+        self._kernel(*args)
+        if self._entry is None:
+            sig = tuple(numba.typeof(a) for a in args)
+            cres = self._kernel.overloads.get(sig)
+            self._entry = cres.entry_point if cres is not None else None
 
     @property
     def truncated(self) -> np.ndarray:
