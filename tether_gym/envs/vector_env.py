@@ -237,9 +237,10 @@ class TetherFormationVectorEnv(VectorEnv):
         info["_termination_reason"] = ones
         info["is_success"] = out.success.copy()
         info["_is_success"] = ones
-        info["success_failures"] = np.array(
-            [core.failure_text(int(m), str(r)) for m, r in zip(out.failures, _REASONS[out.reason],
-                                                              strict=True)], dtype=object)
+        failures = np.full(self.num_envs, "", dtype=object)
+        for i in np.flatnonzero(out.failures):  # only ended, failed episodes have text
+            failures[i] = core.failure_text(int(out.failures[i]), str(_REASONS[out.reason[i]]))
+        info["success_failures"] = failures
         info["_success_failures"] = ones
         return info
 
