@@ -1008,7 +1008,8 @@ class FormationBatch:
         args = (self._active if active is None else active, actions, self.state, self.output,
                 self.params, self.obs_scales, self.task, self.model)
         if self._entry is not None and actions.dtype == np.float64 \
-                and actions.flags.c_contiguous and args[0].dtype == np.bool_:
+                and actions.flags.c_contiguous and args[0].dtype == np.bool_ \
+                and args[0].flags.c_contiguous:
             # the compiled specialisation itself: numba's dispatcher spends ~8 us a call
             # resolving the types of the named tuples, which never change for a batch
             self._entry(*args)

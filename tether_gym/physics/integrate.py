@@ -188,7 +188,10 @@ def track_geometry(y0, l0, ld0, y1, l1, ld1, h, geometry):
             e1, r1 = _spacing_and_rate(y1, i, j, n_sub)
             e1u = e0 + _wrap_pi(e1 - e0)  # continuous across the wrap
             lo, hi = _hermite_extrema(e0, r0, e1u, r1, h)
-            geometry[n_sub] = max(geometry[n_sub], max(abs(_wrap_pi(lo)), abs(_wrap_pi(hi))))
+            if lo < -math.pi or hi > math.pi:
+                geometry[n_sub] = math.pi  # the interpolant passes the antipode
+            else:
+                geometry[n_sub] = max(geometry[n_sub], max(abs(lo), abs(hi)))
             for jj in range(i + 1, n_sub):
                 s0, q0 = _separation_and_rate(y0, l0, ld0, i, jj)
                 s1, q1 = _separation_and_rate(y1, l1, ld1, i, jj)
