@@ -65,6 +65,7 @@ import numba
 import numpy as np
 
 from tether_gym.envs import SCENARIOS  # importing tether_gym.envs registers the ids
+from tether_gym.io import atomic_write_json
 
 VEC_ID = "TetherGym/HaloStationkeeping-v1"
 CARTPOLE_ID = "CartPole-v1"
@@ -269,21 +270,6 @@ def print_report(res: dict) -> None:
               "worker thread; rerun for a steadier number")
 
 
-def _write_json(path: str, res: dict) -> None:
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".bench_envs.", suffix=".json.tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(res, fh, indent=2)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def run_step_cost(quick: bool, want_json: bool) -> dict | None:
     """benchmarks/bench_step_cost.py in a fresh process (its report goes to our stdout); its
     JSON numbers when ``want_json`` (through a temporary directory, removed after)."""
@@ -360,7 +346,7 @@ def main(argv=None) -> int:
         print("(step cost under extreme actions and the dense-geometry overhead: "
               "--step-cost, or python benchmarks/bench_step_cost.py)")
     if args.json:
-        _write_json(args.json, res)
+        atomic_write_json(args.json, res)
         print(f"wrote {args.json}")
     return 0
 

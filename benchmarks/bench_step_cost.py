@@ -57,12 +57,10 @@ Only ``--json PATH`` writes to disk (atomically).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
 import sys
-import tempfile
 import time
 
 import gymnasium as gym
@@ -75,6 +73,7 @@ from tether_gym.envs import SCENARIOS  # importing tether_gym.envs registers the
 from tether_gym.envs.config import load_scenario
 from tether_gym.envs.core import FormationBatch
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
+from tether_gym.io import atomic_write_json
 from tether_gym.physics import eom, units
 from tether_gym.physics.integrate import NO_GEOMETRY, dop853_interval
 from tether_gym.physics.laws import ConstantLength, ExponentialLaw
@@ -242,33 +241,6 @@ def _run_chain(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo
     return y, steps, uz
 
 
-def _run_chain_py(y0, ta, tb, segs, mu, fp, fsub, model, rtol, atol, max_steps, geo, passes,
-                  record):
-    """:func:`_run_chain` as a Python loop over the (compiled) intervals: no compilation, but
-    each interval pays a Python call (~us), which dilutes the ratio (``--quick`` only)."""
-    n_sub = mu.shape[0]
-    y = y0.copy()
-    tmin = np.empty(n_sub)
-    tend = np.empty(n_sub)
-    track = geo.shape[0] > 0
-    steps = 0
-    uz = 0.0
-    for _ in range(passes):
-        y[:] = y0
-        h = -1.0
-        steps = 0
-        uz = 0.0
-        for m in range(ta.shape[0]):
-            h, ns, _, st = dop853_interval(y, ta[m], tb[m], segs[m], mu, fp, fsub, model, rtol,
-                                           atol, h, max_steps, True, tmin, tend, geo)
-            if st != 0:
-                return y, -1, 0.0
-            steps += ns
-            if track and record:
-                uz = max(uz, float(geo[:n_sub].max()))
-    return y, steps, uz
-
-
 def _initial(scenario: str):
     """(config, y0, mass ratios, l0, control interval) of a scenario's seed-0 initial state."""
     cfg = load_scenario(scenario)
@@ -312,8 +284,8 @@ def geometry_chains() -> list[dict]:
 def geometry_overhead(repeats: int, target_s: float, compiled: bool = True) -> list[dict]:
     """CPU-time ratio of dop853_interval with / without geometry tracking, per chain
     (``compiled``: the chains run by :func:`_run_chain`, which compiles in ~5 s; else by
-    :func:`_run_chain_py`)."""
-    run = _run_chain if compiled else _run_chain_py
+    the same function run by the Python interpreter, ``_run_chain.py_func``)."""
+    run = _run_chain if compiled else _run_chain.py_func
     rows = []
     for c in geometry_chains():
         cfg = c["cfg"]
@@ -451,21 +423,6 @@ def print_report(res: dict) -> None:
           f"{min(r['passes'] for r in g)} passes each, alternating; intervals run by {driver})")
 
 
-def _write_json(path: str, res: dict) -> None:
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".bench_step_cost.", suffix=".json.tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(res, fh, indent=2)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -515,7 +472,7 @@ def main(argv=None) -> int:
     print(f"\ntotal wall time {res['wall_s']:.1f} s (warm-up {res['warmup_s']:.1f} s), load "
           f"average {res['load_avg_1min']:.2f} before, {res['load_avg_1min_after']:.2f} after")
     if args.json:
-        _write_json(args.json, res)
+        atomic_write_json(args.json, res)
         print(f"wrote {args.json}")
     return 0
 
