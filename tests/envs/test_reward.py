@@ -1,0 +1,103 @@
+"""The v1 reward recomputed from its documented formula (the env docstring's "Rewards" and
+``RewardConfig``), from the SI quantities in ``info``, not from the kernel's own terms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.classical import ClassicalController
+from tether_gym.envs import core
+from tether_gym.envs.formation_env import TetherFormationEnv
+from tether_gym.physics import units
+
+
+def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end: bool,
+                   phi_prev: float) -> tuple[dict, float]:
+    """The documented terms of one step, and the potential Phi of its state."""
+    cfg = env.config
+    rw, task = cfg.reward, cfg.task
+    batch = env._batch
+    n = cfg.n_tethers
+    length_err = np.abs(info["tether_length_m"] - info["scheduled_length_m"])
+    d = info["halo_deviation_km"]
+    phi = -rw.potential_budget * (0.5 * np.minimum(1.0, length_err / rw.length_scale_m).mean()
+                                  + 0.5 * d / (d + rw.halo_scale_km))
+    out = dict.fromkeys(core.REWARD_TERMS, 0.0)
+    out["potential"] = phi - phi_prev
+    if terminated:
+        out["termination"] = -rw.termination_penalty
+    else:
+        weights = (rw.spin_weight, rw.spin_floor_weight, rw.plane_weight, rw.config_weight,
+                   rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight)
+        unit = rw.quality_budget / batch.horizon_steps
+        c = unit / sum(weights)
+        spin = info["tether_spin_n"]
+        shortfall = np.clip((task.target_spin_n - spin.mean()) / task.target_spin_n, 0.0, 1.0)
+        floor = np.clip((2.0 * rw.spin_floor_n - spin.min()) / rw.spin_floor_n, 0.0, 1.0)
+        out["spin"] = -c * (rw.spin_weight * shortfall + rw.spin_floor_weight * floor)
+        out["plane"] = -c * rw.plane_weight * np.minimum(
+            1.0, (info["phi_deviation_deg"] / rw.plane_scale_deg) ** 2).mean()
+        out["config"] = -c * rw.config_weight * np.minimum(
+            1.0, (info["spacing_error_deg"] / rw.spacing_scale_deg) ** 2).mean()
+        out["halo"] = -c * rw.halo_weight * d / (d + rw.halo_scale_km)
+        out["length"] = -c * rw.length_weight * np.minimum(1.0, length_err
+                                                           / rw.length_scale_m).mean()
+        # reel power |T_i l_i'| against the observation's tension scale x the maximum rate
+        m_i = np.asarray(cfg.formation.sub_masses_kg)
+        t_ref = batch.obs_scales.tension_ref * units.ACCELERATION_UNIT_M_S2  # per unit mass
+        reel = np.minimum(1.0, np.abs(info["tension_n"] / m_i * info["tether_rate_m_s"])
+                          / (t_ref * cfg.actuators.max_reel_rate_m_s))
+        thrust_frac = info["thrust_n"] / cfg.actuators.max_thrust_n
+        out["effort"] = -c * (rw.thrust_weight * thrust_frac + rw.reel_power_weight * reel.mean())
+        out["alive"] = unit
+        if at_end:
+            final = np.asarray(task.length_schedule[-1][1])
+            err = np.abs(info["tether_length_m"] - final)
+            out["final"] = rw.final_length_budget * (1.0 - np.minimum(
+                1.0, err / rw.length_scale_m).mean())
+    if (terminated or at_end) and info["is_success"]:
+        out["success"] = rw.success_bonus
+    assert n == len(info["tether_length_m"])
+    return out, phi
+
+
+def fly(env, policy, seed):
+    obs, info = env.reset(seed=seed)
+    _, phi = expected_terms(env, info, False, False, 0.0)
+    phi0, ret, steps = phi, 0.0, 0
+    while True:
+        action = policy(obs)
+        obs, r, term, trunc, info = env.step(action)
+        steps += 1
+        want, phi = expected_terms(env, info, term, trunc, phi)
+        for t in core.REWARD_TERMS:
+            assert info[f"reward_{t}"] == pytest.approx(want[t], rel=1e-6, abs=1e-12), \
+                (steps, t, info[f"reward_{t}"], want[t])
+        ret += r
+        if term or trunc:
+            return ret, phi0, phi, info
+
+
+def test_terms_follow_their_formulas_and_the_success_bonus_is_paid():
+    """Station-keeping for 60 days under the classical controller: every term is its
+    formula, the potential telescopes, and the successful last step pays the bonus."""
+    env = TetherFormationEnv("halo_stationkeeping", horizon_days=60.0)
+    ctl = ClassicalController(env.config)
+    ret, phi0, phi_end, info = fly(env, lambda o: ctl.predict(o)[0], seed=3)
+    assert info["is_success"] and info["reward_success"] == 10.0
+    # return = quality (<= budget) + (Phi_T - Phi_0) + final + bonus
+    rw = env.config.reward
+    assert 10.0 + (phi_end - phi0) <= ret <= 10.0 + rw.quality_budget + (phi_end - phi0) \
+        + rw.final_length_budget + 1e-12
+
+
+def test_terms_follow_their_formulas_under_random_actions():
+    """Random actions on the deployment (reels and thrust): the effort and the schedule terms
+    are exercised, and a failed episode returns at most the shaping's budget."""
+    env = TetherFormationEnv("halo_deployment", horizon_days=40.0)
+    rng = np.random.default_rng(7)
+    ret, *_ , info = fly(env, lambda o: rng.uniform(-1, 1, 5).astype(np.float32), seed=0)
+    rw = env.config.reward
+    assert not info["is_success"]
+    assert ret <= rw.quality_budget + rw.potential_budget + rw.final_length_budget
