@@ -192,6 +192,9 @@ TRAIN_KEYS: dict[str, Any] = {
     "checkpoint_replay_buffer": False,
     "n_eval_episodes": 20,
     "eval_seed": 10_000,
+    "val_freq": 0,
+    "val_episodes": 32,
+    "val_seed": 5_000,
     "residual": "none",
     "residual_scale": 0.25,
     "device": "cpu",
@@ -333,9 +336,17 @@ def validate_block(block: Mapping, algo: str, where: str) -> dict[str, Any]:
                     pass
         else:
             out[key] = _check_value(at, key, value, defaults[key])
-    for key in ("total_timesteps", "n_envs", "checkpoint_freq", "keep_checkpoints"):
+    for key in ("total_timesteps", "n_envs", "checkpoint_freq", "keep_checkpoints",
+                "val_episodes"):
         if key in out and out[key] < 1:
             raise TrainConfigError(f"{where}: {key} = {out[key]!r}: allowed an integer >= 1")
+    if "val_freq" in out and out["val_freq"] < 0:
+        raise TrainConfigError(f"{where}: val_freq = {out['val_freq']!r}: allowed an integer "
+                               ">= 0 (0: no validation during training)")
+    if "val_seed" in out and not 0 <= out["val_seed"] <= 10_000 - out.get("val_episodes", 1):
+        raise TrainConfigError(f"{where}: val_seed = {out['val_seed']!r}: allowed 0 .. "
+                               "10000 - val_episodes (validation seeds stay below the "
+                               "held-out 10000+)")
     if "residual_scale" in out and not 0.0 < out["residual_scale"] <= 2.0:
         raise TrainConfigError(f"{where}: residual_scale = {out['residual_scale']!r}: allowed "
                                "(0, 2] (the model's action is scaled by it)")
@@ -560,6 +571,134 @@ def list_checkpoints(directory: Path) -> list[tuple[Path, dict]]:
     return sorted(found, key=lambda item: item[1]["num_timesteps"])
 
 
+class ValidationCallback(BaseCallback):
+    """Every ``freq`` env steps, the deterministic policy's success on validation seeds.
+
+    The evaluation runs once the update that follows the crossing is done (at the start of
+    the next rollout, or at the end of training), so a row's weights are those trained on
+    its ``num_timesteps`` steps (the row's count) and the last row is the saved model's.
+
+    ``episodes`` episodes, seeds ``seed`` .. ``seed + episodes - 1`` (the validation range,
+    never the held-out 10000+ of the README), are run in one batch with the model's current
+    weights and VecNormalize statistics; ``val/success_rate``, ``val/return_mean`` and
+    ``val/return_std`` go to SB3's logger, and every row is appended to ``path`` (a CSV
+    rewritten atomically each time): the learning curves of ``agents/benchmark.py``.
+    """
+
+    COLUMNS = ("num_timesteps", "time_s", "success_rate", "return_mean", "return_std",
+               "ep_len_mean", "slack_rate", "failures")
+
+    def __init__(self, path: Path, freq: int, episodes: int, seed: int, scenario: str,
+                 overrides: Mapping[str, Any], residual: str, residual_scale: float,
+                 rows: Sequence[dict] = (), time_offset: float = 0.0):
+        super().__init__()
+        self.path = Path(path)
+        self.freq = int(freq)
+        self.episodes = int(episodes)
+        self.seed = int(seed)
+        self.scenario = scenario
+        self.overrides = dict(overrides)
+        self.residual = residual
+        self.residual_scale = float(residual_scale)
+        self.rows = [dict(r) for r in rows]
+        self.time_offset = float(time_offset)
+        self._venv = None
+        self._base = None
+        #: wall time spent validating in this session [s]
+        self.seconds = 0.0
+
+    def _on_training_start(self) -> None:
+        n = self.model.num_timesteps
+        self._t0 = time.perf_counter()
+        self._index = n // self.freq
+        last = self.rows[-1]["num_timesteps"] if self.rows else -1
+        # a new run: the untrained policy; a resumed one: the checkpoint's, if the interrupted
+        # session crossed a validation point without evaluating it
+        self._pending = last < 0 or (last < n and last // self.freq < self._index)
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps // self.freq > self._index:
+            self._index = self.num_timesteps // self.freq
+            self._pending = True  # evaluated once this rollout's update is done
+        return True
+
+    def _on_rollout_start(self) -> None:
+        if self._pending:
+            self.evaluate()
+
+    def _on_training_end(self) -> None:
+        if self._pending:
+            self.evaluate()
+
+    def _policy(self):
+        from agents.sb3_policy import SB3Policy
+
+        vecnorm = self.model.get_vec_normalize_env()
+        stats = {}
+        if vecnorm is not None and vecnorm.norm_obs:
+            stats = dict(obs_mean=vecnorm.obs_rms.mean.copy(), obs_var=vecnorm.obs_rms.var.copy(),
+                         epsilon=vecnorm.epsilon, clip_obs=vecnorm.clip_obs)
+        if self.residual == "classical" and self._base is None:
+            self._base = make_base_policy(self._env().config)
+        return SB3Policy(self.model, base=self._base, residual_scale=self.residual_scale,
+                         **stats)
+
+    def _env(self):
+        if self._venv is None:
+            from gymnasium.vector import AutoresetMode
+
+            from agents.base import resolve_scenario
+            from tether_gym.envs.vector_env import TetherFormationVectorEnv
+
+            _, scenario = resolve_scenario(self.scenario)
+            self._venv = TetherFormationVectorEnv(
+                self.episodes, scenario=scenario, autoreset_mode=AutoresetMode.DISABLED,
+                **self.overrides)
+        return self._venv
+
+    def evaluate(self) -> dict[str, Any]:
+        from agents.evaluate import run_policy_batch
+
+        t0 = time.perf_counter()
+        result = run_policy_batch(self._policy(), self._env(), self.seed)
+        returns = result.values("episode_return")
+        row = {"num_timesteps": int(self.model.num_timesteps),
+               "time_s": round(self.time_offset + time.perf_counter() - self._t0, 1),
+               "success_rate": float(result.success_rate),
+               "return_mean": float(np.mean(returns)), "return_std": float(np.std(returns)),
+               "ep_len_mean": float(np.mean(result.values("steps"))),
+               "slack_rate": float(np.mean([e.end_reason == "slack_tether"
+                                            for e in result.episodes])),
+               "failures": ";".join(f"{k.replace(',', ' ')}:{v}" for k, v in
+                                    result.failure_counts.most_common())}
+        self._pending = False
+        self.seconds += time.perf_counter() - t0
+        self.rows.append(row)
+        lines = [",".join(self.COLUMNS)]
+        lines += [",".join(str(r[c]) for c in self.COLUMNS) for r in self.rows]
+        atomic_write_text(self.path, "\n".join(lines) + "\n")
+        for key in ("success_rate", "return_mean", "return_std", "slack_rate"):
+            self.logger.record(f"val/{key}", row[key])
+        self.logger.record("val/time_s", time.perf_counter() - t0)
+        if self.verbose:
+            print(f"validation at {row['num_timesteps']}: success {row['success_rate']:.0%}")
+        return row
+
+
+def read_validation_csv(path: Path) -> list[dict[str, Any]]:
+    """The rows a :class:`ValidationCallback` wrote (empty if there is no file)."""
+    if not Path(path).is_file():
+        return []
+    lines = Path(path).read_text().splitlines()
+    head = lines[0].split(",")
+    rows = []
+    for line in lines[1:]:
+        values = dict(zip(head, line.split(","), strict=True))
+        rows.append({k: (int(v) if k == "num_timesteps" else v if k == "failures"
+                         else float(v)) for k, v in values.items()})
+    return rows
+
+
 # ------------------------------------------------------------------------------------------
 # Evaluation and replay of the trained model
 # ------------------------------------------------------------------------------------------
@@ -610,11 +749,7 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
                       seed=cfg["eval_seed"], **cfg["env_overrides"])
     markdown = result.to_markdown()
     atomic_write_text(run_dir / "evaluation.md", markdown.rstrip("\n") + "\n")
-    if inspect.signature(result.to_csv).parameters:  # to_csv(path) writes the file
-        with atomic_path(run_dir / "evaluation.csv") as tmp:
-            result.to_csv(tmp)
-    else:  # to_csv() returns the text
-        atomic_write_text(run_dir / "evaluation.csv", result.to_csv())
+    atomic_write_text(run_dir / "evaluation.csv", result.to_csv())
     print(markdown)
     return True
 
@@ -739,6 +874,15 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
+    callbacks = list(callbacks)
+    if cfg["val_freq"] > 0:
+        val_path = run_dir / "logs" / "validation.csv"
+        rows = read_validation_csv(val_path)
+        rows = [r for r in rows if r["num_timesteps"] <= model.num_timesteps]
+        callbacks.insert(0, ValidationCallback(
+            val_path, cfg["val_freq"], cfg["val_episodes"], cfg["val_seed"], cfg["scenario"],
+            cfg["env_overrides"], cfg["residual"], cfg["residual_scale"], rows,
+            time_offset=rows[-1]["time_s"] if rows else 0.0))
     progress = args.progress_bar and _progress_bar_available()
     if args.progress_bar and not progress:
         print("note: no progress bar (install tqdm and rich)")
@@ -755,6 +899,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
                   f"  python train.py --resume {run_dir}")
             raise
     elapsed = time.perf_counter() - t0
+    val_seconds = sum(getattr(cb, "seconds", 0.0) for cb in callbacks
+                      if isinstance(cb, ValidationCallback))
     if model.num_timesteps > max(saver.last_saved, done):
         saver.save()  # the final model is the last checkpoint: a resume only finishes up
     trained = model.num_timesteps - done
@@ -780,6 +926,10 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "overrides": policy_meta["overrides"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
+        # this session's wall time in model.learn, and the part of it spent on validation
+        "train_seconds": round(elapsed, 1),
+        "validation_seconds": round(val_seconds, 1),
+        "resumed": checkpoint is not None,
         "created": dt.datetime.now().isoformat(timespec="seconds"),
     })
     scenario_config = base_env.config

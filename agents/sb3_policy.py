@@ -16,6 +16,11 @@ With ``"residual": "classical"`` the model's action is a correction to the class
 controller's: action = clip(base + residual_scale x model, -1, 1)
 (:func:`agents.residual.residual_action`, :class:`agents.classical.ClassicalController`); the
 model sees the (normalised) env observation.
+
+A model whose observation is one number short of the scenario's (the agents trained on the
+v0 tasks, before the observation gained the halo's unstable-mode coordinate, component
+``OBS_HALO_MODE``) is given the observation without that component: the rest of the layout
+is unchanged.
 """
 
 from __future__ import annotations
@@ -29,6 +34,14 @@ from typing import Any
 import numpy as np
 
 from tether_gym.envs.config import ScenarioConfig, load_scenario
+from tether_gym.envs.observation import (
+    OBS_HALO_MODE,
+    OBS_PER_TETHER,
+    T_ERR_SCHED,
+    T_ERR_TARGET,
+    TETHER_BASE,
+    observation_size,
+)
 
 from .base import Policy, resolve_scenario
 
@@ -115,10 +128,11 @@ class SB3Policy(Policy):
         self.obs_size = int(np.prod(model.observation_space.shape))
         self.action_size = int(np.prod(model.action_space.shape))
         self.n_tethers = self.action_size - 3
+        #: a model trained on the observation before the unstable-mode coordinate (the v0
+        #: agents: 19 + 10 N numbers) sees the observation without that component
+        self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
         if cfg is not None:
-            from tether_gym.envs.core import observation_size
-
-            if observation_size(cfg.n_tethers) != self.obs_size:
+            if observation_size(cfg.n_tethers) - self.legacy_layout != self.obs_size:
                 raise ValueError(f"the model {path} observes {self.obs_size} numbers but the "
                                  f"{cfg.name!r} scenario has {observation_size(cfg.n_tethers)} "
                                  f"(N = {cfg.n_tethers}): it was trained on another formation")
@@ -230,6 +244,26 @@ class SB3Policy(Policy):
                     self.clip_obs)
         return z.astype(np.float32)
 
+    def _legacy(self, obs: np.ndarray) -> np.ndarray:
+        """The observation as the v0 agents saw it: without the unstable-mode coordinate, and
+        the length errors linear, e / L_i."""
+        if self.cfg is None:
+            raise ValueError(f"the model {self.path} was trained on the v0 observation; load it "
+                             "with its scenario (SB3Policy.load(path, cfg)) or a sidecar naming "
+                             "it, so that its length errors can be re-scaled")
+        if getattr(self, "_decoder", None) is None:
+            from agents.base import observation_decoder
+
+            self._decoder = observation_decoder(self.cfg)
+        x = np.array(obs, dtype=np.float64)
+        decoded = self._decoder.decode(x)
+        scale = self._decoder.length_scale_m
+        for i in range(self.n_tethers):
+            base = TETHER_BASE + OBS_PER_TETHER * i
+            x[..., base + T_ERR_TARGET] = decoded.length_error_target_m[..., i] / scale[i]
+            x[..., base + T_ERR_SCHED] = decoded.length_error_schedule_m[..., i] / scale[i]
+        return np.delete(x, OBS_HALO_MODE, axis=-1).astype(np.float32)
+
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         return self.predict(obs, deterministic=deterministic)[0]
 
@@ -241,10 +275,11 @@ class SB3Policy(Policy):
         base controller's (residual mode) or the model's recurrent state.
         """
         x = np.asarray(obs)
-        if x.shape[-1:] != (self.obs_size,) or x.ndim not in (1, 2):
-            raise ValueError(f"observation has shape {x.shape}, expected ({self.obs_size},) or "
-                             f"(B, {self.obs_size})")
-        z = self.normalize(x)
+        size = self.obs_size + self.legacy_layout
+        if x.shape[-1:] != (size,) or x.ndim not in (1, 2):
+            raise ValueError(f"observation has shape {x.shape}, expected ({size},) or "
+                             f"(B, {size})")
+        z = self.normalize(self._legacy(x) if self.legacy_layout else x)
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)

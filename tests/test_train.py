@@ -6,7 +6,9 @@ the file takes well under a minute and a half on 2 cores.
 
 from __future__ import annotations
 
+import csv
 import importlib.util
+import io
 import json
 import subprocess
 import sys
@@ -72,6 +74,9 @@ def test_smoke_subprocess(tmp_path):
     if HAS_EVALUATE:
         table = (run_dir / "evaluation.md").read_text()
         assert "ppo" in table and "exponential" in table
+        rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
+        assert [r["policy"] for r in rows] == ["ppo+classical", "exponential", "classical"]
+        assert all(int(r["episodes"]) == 2 for r in rows)
 
 
 def test_same_seed_same_actions(tmp_path):
@@ -186,7 +191,35 @@ def test_residual_run(tmp_path):
     assert (run_dir / "episode.rrd").is_file()
 
 
+def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_path):
+    """val_freq: the deterministic policy on validation seeds during training, appended to
+    logs/validation.csv; the last row is what the evaluator gives the final model."""
+    from agents.evaluate import evaluate
+
+    args = small_args(tmp_path, "--set", "val_freq=1024", "--set", "val_episodes=3",
+                      "--set", "checkpoint_freq=1024")
+    with pytest.raises(KeyboardInterrupt):
+        train.train(args, callbacks=[InterruptAfterCheckpoints(tmp_path, 1)])
+    (run_dir,) = tmp_path.iterdir()
+    rows = train.read_validation_csv(run_dir / "logs" / "validation.csv")
+    # interrupted in the rollout that crossed 1024: that point is evaluated on resuming,
+    # with the checkpoint's weights
+    assert [r["num_timesteps"] for r in rows] == [0]
+    train.train(train.parse_args(["--resume", str(run_dir), "--no-progress-bar"]))
+    rows = train.read_validation_csv(run_dir / "logs" / "validation.csv")
+    assert [r["num_timesteps"] for r in rows] == [0, 1024, 2048]  # no row twice
+    assert rows[-1]["time_s"] >= rows[1]["time_s"]
+    result = evaluate({"final": str(run_dir / "model.zip")}, "HaloDeployment", n_episodes=3,
+                      seed=5000, horizon_days=20)
+    final = result.policies["final"]
+    assert rows[-1]["success_rate"] == final.success_rate
+    assert rows[-1]["return_mean"] == pytest.approx(float(np.mean(
+        final.values("episode_return"))), rel=1e-9)
+
+
 @pytest.mark.parametrize("argv, message", [
+    (["--set", "val_seed=9990"], "val_seed = 9990: allowed 0 .. 10000 - val_episodes"),
+    (["--set", "val_freq=-1"], "val_freq = -1: allowed an integer >= 0"),
     (["--set", "n_stepz=64"], "unknown key 'n_stepz'.*allowed keys: .*n_steps"),
     (["--set", "n_steps=abc"], "n_steps = 'abc' has the wrong type: expected an integer"),
     (["--set", "policy_kwargs.activation_fn=sigmoid"], "activation_fn = 'sigmoid': allowed"),

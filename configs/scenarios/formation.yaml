@@ -62,9 +62,9 @@ reward:
   success_bonus: 10.0
   # the most the per-step terms can add up to over an episode (each surviving step pays up to budget/H)
   quality_budget: 0.5
-  # scale of the shaping potential Phi in [-budget, 0] (half the schedule error, half the halo deviation)
+  # scale of the shaping potential Phi in [-budget, 0] (half the schedule error, half the halo badness)
   potential_budget: 0.1
-  # paid on the step that reaches the horizon: budget x (1 - mean length error to the final waypoint, saturating at length_scale_m)
+  # paid on the step that reaches the horizon: budget x (1 - mean length error to the final waypoint, e/(e + length_scale_m))
   final_length_budget: 0.1
   # cost of a terminating failure (slack, collision, halo limit, numerical failure)
   termination_penalty: 0.1
@@ -84,11 +84,13 @@ reward:
   spacing_scale_deg: 10.0
   # relative weight: parent deviation from the halo
   halo_weight: 0.1
-  # deviation at which the halo term is half its weight [km]
+  # deviation at which the distance half of the halo terms is half its weight [km]
   halo_scale_km: 100.0
+  # |c| of the reference's unstable mode (x-equivalent deviation that grows on its own) at which the mode half of the halo terms is half its weight; about what the thruster can still catch [km]
+  halo_mode_scale_km: 0.5
   # relative weight: length error against the schedule
-  length_weight: 0.1
-  # length error at which the length terms saturate [m]
+  length_weight: 0.2
+  # length error e at which the length badness e/(e + scale) is one half [m]
   length_scale_m: 20.0
   # relative weight: thrust used this step as a fraction of the maximum
   thrust_weight: 0.02

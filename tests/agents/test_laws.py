@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.base import Policy, decode_observation, resolve_scenario
+from agents.base import Policy, decode_observation, observation_decoder, resolve_scenario
 from agents.laws import (
     LAWS,
     ConstantLengthPolicy,
@@ -16,6 +16,13 @@ from agents.laws import (
     LinearLawPolicy,
 )
 from tether_gym.envs import TetherFormationEnv, core, load_scenario
+from tether_gym.envs.observation import (
+    OBS_LENGTH_SMALL_M,
+    OBS_PER_TETHER,
+    T_ERR_SCHED,
+    T_ERR_TARGET,
+    TETHER_BASE,
+)
 from tether_gym.physics import units
 
 #: Randomisation off and the paper's 30 n (Sec. IV.C).
@@ -201,10 +208,13 @@ def test_length_feedback_gain_adds_a_proportional_correction():
     open_loop = ExponentialLawPolicy(env.config)
     closed = ExponentialLawPolicy(env.config, length_feedback_gain=0.5)
     o = obs.copy()
-    base = 8 + 10 * 0
-    lscale_m = decode_observation(obs, env.config).length_error_target_m[0] / obs[base + 6]
-    o[base + 7] = 2.0 / lscale_m  # tether 0 is 2 m longer than the schedule
-    o[base + 6] += 2.0 / lscale_m
+    base = TETHER_BASE + OBS_PER_TETHER * 0
+    decoded = decode_observation(obs, env.config)
+    den = np.arcsinh(observation_decoder(env.config).length_scale_m[0] / OBS_LENGTH_SMALL_M)
+    # tether 0 is 2 m longer than the schedule (encoded as the env does: asinh(e / 1 m) / den)
+    o[base + T_ERR_SCHED] = np.arcsinh(2.0 / OBS_LENGTH_SMALL_M) / den
+    o[base + T_ERR_TARGET] = np.arcsinh((decoded.length_error_target_m[0] + 2.0)
+                                        / OBS_LENGTH_SMALL_M) / den
     diff = closed.commanded_rate_m_s(o[None]) - open_loop.commanded_rate_m_s(o[None])
     np.testing.assert_allclose(diff[0], [-0.5 * 2.0 / 86400.0, 0.0], rtol=1e-4, atol=1e-12)
 

@@ -74,7 +74,7 @@ def test_sidecars_algo_json_and_directory_stats(trained, tmp_path):
 
 def test_wrong_scenario_and_missing_file_are_clear_errors(trained, tmp_path):
     d, *_ = trained
-    with pytest.raises(ValueError, match="observes 29 numbers"):
+    with pytest.raises(ValueError, match="observes 30 numbers"):
         SB3Policy.load(d / "model.zip", cfg=load_scenario("formation", sub_masses_kg=[1, 1, 1]))
     with pytest.raises(FileNotFoundError, match="nothing.zip"):
         SB3Policy.load(tmp_path / "nothing.zip")

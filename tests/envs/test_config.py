@@ -89,7 +89,7 @@ def test_user_file_through_formation_v0(tmp_path):
     }))
     env = gym.make("TetherGym/Formation-v1", config=str(path), control_interval_days=2.0)
     assert env.action_space.shape == (6,)
-    assert env.observation_space.shape == (6 + 2 + 10 * 3 + 1,)
+    assert env.observation_space.shape == (6 + 2 + 1 + 10 * 3 + 1,)
     cfg = env.unwrapped.config
     assert cfg.task.control_interval_days == 2.0
     assert cfg.formation.theta_deg is None  # evenly spaced

@@ -21,8 +21,12 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
     n = cfg.n_tethers
     length_err = np.abs(info["tether_length_m"] - info["scheduled_length_m"])
     d = info["halo_deviation_km"]
-    phi = -rw.potential_budget * (0.5 * np.minimum(1.0, length_err / rw.length_scale_m).mean()
-                                  + 0.5 * d / (d + rw.halo_scale_km))
+    mode = abs(info["halo_unstable_mode_km"])
+    halo_bad = 0.5 * d / (d + rw.halo_scale_km) + 0.5 * mode / (mode + rw.halo_mode_scale_km)
+    leg_m = units.nd_to_m(np.asarray(batch.obs_scales.lscale))  # L_i, the largest leg
+    length_bad = length_err / (length_err + rw.length_scale_m)
+    sched_bad = (0.5 * np.minimum(1.0, length_err / leg_m) + 0.5 * length_bad).mean()
+    phi = -rw.potential_budget * (0.5 * sched_bad + 0.5 * halo_bad)
     out = dict.fromkeys(core.REWARD_TERMS, 0.0)
     out["potential"] = phi - phi_prev
     if terminated:
@@ -40,9 +44,8 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
             1.0, (info["phi_deviation_deg"] / rw.plane_scale_deg) ** 2).mean()
         out["config"] = -c * rw.config_weight * np.minimum(
             1.0, (info["spacing_error_deg"] / rw.spacing_scale_deg) ** 2).mean()
-        out["halo"] = -c * rw.halo_weight * d / (d + rw.halo_scale_km)
-        out["length"] = -c * rw.length_weight * np.minimum(1.0, length_err
-                                                           / rw.length_scale_m).mean()
+        out["halo"] = -c * rw.halo_weight * halo_bad
+        out["length"] = -c * rw.length_weight * length_bad.mean()
         # reel power |T_i l_i'| against the observation's tension scale x the maximum rate
         m_i = np.asarray(cfg.formation.sub_masses_kg)
         t_ref = batch.obs_scales.tension_ref * units.ACCELERATION_UNIT_M_S2  # per unit mass
@@ -54,8 +57,8 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         if at_end:
             final = np.asarray(task.length_schedule[-1][1])
             err = np.abs(info["tether_length_m"] - final)
-            out["final"] = rw.final_length_budget * (1.0 - np.minimum(
-                1.0, err / rw.length_scale_m).mean())
+            out["final"] = rw.final_length_budget * (1.0 - (err / (err + rw.length_scale_m))
+                                                     .mean())
     if (terminated or at_end) and info["is_success"]:
         out["success"] = rw.success_bonus
     assert n == len(info["tether_length_m"])

@@ -374,3 +374,53 @@ def test_halo_orbit_whole_range(family):
             assert orbit.x0 < previous.x0
             assert orbit.period < previous.period
         previous = orbit
+
+
+# --------------------------------------------------------------------------------------------
+# The unstable mode's coordinate c = w(t) . (s - s_ref(t))
+# --------------------------------------------------------------------------------------------
+def test_unstable_mode_rate_is_the_monodromy_eigenvalue_and_w_is_periodic():
+    ref = halo.reference_halo("genesis_south")
+    mode = ref.unstable_mode
+    # the orbit's monodromy comes from its own full-period integration (_build_orbit)
+    assert mode.rate * ref.period == pytest.approx(math.log(ref.orbit.largest_eigenvalue),
+                                                   rel=1e-9)
+    w0 = mode.vectors[0]
+    # left eigenvector of that monodromy: w0 M = lambda w0
+    lam = ref.orbit.largest_eigenvalue
+    assert np.abs(w0 @ ref.orbit.monodromy - lam * w0).max() < 1e-6 * lam * np.abs(w0).max()
+    # carried once around the orbit it comes back to itself (the stored last row is w0; the
+    # row before it was propagated)
+    w_before = mode.at_phase(1.0 - 1e-9)
+    assert np.abs(w_before - w0).max() < 1e-6 * np.abs(w0).max()
+    assert w0[0] == 1.0
+
+
+def test_unstable_mode_coordinate_grows_at_its_rate_along_the_nonlinear_flow():
+    """A small deviation propagated with the full nonlinear Hill flow: c(t) = c(0) e^{rate t}
+    while the components along the other modes stay bounded or decay."""
+    ref = halo.reference_halo("genesis_south")
+    mode = ref.unstable_mode
+    rng = np.random.default_rng(3)
+    dev0 = np.concatenate([rng.uniform(-1, 1, 3) * units.km_to_nd(0.3),
+                           rng.uniform(-1, 1, 3) * units.m_s_to_nd(3e-5)])
+    phase0 = 0.3
+    t0 = phase0 * ref.period
+    s0 = ref.state_at_phase(phase0) + dev0
+    times = t0 + np.linspace(0.0, 0.5 * ref.period, 9)
+    sol = solve_ivp(halo.hill_rhs, (times[0], times[-1]), s0, method="DOP853", rtol=1e-12,
+                    atol=1e-15, t_eval=times)
+    c = [mode.at_phase(t / ref.period) @ (sol.y[:, k] - ref.state_at_time(t))
+         for k, t in enumerate(times)]
+    predicted = c[0] * np.exp(mode.rate * (times - t0))
+    # half a period: x e^{1.8}; linearisation error ~ |dev|^2 / |dev| of the orbit's size
+    assert np.allclose(c, predicted, rtol=2e-3)
+
+
+def test_l2_unstable_mode_closed_form():
+    mode = halo.l2_unstable_mode()
+    assert mode.rate == pytest.approx(math.sqrt(1.0 + math.sqrt(28.0)), rel=1e-12)
+    # a left eigenvector of the Jacobian at L2
+    jac = halo.hill_jacobian(np.zeros(6))
+    w = mode.vectors[0]
+    assert np.abs(w @ jac - mode.rate * w).max() < 1e-12

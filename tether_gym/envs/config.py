@@ -198,11 +198,11 @@ class RewardConfig:
                                       "episode (each surviving step pays up to budget/H)")
     potential_budget: float = _spec(0.1, "float", 0.0, 1e6,
                                     doc="scale of the shaping potential Phi in [-budget, 0] "
-                                        "(half the schedule error, half the halo deviation)")
+                                        "(half the schedule error, half the halo badness)")
     final_length_budget: float = _spec(0.1, "float", 0.0, 1e6,
                                        doc="paid on the step that reaches the horizon: budget "
                                            "x (1 - mean length error to the final waypoint, "
-                                           "saturating at length_scale_m)")
+                                           "e/(e + length_scale_m))")
     termination_penalty: float = _spec(0.1, "float", 0.0, 1e6,
                                        doc="cost of a terminating failure (slack, collision, "
                                            "halo limit, numerical failure)")
@@ -227,11 +227,18 @@ class RewardConfig:
     halo_weight: float = _spec(0.1, "float", 0.0, 1e3,
                                doc="relative weight: parent deviation from the halo")
     halo_scale_km: float = _spec(100.0, "float", 0.0, 1e7, lo_open=True, unit="km",
-                                 doc="deviation at which the halo term is half its weight")
-    length_weight: float = _spec(0.1, "float", 0.0, 1e3,
+                                 doc="deviation at which the distance half of the halo "
+                                     "terms is half its weight")
+    halo_mode_scale_km: float = _spec(0.5, "float", 0.0, 1e7, lo_open=True, unit="km",
+                                      doc="|c| of the reference's unstable mode (x-equivalent "
+                                          "deviation that grows on its own) at which the mode "
+                                          "half of the halo terms is half its weight; about "
+                                          "what the thruster can still catch")
+    length_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                  doc="relative weight: length error against the schedule")
     length_scale_m: float = _spec(20.0, "float", 0.0, 1e9, lo_open=True, unit="m",
-                                  doc="length error at which the length terms saturate")
+                                  doc="length error e at which the length badness e/(e + "
+                                      "scale) is one half")
     thrust_weight: float = _spec(0.02, "float", 0.0, 1e3,
                                  doc="relative weight: thrust used this step as a fraction of "
                                      "the maximum")

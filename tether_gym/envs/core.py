@@ -84,6 +84,7 @@ class Params(NamedTuple):
     spacing_scale_deg: float
     w_halo: float
     halo_scale_km: float
+    mode_scale_km: float
     w_length: float
     length_scale_m: float
     w_thrust: float
@@ -112,6 +113,7 @@ class TaskArrays(NamedTuple):
     wl: np.ndarray  # (K, N) waypoint lengths
     ref_states: np.ndarray  # (M+1, 6) reference halo samples (or the L2 point)
     ref_acc: np.ndarray  # (M+1, 3)
+    ref_mode: np.ndarray  # (M+1, 6) left eigenvector of the unstable mode (halo.UnstableMode)
 
 
 class BatchState(NamedTuple):
@@ -159,11 +161,11 @@ METRICS = (
     "max_phi_deviation_deg", "max_spacing_error_deg", "spin_n", "delta_v_m_s", "thrust_n",
     "min_separation_m", "episode_max_halo_deviation_km", "episode_min_tension_n",
     "episode_max_phi_deviation_deg", "episode_max_spacing_error_deg",
-    "episode_min_separation_m", "governor_engaged",
+    "episode_min_separation_m", "governor_engaged", "halo_unstable_mode_km",
 )
 (M_TIME, M_HALO_KM, M_HALO_VEL, M_MIN_TENSION, M_PHI, M_SPACING, M_SPIN, M_DV, M_THRUST,
- M_SEP, M_EP_HALO, M_EP_TENSION, M_EP_PHI, M_EP_SPACING, M_EP_SEP, M_GOVERNED) = \
-    range(len(METRICS))
+ M_SEP, M_EP_HALO, M_EP_TENSION, M_EP_PHI, M_EP_SPACING, M_EP_SEP, M_GOVERNED,
+ M_HALO_MODE) = range(len(METRICS))
 
 # episode extremes
 EP_HALO, EP_TENSION, EP_PHI, EP_SPACING, EP_SEP = range(5)
@@ -246,6 +248,31 @@ def schedule_at(wt, wl, interp, t, sched, target):
 
 
 @njit(cache=True)
+def _mode_coordinate(w, period, tau, yb, l, ld, mu, ref):
+    """c = w(phase) . (centre of mass - reference) [nondimensional], w linear between the
+    samples (halo.UnstableMode.at_phase).  The formation's centre of mass, parent + sum_i
+    mu_i l_i u_i, is what follows Hill's linearised flow (the tensions are internal forces);
+    on the halo tasks it is within metres of the parent, on the static 10-50 km formation the
+    parent's own libration about it would hide the mode."""
+    k = w.shape[0] - 1
+    x = (tau / period - math.floor(tau / period)) * k
+    j = min(int(x), k - 1)
+    f = x - j
+    dev = np.empty(6)
+    for q in range(6):
+        dev[q] = yb[q] - ref[q]
+    for i in range(l.shape[0]):
+        o = 6 + 6 * i
+        for q in range(3):
+            dev[q] += mu[i] * l[i] * yb[o + q]
+            dev[3 + q] += mu[i] * (ld[i] * yb[o + q] + l[i] * yb[o + 3 + q])
+    c = 0.0
+    for q in range(6):
+        c += ((1.0 - f) * w[j, q] + f * w[j + 1, q]) * dev[q]
+    return c
+
+
+@njit(cache=True)
 def _observe(b, s, out, p, sc, task, thrust_frac, geo):
     """Observation row, scalar and per-tether metrics, episode extremes and the potential of
     formation b; ``geo`` holds the geometry extremes of the interval (or of the state)."""
@@ -268,6 +295,8 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
         dvel[c] = (yb[3 + c] - ref[3 + c]) * vel_m_s
         dpos2 += dpos[c] * dpos[c]
         dvel2 += dvel[c] * dvel[c]
+    mode_km = _mode_coordinate(task.ref_mode, p.period, t - p.t_ref0, yb, s.l[b], s.ld[b],
+                               s.mu[b], ref) * len_m / 1000.0
     sched = np.empty(n)
     target = np.empty(n)
     schedule_at(task.wt, task.wl, p.interp, t, sched, target)
@@ -306,7 +335,7 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
             spacing[i] = _wrap(theta[(i + 1) % n] - theta[i] - 2.0 * math.pi / n)
     for i in range(n):
         out.tm[b, T_SPACING, i] = math.degrees(spacing[i])
-    ob.encode(out.obs[b], sc, dpos, dvel, 2.0 * math.pi * (t - p.t_ref0) / p.period,
+    ob.encode(out.obs[b], sc, dpos, dvel, mode_km, 2.0 * math.pi * (t - p.t_ref0) / p.period,
               p.has_phase, u, ud, spacing, err_target, err_sched, s.ld[b], s.tens[b],
               s.steps[b])
     # extremes over the interval's integrator steps (geo), SI
@@ -328,6 +357,7 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
     mt[b, M_THRUST] = thrust_frac * p.fmax * mtot * acc_u
     mt[b, M_SEP] = sep
     mt[b, M_GOVERNED] = 1.0 if s.governed[b] else 0.0
+    mt[b, M_HALO_MODE] = mode_km
     ep = s.ep
     ep[b, EP_HALO] = max(ep[b, EP_HALO], halo_km)
     ep[b, EP_TENSION] = min(ep[b, EP_TENSION], min_t)
@@ -342,15 +372,34 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
 
 
 @njit(cache=True)
-def _potential(b, out, p, n):
-    """Shaping potential Phi in [-potential_budget, 0]: half the saturated schedule error,
-    half the saturated halo deviation."""
+def _potential(b, out, p, sc, n):
+    """Shaping potential Phi in [-potential_budget, 0]: half the schedule error, half the halo
+    badness (:func:`_halo_badness`).  The schedule error of tether i is half min(1, e/L_i),
+    linear over the whole leg L_i (so a tether far off its schedule is still drawn back),
+    and half :func:`_length_badness` (steep near the schedule)."""
     length = 0.0
     for i in range(n):
         err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
-        length += min(1.0, err_m / p.length_scale_m)
+        leg_m = sc.lscale[i] * units.LENGTH_UNIT_M
+        length += 0.5 * min(1.0, err_m / leg_m) + 0.5 * _length_badness(err_m, p)
+    return -p.potential_budget * (0.5 * length / n + 0.5 * _halo_badness(b, out, p))
+
+
+@njit(cache=True)
+def _length_badness(err_m, p):
+    """e/(e + length_scale_m) in [0, 1): steepest at the schedule, and never flat (a
+    saturating min(1, e/scale) gave no gradient back once a tether was off by more than the
+    scale, and from-scratch agents left tethers there)."""
+    return err_m / (err_m + p.length_scale_m)
+
+
+@njit(cache=True)
+def _halo_badness(b, out, p):
+    """In [0, 1): half the saturated distance d/(d + halo_scale_km), half the saturated
+    unstable-mode coordinate |c|/(|c| + halo_mode_scale_km)."""
     d = out.metrics[b, M_HALO_KM]
-    return -p.potential_budget * (0.5 * length / n + 0.5 * d / (d + p.halo_scale_km))
+    c = abs(out.metrics[b, M_HALO_MODE])
+    return 0.5 * d / (d + p.halo_scale_km) + 0.5 * c / (c + p.mode_scale_km)
 
 
 @njit(cache=True)
@@ -414,7 +463,7 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
     terms = out.terms
     for k in range(terms.shape[1]):
         terms[b, k] = 0.0
-    phi_new = _potential(b, out, p, n)
+    phi_new = _potential(b, out, p, sc, n)
     terms[b, R_POTENTIAL] = phi_new - s.potential[b]
     s.potential[b] = phi_new
     if reason != REASON_NONE:
@@ -436,18 +485,17 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
             if n > 1:
                 config += min(1.0, (out.tm[b, T_SPACING, i] / p.spacing_scale_deg) ** 2)
             err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
-            length += min(1.0, err_m / p.length_scale_m)
+            length += _length_badness(err_m, p)
             reel += min(1.0, abs(s.tens[b, i] * s.ld[b, i]) / (sc.tension_ref * p.vmax))
         shortfall = 0.0
         if p.target_spin_n > 0.0:
             shortfall = min(1.0, max(0.0, (p.target_spin_n - out.metrics[b, M_SPIN])
                                      / p.target_spin_n))
         floor = min(1.0, max(0.0, (2.0 * p.spin_floor_n - spin_min) / p.spin_floor_n))
-        d = out.metrics[b, M_HALO_KM]
         terms[b, R_SPIN] = -c * (p.w_spin * shortfall + p.w_floor * floor)
         terms[b, R_PLANE] = -c * p.w_plane * plane / n
         terms[b, R_CONFIG] = -c * p.w_config * config / n
-        terms[b, R_HALO] = -c * p.w_halo * d / (d + p.halo_scale_km)
+        terms[b, R_HALO] = -c * p.w_halo * _halo_badness(b, out, p)
         terms[b, R_LENGTH] = -c * p.w_length * length / n
         terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n)
         terms[b, R_ALIVE] = unit
@@ -456,7 +504,7 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
             final = 0.0
             for i in range(n):
                 err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
-                final += min(1.0, err_m / p.length_scale_m)
+                final += _length_badness(err_m, p)
             terms[b, R_FINAL] = p.final_length_budget * (1.0 - final / n)
     ended = at_end or reason != REASON_NONE
     if ended:
@@ -690,7 +738,7 @@ def observe_member(b, s, out, p, sc, task):
     geo = np.empty(n + 2)
     init_geometry(s.y[b], s.l[b], geo)
     _observe(b, s, out, p, sc, task, 0.0, geo)
-    s.potential[b] = _potential(b, out, p, n)
+    s.potential[b] = _potential(b, out, p, sc, n)
     _check_waypoints(b, s, p, task, 0.0)
     for k in range(out.terms.shape[1]):
         out.terms[b, k] = 0.0
@@ -710,6 +758,7 @@ class Reference:
     period: float  # [tau]
     has_phase: bool
     label: str
+    mode: halo.UnstableMode  # the unstable mode's coordinate along the reference
 
     def track_km(self, n_points: int = 256) -> np.ndarray:
         """(M, 3) positions [km] for plots."""
@@ -725,7 +774,8 @@ def build_reference(cfg: ScenarioConfig, lengths_nd: np.ndarray, mass_ratios: np
         x_e = statics.equilibrium(lengths_nd, mass_ratios, "corrected")
         s = np.zeros((2, 6))
         s[:, 0] = x_e
-        return Reference(s, np.zeros((2, 3)), 1.0, False, f"L2 equilibrium x_e = {x_e:.3e}")
+        return Reference(s, np.zeros((2, 3)), 1.0, False, f"L2 equilibrium x_e = {x_e:.3e}",
+                         halo.l2_unstable_mode(x_e))
     if o.reference == "family":
         orbit = halo.halo_orbit(o.az_km, o.family)
         label = f"{o.family} halo A_z = {o.az_km:g} km"
@@ -734,7 +784,7 @@ def build_reference(cfg: ScenarioConfig, lengths_nd: np.ndarray, mass_ratios: np
         label = o.reference
     ref = halo.reference_halo(orbit)
     return Reference(np.ascontiguousarray(ref.states), np.ascontiguousarray(ref.accelerations),
-                     float(ref.period), True, label)
+                     float(ref.period), True, label, ref.unstable_mode)
 
 
 class FormationBatch:
@@ -802,6 +852,7 @@ class FormationBatch:
             w_plane=rw.plane_weight, plane_scale_deg=rw.plane_scale_deg,
             w_config=rw.config_weight, spacing_scale_deg=rw.spacing_scale_deg,
             w_halo=rw.halo_weight, halo_scale_km=rw.halo_scale_km,
+            mode_scale_km=rw.halo_mode_scale_km,
             w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
             w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
             length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
@@ -813,7 +864,8 @@ class FormationBatch:
         )
         self.task = TaskArrays(wt=wt, wl=wl,
                                ref_states=np.ascontiguousarray(self.reference.states),
-                               ref_acc=np.ascontiguousarray(self.reference.accelerations))
+                               ref_acc=np.ascontiguousarray(self.reference.accelerations),
+                               ref_mode=np.ascontiguousarray(self.reference.mode.vectors))
         # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9)
         self.obs_scales = ob.ObsScales(
             pos_den=max(1.0, math.asinh(term.max_halo_deviation_km / ob.OBS_POS_SMALL_KM)),

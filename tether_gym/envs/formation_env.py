@@ -159,28 +159,34 @@ class TetherFormationEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (19 + 10 N,), float32)``, each component of order one; ``low``/``high``
+    ``Box(low, high, (20 + 10 N,), float32)``, each component of order one; ``low``/``high``
     are bounds no state can reach (``core.observation_bounds``).  Tether block i starts at
-    index 8 + 10 i.
+    index 9 + 10 i (layout and codec: ``tether_gym.envs.observation``).
 
     | Index    | Observation                                     | Scaling                    |
     |----------|-------------------------------------------------|----------------------------|
     | 0..2     | parent position - reference at this phase [km]  | asinh(d/1 km)/asinh(D/1 km) |
     | 3..5     | parent velocity - reference [m/s]               | asinh(v/1e-4)/asinh(1e4)   |
     | 6, 7     | sin, cos of the halo phase 2 pi (t - t_0)/T     | (0, 1) at the L2 point     |
+    | 8        | unstable-mode coordinate c [km] (below)         | asinh(c/1 km)/asinh(D/1 km) |
     | +0, +1   | sin theta_i, cos theta_i (in-plane angle, Eq. 1) |                           |
     | +2       | spacing theta_{i+1} - theta_i - 2 pi/N, wrapped | / pi                       |
     | +3       | phi_i - 90 deg (out-of-plane angle)             | / 90 deg                   |
     | +4, +5   | theta_i', phi_i' [n]                            | asinh(rate/S)              |
-    | +6       | l_i - target (next waypoint) [m]                | / L_i                      |
-    | +7       | l_i - scheduled length now [m]                  | / L_i                      |
+    | +6       | l_i - target (next waypoint) [m]                | asinh(e/1 m)/asinh(L_i/1 m) |
+    | +7       | l_i - scheduled length now [m]                  | asinh(e/1 m)/asinh(L_i/1 m) |
     | +8       | l_i' [m/s]                                      | / ``max_reel_rate_m_s``    |
     | +9       | tension T_i (per m_i)                           | asinh(T/T_ref)             |
-    | 8 + 10 N | fraction of the horizon left                    | 1 -> 0                     |
+    | 9 + 10 N | fraction of the horizon left                    | 1 -> 0                     |
 
     D = ``max_halo_deviation_km``; S = the largest spin of the scenario (>= 1 n); L_i = the
     largest leg of the schedule (>= 10 % of the longest length); T_ref = l_max ((S+1)^2 + 8)
-    n^2, the tension of a tether along x in Hill's field (U_xx = 9 at L2).
+    n^2, the tension of a tether along x in Hill's field (U_xx = 9 at L2).  c = w(t) .
+    (parent - reference) is the deviation along the reference's unstable Floquet mode (the left
+    eigenvector of the monodromy matrix carried along the orbit; at the L2 point the saddle's),
+    scaled to x-equivalent km: the part of the deviation that grows on its own (x e every
+    24.5 d on the Genesis halo) and that a station-keeping thrust must hold near zero
+    (``tether_gym.physics.halo.UnstableMode``); also ``info["halo_unstable_mode_km"]``.
 
     ## Rewards
 
@@ -197,11 +203,14 @@ class TetherFormationEnv(gym.Env):
       penalised) and a barrier as the slowest tether nears ``spin_floor_n``;
     - plane: w_plane mean_i min(1, ((phi_i - 90 deg)/``plane_scale_deg``)^2);
     - config: w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
-    - halo: w_halo d/(d + ``halo_scale_km``), d the parent's distance [km] from the reference;
+    - halo: w_halo h, h = d/(d + ``halo_scale_km``)/2 + |c|/(|c| + ``halo_mode_scale_km``)/2,
+      d the parent's distance [km] from the reference and c its unstable-mode coordinate [km]
+      (the distance term alone says nothing until the orbit is already lost: a 0.5 km error
+      along the mode can no longer be caught with 1e-7 N, and reaches 100 km 130 days later);
     - length: w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``);
     - effort: w_thrust |F|/F_max + w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
     - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i min(1, |l_i -
-      l_sched,i|/``length_scale_m``)/2 + d/(d + ``halo_scale_km``)/2): potential-based shaping
+      l_sched,i|/``length_scale_m``)/2 + h/2): potential-based shaping
       toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
     - final = ``final_length_budget`` (1 - mean_i min(1, |l_i - l_final,i|/``length_scale_m``))
       on the step that reaches the horizon;
@@ -291,7 +300,13 @@ class TetherFormationEnv(gym.Env):
       HaloStationkeeping's injection box within the recoverable set (+-0.3 km, +-3e-5 m/s);
       a tension-governed payout on L2StaticReconfiguration (its round trip becomes
       feasible); ``max_episode_steps`` sets the horizon; info adds ``reel_accel_m_s2``,
-      ``governor_engaged`` and ``episode_min_separation_m``.  v0 is no longer registered.
+      ``governor_engaged`` and ``episode_min_separation_m``; the observation (20 + 10 N)
+      and the halo terms of the reward include the unstable-mode coordinate c
+      (``halo_mode_scale_km``, ``info["halo_unstable_mode_km"]``), the length errors in
+      the observation are asinh-scaled (1 m resolved on every leg) and the length terms of
+      the reward never saturate (added before v1 was
+      released, in the session that started the from-scratch agents).  v0 is no longer
+      registered.
     - v0: initial release (corrected equations, reel actuator with bounded acceleration,
       parent thrust, CoM injection on the reference halo).
     """

@@ -1,6 +1,6 @@
 """The observation of the formation env, defined once: layout, scales, encoder and decoder.
 
-Layout (``19 + 10 N`` float32 numbers, each of order one; tether block i starts at
+Layout (``20 + 10 N`` float32 numbers, each of order one; tether block i starts at
 ``TETHER_BASE + OBS_PER_TETHER * i``):
 
 ==========  ===============================================  ==============================
@@ -9,12 +9,13 @@ index       quantity                                         encoding
 0..2        parent position - reference at this phase [km]   asinh(d / 1 km) / pos_den
 3..5        parent velocity - reference [m/s]                asinh(v / 1e-4) / asinh(1e4)
 6, 7        sin, cos of the halo phase 2 pi (t - t_0)/T      (0, 1) at the L2 point
+8           unstable-mode coordinate c [km] (below)          asinh(c / 1 km) / pos_den
 +0, +1      sin theta_i, cos theta_i                         -
 +2          spacing theta_{i+1} - theta_i - 2 pi/N, wrapped  / pi
 +3          phi_i - 90 deg                                   / 90 deg
 +4, +5      theta_i', phi_i' [n]                             asinh(rate / S)
-+6          l_i - next waypoint's length [m]                 / L_i
-+7          l_i - scheduled length now [m]                   / L_i
++6          l_i - next waypoint's length [m]                 asinh(e / 1 m) / asinh(L_i / 1 m)
++7          l_i - scheduled length now [m]                   asinh(e / 1 m) / asinh(L_i / 1 m)
 +8          l_i' [m/s]                                       / max reel rate
 +9          tension T_i per unit m_i                         asinh(T / T_ref)
 last        fraction of the horizon left                     1 -> 0
@@ -23,6 +24,13 @@ last        fraction of the horizon left                     1 -> 0
 :class:`ObsScales` holds the scenario's scales (pos_den, S, L_i, T_ref, ...); the compiled
 :func:`encode` writes one row from physical quantities and :class:`ObservationDecoder` inverts
 it, both from the same scales.
+
+The unstable-mode coordinate c = w(t) . (parent - reference) is the x-equivalent deviation
+along the reference's unstable Floquet mode (:class:`tether_gym.physics.halo.UnstableMode`):
+the one combination of the six deviations that grows on its own (x e every 24.5 d on the
+Genesis halo) and that the thruster must hold near zero.  It is a linear function of
+components 0..5 with phase-dependent weights, given explicitly so that a policy need not learn
+that product.
 """
 
 from __future__ import annotations
@@ -40,7 +48,8 @@ OBS_HALO_POSITION = 0  # 3 components
 OBS_HALO_VELOCITY = 3  # 3 components
 OBS_PHASE_SIN = 6
 OBS_PHASE_COS = 7
-TETHER_BASE = 8
+OBS_HALO_MODE = 8
+TETHER_BASE = 9
 OBS_PER_TETHER = 10
 # offsets inside a tether block
 T_SIN, T_COS, T_SPACING, T_PHI, T_THETA_RATE, T_PHI_RATE, T_ERR_TARGET, T_ERR_SCHED, T_RATE, \
@@ -50,12 +59,17 @@ T_SIN, T_COS, T_SPACING, T_PHI, T_THETA_RATE, T_PHI_RATE, T_ERR_TARGET, T_ERR_SC
 OBS_POS_SMALL_KM = 1.0
 OBS_VEL_SMALL_M_S = 1e-4
 OBS_VEL_MAX_M_S = 1.0
+#: Scale of the length errors: asinh(e / small) / asinh(L_i / small), so that the metre that
+#: decides success (tolerances of 1 m to 2 %) is resolved on legs of 450 m to 40 km (a linear
+#: e / L_i put 1 m at 0.002 of the retrieval's range, and from-scratch agents stopped 3-5 m
+#: short of it).
+OBS_LENGTH_SMALL_M = 1.0
 #: Bound of the asinh-scaled components (asinh(x) = 50 at x ~ 2.6e21).
 ASINH_BOUND = 50.0
 
 
 def observation_size(n_tethers: int) -> int:
-    """6 halo deviation + 2 phase + 10 per tether + 1 horizon fraction."""
+    """6 halo deviation + 2 phase + 1 unstable mode + 10 per tether + 1 horizon fraction."""
     return TETHER_BASE + OBS_PER_TETHER * n_tethers + 1
 
 
@@ -79,11 +93,12 @@ class ObsScales(NamedTuple):
 
 
 @njit(cache=True)
-def encode(row, sc, dpos_km, dvel_m_s, phase, has_phase, u, ud, spacing, err_target,
+def encode(row, sc, dpos_km, dvel_m_s, mode_km, phase, has_phase, u, ud, spacing, err_target,
            err_sched, ld, tens, steps):
     """Write one observation row (float32) from physical quantities.
 
-    dpos_km, dvel_m_s: (3,) parent minus reference [km, m/s]; phase [rad]; u, ud: (N, 3)
+    dpos_km, dvel_m_s: (3,) parent minus reference [km, m/s]; mode_km: the unstable-mode
+    coordinate [km]; phase [rad]; u, ud: (N, 3)
     tether unit vectors and their rates; spacing: (N,) wrapped spacing errors [rad];
     err_target, err_sched: (N,) l - target, l - schedule; ld: (N,) reel rates; tens: (N,)
     tensions per unit m_i (all nondimensional); steps: steps since the reset.
@@ -91,6 +106,7 @@ def encode(row, sc, dpos_km, dvel_m_s, phase, has_phase, u, ud, spacing, err_tar
     for c in range(3):
         row[OBS_HALO_POSITION + c] = math.asinh(dpos_km[c] / OBS_POS_SMALL_KM) / sc.pos_den
         row[OBS_HALO_VELOCITY + c] = math.asinh(dvel_m_s[c] / OBS_VEL_SMALL_M_S) / sc.vel_den
+    row[OBS_HALO_MODE] = math.asinh(mode_km / OBS_POS_SMALL_KM) / sc.pos_den
     if has_phase:
         row[OBS_PHASE_SIN] = math.sin(phase)
         row[OBS_PHASE_COS] = math.cos(phase)
@@ -112,8 +128,10 @@ def encode(row, sc, dpos_km, dvel_m_s, phase, has_phase, u, ud, spacing, err_tar
         row[base + T_PHI] = dphi / (0.5 * math.pi)
         row[base + T_THETA_RATE] = math.asinh(thd / sc.spin_scale)
         row[base + T_PHI_RATE] = math.asinh(phd / sc.spin_scale)
-        row[base + T_ERR_TARGET] = err_target[i] / sc.lscale[i]
-        row[base + T_ERR_SCHED] = err_sched[i] / sc.lscale[i]
+        small = OBS_LENGTH_SMALL_M / units.LENGTH_UNIT_M
+        den = math.asinh(sc.lscale[i] / small)
+        row[base + T_ERR_TARGET] = math.asinh(err_target[i] / small) / den
+        row[base + T_ERR_SCHED] = math.asinh(err_sched[i] / small) / den
         row[base + T_RATE] = ld[i] / sc.vmax
         row[base + T_TENSION] = math.asinh(tens[i] / sc.tension_ref)
     row[row.shape[0] - 1] = 1.0 - steps / sc.horizon
@@ -132,10 +150,13 @@ def observation_bounds(sc: ObsScales, n_tethers: int, min_length_m: float,
     high = np.empty(observation_size(n))
     high[0:6] = ASINH_BOUND
     high[6:8] = 1.0
+    high[OBS_HALO_MODE] = ASINH_BOUND
     lscale_m = units.nd_to_m(np.asarray(sc.lscale))
     for i in range(n):
         base = TETHER_BASE + OBS_PER_TETHER * i
-        length_bound = (max_length_m + min_length_m) / lscale_m[i] + 1.0
+        length_bound = (math.asinh((max_length_m + min_length_m + lscale_m[i])
+                                   / OBS_LENGTH_SMALL_M)
+                        / math.asinh(lscale_m[i] / OBS_LENGTH_SMALL_M))
         high[base:base + OBS_PER_TETHER] = (1.0, 1.0, 1.0, 1.0, ASINH_BOUND, ASINH_BOUND,
                                             length_bound, length_bound, 1.01, ASINH_BOUND)
     high[-1] = 1.0
@@ -158,6 +179,7 @@ class DecodedObservation:
         halo_position_km: (..., 3) parent position minus the reference at the same phase [km].
         halo_velocity_m_s: (..., 3) parent velocity minus the reference [m/s].
         phase_rad: halo phase 2 pi (t - t_0)/T in (-pi, pi] (0 at the L2 point) [rad].
+        halo_mode_km: unstable-mode coordinate c of the parent's deviation [km].
         theta_rad: (..., N) in-plane angles theta_i in (-pi, pi] [rad].
         spacing_error_rad: (..., N) theta_{i+1} - theta_i - 2 pi/N, wrapped [rad].
         phi_rad: (..., N) out-of-plane angles phi_i (pi/2 in the plane) [rad].
@@ -180,6 +202,7 @@ class DecodedObservation:
     halo_position_km: np.ndarray
     halo_velocity_m_s: np.ndarray
     phase_rad: np.ndarray
+    halo_mode_km: np.ndarray
     theta_rad: np.ndarray
     spacing_error_rad: np.ndarray
     phi_rad: np.ndarray
@@ -257,6 +280,10 @@ class ObservationDecoder:
         """(scheduled lengths, next waypoint's lengths) [m], each (..., N), at these steps."""
         return self._schedule(steps)
 
+    def _length_error(self, x: np.ndarray) -> np.ndarray:
+        den = np.arcsinh(self.length_scale_m / OBS_LENGTH_SMALL_M)
+        return np.sinh(x * den) * OBS_LENGTH_SMALL_M
+
     def decode(self, obs: np.ndarray) -> DecodedObservation:
         """Invert :func:`encode` for observations (..., D)."""
         o = np.asarray(obs, dtype=np.float64)
@@ -270,7 +297,7 @@ class ObservationDecoder:
             *lead, n, OBS_PER_TETHER)
         steps = self.steps(o)
         sched, target = self.schedule_m(steps)
-        err_sched = blocks[..., T_ERR_SCHED] * self.length_scale_m
+        err_sched = self._length_error(blocks[..., T_ERR_SCHED])
         tension_m_s2 = np.sinh(blocks[..., T_TENSION]) * self.tension_ref_m_s2
         return DecodedObservation(
             steps=steps,
@@ -279,12 +306,13 @@ class ObservationDecoder:
             halo_position_km=np.sinh(o[..., 0:3] * sc.pos_den) * OBS_POS_SMALL_KM,
             halo_velocity_m_s=np.sinh(o[..., 3:6] * sc.vel_den) * OBS_VEL_SMALL_M_S,
             phase_rad=np.arctan2(o[..., OBS_PHASE_SIN], o[..., OBS_PHASE_COS]),
+            halo_mode_km=np.sinh(o[..., OBS_HALO_MODE] * sc.pos_den) * OBS_POS_SMALL_KM,
             theta_rad=np.arctan2(blocks[..., T_SIN], blocks[..., T_COS]),
             spacing_error_rad=blocks[..., T_SPACING] * math.pi,
             phi_rad=0.5 * math.pi + blocks[..., T_PHI] * (0.5 * math.pi),
             theta_dot_n=np.sinh(blocks[..., T_THETA_RATE]) * self.spin_scale_n,
             phi_dot_n=np.sinh(blocks[..., T_PHI_RATE]) * self.spin_scale_n,
-            length_error_target_m=blocks[..., T_ERR_TARGET] * self.length_scale_m,
+            length_error_target_m=self._length_error(blocks[..., T_ERR_TARGET]),
             length_error_schedule_m=err_sched,
             length_rate_m_s=blocks[..., T_RATE] * self.max_reel_rate_m_s,
             tension_per_mass_m_s2=tension_m_s2,

@@ -79,6 +79,7 @@ __all__ = [
     "HaloConvergenceError",
     "HaloOrbit",
     "PrintedHalo",
+    "UnstableMode",
     "ReferenceHalo",
     "RichardsonCoefficients",
     "RichardsonGuess",
@@ -90,6 +91,7 @@ __all__ = [
     "hill_rhs",
     "hill_variational_rhs",
     "l2_linear_eigenvalues",
+    "l2_unstable_mode",
     "paper_orbit",
     "reference_halo",
     "richardson_coefficients",
@@ -204,6 +206,48 @@ def l2_linear_eigenvalues() -> np.ndarray:
     saddle = math.sqrt(1.0 + math.sqrt(28.0))
     planar = math.sqrt(math.sqrt(28.0) - 1.0)
     return np.array([saddle, -saddle, 1j * planar, -1j * planar, 2j, -2j])
+
+
+@dataclass(frozen=True)
+class UnstableMode:
+    """The coordinate of a reference's unstable mode: c = w(t) . (s - s_ref(t)).
+
+    Linearised about the reference, c obeys c' = rate c + w(t)[3:] . a for an acceleration a
+    on the spacecraft: it is the one direction of the deviation that grows on its own (x e
+    per ``1/rate``), and what a station-keeping thrust has to hold near zero.  ``w`` is the
+    left eigenvector of the monodromy matrix M for its largest eigenvalue lambda, carried
+    along the orbit as w(t)^T = e^{rate t} w(0)^T Phi(t, 0)^{-1} with rate = ln(lambda)/T, so
+    w(T) = w(0) (periodic).  At the L2 point it is the constant left eigenvector of the
+    Jacobian for the saddle eigenvalue ``sqrt(1 + sqrt 28)``.  Scaled so that w(0)'s x
+    component is 1: c is an x-equivalent deviation [eps*ell].
+
+    Attributes:
+        rate: [1/tau] growth rate of the mode.
+        vectors: (K+1, 6) w at the reference's K+1 samples (uniform in phase, [0, T]); two
+            equal rows at the L2 point.
+        period: [tau] the reference's period (1.0 at the L2 point, where it is unused).
+    """
+
+    rate: float
+    vectors: np.ndarray = field(repr=False)
+    period: float
+
+    def at_phase(self, phase) -> np.ndarray:
+        """w (..., 6) at phase(s) in periods (linear between the samples, wrapped mod 1)."""
+        k = self.vectors.shape[0] - 1
+        x = np.mod(np.asarray(phase, dtype=float), 1.0) * k
+        j = np.minimum(np.floor(x).astype(int), k - 1)
+        f = (x - j)[..., None]
+        return (1.0 - f) * self.vectors[j] + f * self.vectors[j + 1]
+
+
+def l2_unstable_mode(x_e: float = 0.0) -> UnstableMode:
+    """:class:`UnstableMode` of the collinear point at ``x = x_e`` [eps*ell] (L2: 0)."""
+    jac = hill_jacobian(np.array([float(x_e), 0.0, 0.0, 0.0, 0.0, 0.0]))
+    vals, vecs = np.linalg.eig(jac.T)  # left eigenvectors of the Jacobian
+    j = int(np.argmax(vals.real))
+    w = vecs[:, j].real / vecs[0, j].real
+    return UnstableMode(float(vals[j].real), np.ascontiguousarray(np.vstack([w, w])), 1.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1080,6 +1124,24 @@ class ReferenceHalo:
         self.accelerations.setflags(write=False)
         self._pos = CubicHermiteSpline(times, states[:, :3], states[:, 3:], axis=0)
         self._vel = CubicHermiteSpline(times, states[:, 3:], accel, axis=0)
+
+    @functools.cached_property
+    def unstable_mode(self) -> UnstableMode:
+        """:class:`UnstableMode` of this orbit at the samples (one full-period STM integration,
+        DOP853, rtol 1e-12, sampled at :attr:`times`)."""
+        s0 = np.concatenate([self.orbit.initial_state, np.eye(6).ravel()])
+        sol = solve_ivp(hill_variational_rhs, (0.0, self.period), s0, method="DOP853",
+                        rtol=1e-12, atol=1e-14, t_eval=self.times)
+        phis = sol.y[6:].T.reshape(-1, 6, 6)
+        vals, vecs = np.linalg.eig(phis[-1].T)
+        j = int(np.argmax(np.abs(vals)))
+        w0 = vecs[:, j].real / vecs[0, j].real
+        rate = math.log(abs(vals[j].real)) / self.period
+        w = np.linalg.solve(np.transpose(phis, (0, 2, 1)), np.broadcast_to(w0, (len(phis), 6))
+                            [..., None])[..., 0] * np.exp(rate * self.times)[:, None]
+        w[-1] = w0  # periodic: the integration reproduces it to ~1e-9 (tested)
+        w.setflags(write=False)
+        return UnstableMode(rate, w, self.period)
 
     def state_at_phase(self, phase) -> np.ndarray:
         """State ``(..., 6)`` at phase(s) in units of periods (wrapped mod 1; 0 = initial state)."""

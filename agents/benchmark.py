@@ -1,0 +1,329 @@
+"""The benchmark of from-scratch agents: table and learning curves from the training logs.
+
+Two commands (the README's "Benchmark" section):
+
+    python -m agents.benchmark report [--runs results/benchmark/runs] [--readme README.md]
+    python -m agents.benchmark train --tasks HaloStationkeeping ... --algos ppo sac \\
+        --seeds 0 1 2 [--jobs 2]
+
+``report`` reads every run directory of ``train.py`` under ``--runs`` (its ``config.yaml``,
+``model.json``, ``logs/validation.csv`` and ``evaluation.csv``) and writes
+
+- ``results/benchmark/table.md`` and ``table.csv``: per task x algorithm, the held-out
+  success rate and return (mean ± std over training seeds; each seed's numbers are its final
+  model's on the 100 held-out seeds 10000-10099, from the run's ``evaluation.csv``), the env
+  steps and wall time to train, beside the panel's zero-action, random, paper-law and
+  classical rows (run here, 100 held-out episodes each);
+- ``docs/figures/benchmark_<task>.png``: success rate and mean return on the validation seeds
+  (5000-5031, the deterministic policy, every ``val_freq`` steps) against env steps, mean and
+  min-max band over the training seeds, one line per algorithm (needs matplotlib);
+- with ``--readme``, the table between ``<!-- benchmark start -->`` and
+  ``<!-- benchmark end -->``.
+
+``train`` runs ``train.py`` once per task x algorithm x seed with the committed benchmark
+configs (``configs/train/<algo>.yaml``), ``--jobs`` at a time, into ``--runs``; a run that
+already finished there is skipped, so the command resumes a study cut short.  It takes about
+30 minutes per run on this 2-core machine (two at a time): the full study (4 tasks x 2
+algorithms x 3 seeds = 24 runs) about 6 hours.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import subprocess
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_RUNS = REPO / "results" / "benchmark" / "runs"
+DEFAULT_OUT = REPO / "results" / "benchmark"
+FIGURES = REPO / "docs" / "figures"
+TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval", "L2StaticReconfiguration")
+ALGOS = ("ppo", "sac")
+#: the panel rows shown beside the agents (make_policy specs; the paper law per task)
+BASELINES = ("zero", "random", "law", "classical")
+MARKERS = ("<!-- benchmark start -->", "<!-- benchmark end -->")
+
+
+@dataclass
+class Run:
+    """One training run of ``train.py`` (one task, algorithm and seed)."""
+
+    path: Path
+    task: str
+    algo: str
+    seed: int
+    finished: bool
+    num_timesteps: int
+    wall_seconds: float
+    curve: list[dict[str, Any]] = field(default_factory=list)
+    success: float = math.nan  # held-out success rate of the final model
+    ret: float = math.nan  # its held-out mean return
+    eval_episodes: int = 0
+
+
+def _short(scenario: str) -> str:
+    from tether_gym.replay import short_name
+
+    return short_name(scenario)
+
+
+def _read_evaluation(path: Path, label: str) -> tuple[float, float, int] | None:
+    """(success rate, mean return, episodes) of ``label``'s row in an evaluation.csv."""
+    if not path.is_file():
+        return None
+    for row in csv.DictReader(io.StringIO(path.read_text())):
+        if row.get("policy") == label:
+            return (float(row["success_rate"]), float(row["return_mean"]),
+                    int(float(row.get("episodes") or 0)))
+    return None
+
+
+def read_run(path: Path) -> Run | None:
+    """The run in ``path``, or None if it is not a train.py run directory."""
+    import train  # the repository's train.py: read_validation_csv
+
+    config = path / "config.yaml"
+    if not config.is_file():
+        return None
+    cfg = (yaml.safe_load(config.read_text()) or {}).get("train") or {}
+    if "algo" not in cfg or "scenario" not in cfg:
+        return None
+    curve = train.read_validation_csv(path / "logs" / "validation.csv")
+    meta_path = path / "model.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    run = Run(path=path, task=_short(cfg["scenario"]), algo=cfg["algo"], seed=int(cfg["seed"]),
+              finished=bool(meta), num_timesteps=int(meta.get("num_timesteps") or (
+                  curve[-1]["num_timesteps"] if curve else 0)),
+              wall_seconds=float(curve[-1]["time_s"]) if curve else math.nan, curve=curve)
+    label = cfg["algo"] if cfg.get("residual", "none") == "none" else \
+        f"{cfg['algo']}+{cfg['residual']}"
+    found = _read_evaluation(path / "evaluation.csv", label)
+    if found is not None:
+        run.success, run.ret, run.eval_episodes = found
+    return run
+
+
+def read_runs(root: Path) -> list[Run]:
+    """Every run directory directly under ``root``, sorted by task, algorithm and seed."""
+    runs = [r for p in sorted(Path(root).glob("*")) if p.is_dir() and (r := read_run(p))]
+    return sorted(runs, key=lambda r: (r.task, r.algo, r.seed, r.path.name))
+
+
+def _mean_std(values: Sequence[float], scale: float = 1.0, digits: int = 2,
+              unit: str = "") -> str:
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float) * scale
+    if v.size == 0:
+        return "—"
+    if v.size == 1:
+        return f"{v[0]:.{digits}f}{unit} (1 seed)"
+    return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}{unit}"
+
+
+def baseline_rows(task: str, n_episodes: int = 100, seed: int = 10_000) -> list[dict[str, Any]]:
+    """The panel's zero, random, paper-law and classical rows on ``task`` (held-out seeds)."""
+    from agents.evaluate import PAPER_LAW, evaluate
+
+    specs = {"zero": "zero", "random": "random", PAPER_LAW[task]: PAPER_LAW[task],
+             "classical": "classical"}
+    result = evaluate(specs, task, n_episodes=n_episodes, seed=seed)
+    rows = []
+    for name, ev in result.policies.items():
+        r = ev.values("episode_return")
+        rows.append({"task": task, "policy": name, "seeds": "—",
+                     "success": f"{100 * ev.success_rate:.0f} %",
+                     "return": f"{r.mean():.3f} ± {r.std():.3f} (episodes)",
+                     "env_steps": "—", "wall_time": "—", "_success": ev.success_rate})
+    return rows
+
+
+def agent_rows(runs: Sequence[Run]) -> list[dict[str, Any]]:
+    """One row per task x algorithm over its finished runs."""
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        if r.finished and np.isfinite(r.success):
+            groups.setdefault((r.task, r.algo), []).append(r)
+    rows = []
+    for (task, algo), group in sorted(groups.items()):
+        steps = sorted({r.num_timesteps for r in group})
+        step_text = ", ".join(f"{s:.2g}" for s in steps)
+        rows.append({
+            "task": task, "policy": f"{algo} (from scratch)",
+            "seeds": ", ".join(str(r.seed) for r in group),
+            "success": _mean_std([r.success for r in group], 100.0, 0, " %"),
+            "return": _mean_std([r.ret for r in group], 1.0, 3),
+            "env_steps": step_text,
+            "wall_time": _mean_std([r.wall_seconds for r in group], 1 / 60, 0, " min"),
+            "_success": float(np.mean([r.success for r in group])),
+        })
+    return rows
+
+
+COLUMNS = (("policy", "policy"), ("seeds", "training seeds"), ("success", "success"),
+           ("return", "return"), ("env_steps", "env steps"), ("wall_time", "wall time"))
+
+
+def table_markdown(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
+    out = []
+    for task, rows in rows_by_task.items():
+        out.append(f"#### {task}\n")
+        out.append("| " + " | ".join(h for _, h in COLUMNS) + " |")
+        out.append("|" + "---|" * len(COLUMNS))
+        for row in rows:
+            out.append("| " + " | ".join(str(row[k]) for k, _ in COLUMNS) + " |")
+        out.append("")
+    out.append("Success and return of an agent: mean ± std over its training seeds of the final "
+               "model's held-out numbers (seeds 10000–10099); baselines: 100 held-out episodes "
+               "(± over episodes). Wall time: training on this 2-core machine, two runs at a "
+               "time, including the validation evaluations. Learning curves: "
+               "`docs/figures/benchmark_<task>.png`.")
+    return "\n".join(out) + "\n"
+
+
+def table_csv(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["task", *(k for k, _ in COLUMNS)])
+    for task, rows in rows_by_task.items():
+        for row in rows:
+            w.writerow([task, *(row[k] for k, _ in COLUMNS)])
+    return buf.getvalue()
+
+
+def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
+    """Success rate and mean return on the validation seeds against env steps."""
+    from tether_gym.figures import _pyplot
+
+    group = [r for r in runs if r.task == task and r.curve]
+    if not group:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), dpi=150, constrained_layout=True)
+    colors = {"ppo": "tab:blue", "sac": "tab:orange", "td3": "tab:green"}
+    for algo in sorted({r.algo for r in group}):
+        mine = [r for r in group if r.algo == algo]
+        grid = np.array(sorted({row["num_timesteps"] for r in mine for row in r.curve}))
+        for ax, key, scale in ((axes[0], "success_rate", 100.0), (axes[1], "return_mean", 1.0)):
+            ys = []
+            for r in mine:
+                x = np.array([row["num_timesteps"] for row in r.curve], dtype=float)
+                y = np.array([row[key] for row in r.curve], dtype=float) * scale
+                ys.append(np.interp(grid, x, y, right=np.nan))
+            ys = np.array(ys)
+            mean = np.nanmean(ys, axis=0)
+            ax.plot(grid, mean, color=colors.get(algo), label=f"{algo} ({len(mine)} seeds)")
+            if len(mine) > 1:
+                ax.fill_between(grid, np.nanmin(ys, axis=0), np.nanmax(ys, axis=0),
+                                color=colors.get(algo), alpha=0.2, linewidth=0)
+    axes[0].set_ylabel("success on validation seeds [%]")
+    axes[0].set_ylim(-3, 103)
+    axes[1].set_ylabel("mean return")
+    for ax in axes:
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", frameon=False)
+    fig.suptitle(f"{task}-v1: from-scratch agents (line: mean over training seeds; band: "
+                 "min-max)", fontsize=10)
+    from tether_gym.io import atomic_path
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return path
+
+
+def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
+           figures_dir: Path = FIGURES, readme: Path | None = None,
+           tasks: Sequence[str] = TASKS, baselines: bool = True) -> str:
+    """Write the table (and the curves, and the README section); returns the markdown."""
+    from agents.evaluate import replace_between_markers  # noqa: F401  (same marker style)
+    from tether_gym.io import atomic_write_text
+
+    runs = read_runs(runs_dir)
+    rows_by_task: dict[str, list[dict[str, Any]]] = {}
+    for task in tasks:
+        rows = baseline_rows(task) if baselines else []
+        rows += agent_rows([r for r in runs if r.task == task])
+        rows_by_task[task] = rows
+        try:
+            plot_curves(runs, task, figures_dir / f"benchmark_{task}.png")
+        except ImportError as exc:
+            print(f"no learning curves: {exc}")
+    text = table_markdown(rows_by_task)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / "table.md", text)
+    atomic_write_text(out_dir / "table.csv", table_csv(rows_by_task))
+    if readme is not None:
+        body = readme.read_text()
+        start, end = MARKERS
+        if start not in body or end not in body:
+            raise ValueError(f"{readme} has no {start} ... {end} section")
+        head, rest = body.split(start, 1)
+        _, tail = rest.split(end, 1)
+        atomic_write_text(readme, f"{head}{start}\n{text}{end}{tail}")
+    return text
+
+
+def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int],
+                runs_dir: Path = DEFAULT_RUNS, jobs: int = 2,
+                extra: Sequence[str] = ()) -> list[int]:
+    """Run train.py for every task x algo x seed not finished yet in ``runs_dir``."""
+    done = {(r.task, r.algo, r.seed) for r in read_runs(runs_dir) if r.finished}
+    todo = [(t, a, s) for t in tasks for a in algos for s in seeds if (t, a, s) not in done]
+    codes: list[int] = []
+    running: list[subprocess.Popen] = []
+    for task, algo, seed in todo:
+        while len(running) >= jobs:
+            running[0].wait()
+            codes.append(running.pop(0).returncode)
+        cmd = [sys.executable, str(REPO / "train.py"), "--algo", algo, "--scenario", task,
+               "--seed", str(seed), "--out", str(runs_dir), "--no-progress-bar", *extra]
+        print("running:", " ".join(cmd), flush=True)
+        log = runs_dir / f"{task}__{algo}__{seed}.log"
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        running.append(subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT))
+    for p in running:
+        p.wait()
+        codes.append(p.returncode)
+    return codes
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m agents.benchmark", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("report", help="the table and the curves from the training logs")
+    rep.add_argument("--runs", type=Path, default=DEFAULT_RUNS)
+    rep.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    rep.add_argument("--figures", type=Path, default=FIGURES)
+    rep.add_argument("--readme", type=Path, default=None)
+    rep.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
+    tr = sub.add_parser("train", help="rerun the training behind the table")
+    tr.add_argument("--runs", type=Path, default=DEFAULT_RUNS)
+    tr.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
+    tr.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    tr.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    tr.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args(argv)
+    if args.command == "report":
+        print(report(args.runs, args.out, args.figures, args.readme, args.tasks))
+        return 0
+    if args.jobs < 1:
+        parser.error(f"--jobs = {args.jobs}: allowed an integer >= 1")
+    codes = train_study(args.tasks, args.algos, args.seeds, args.runs, args.jobs)
+    return 0 if all(c == 0 for c in codes) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

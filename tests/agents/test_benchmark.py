@@ -1,0 +1,71 @@
+"""agents/benchmark.py: the table and the curves from train.py run directories."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import yaml
+
+from agents import benchmark
+
+HEADER = ("num_timesteps,time_s,success_rate,return_mean,return_std,ep_len_mean,slack_rate,"
+          "failures")
+
+
+def fake_run(root, task, algo, seed, success, ret, curve):
+    d = root / f"{task}__{algo}__{seed}__20260101-000000"
+    (d / "logs").mkdir(parents=True)
+    (d / "config.yaml").write_text(yaml.safe_dump({"train": {
+        "algo": algo, "scenario": f"TetherGym/{task}-v1", "seed": seed, "residual": "none"}}))
+    (d / "model.json").write_text(json.dumps({"num_timesteps": curve[-1][0]}))
+    lines = [HEADER] + [f"{n},{t},{s},{r},0.1,460.0,0.0,final length:3" for n, t, s, r in curve]
+    (d / "logs" / "validation.csv").write_text("\n".join(lines) + "\n")
+    (d / "evaluation.csv").write_text(
+        "scenario,policy,episodes,success_rate,return_mean\n"
+        f"x,{algo},100,{success},{ret}\nx,classical,100,1.0,10.5\n")
+    return d
+
+
+def test_table_aggregates_seeds_and_skips_unfinished_runs(tmp_path):
+    for seed, (succ, ret) in enumerate([(0.9, 9.5), (0.7, 7.5), (0.8, 8.5)]):
+        fake_run(tmp_path, "HaloRetrieval", "ppo", seed, succ, ret,
+                 [(0, 0.5, 0.0, 0.2), (1_000_000, 600.0 + seed * 60, succ, ret)])
+    unfinished = fake_run(tmp_path, "HaloRetrieval", "ppo", 3, 0.0, 0.1, [(0, 0.4, 0.0, 0.1)])
+    (unfinished / "model.json").unlink()
+    runs = benchmark.read_runs(tmp_path)
+    assert [r.seed for r in runs] == [0, 1, 2, 3] and not runs[-1].finished
+    (row,) = benchmark.agent_rows(runs)
+    # mean and sample std of 90, 70, 80 % and of 9.5, 7.5, 8.5; wall time 10, 11, 12 min
+    assert row["success"] == "80 ± 10 %"
+    assert row["return"] == "8.500 ± 1.000"
+    assert row["wall_time"] == "11 ± 1 min"
+    assert row["seeds"] == "0, 1, 2" and row["env_steps"] == "1e+06"
+    text = benchmark.table_markdown({"HaloRetrieval": [row]})
+    assert "| ppo (from scratch) | 0, 1, 2 | 80 ± 10 % |" in text
+
+
+def test_learning_curves_png(tmp_path):
+    for seed in range(2):
+        fake_run(tmp_path, "HaloRetrieval", "sac", seed, 0.5, 5.0,
+                 [(0, 0.5, 0.0, 0.2), (500, 60.0, 0.25, 2.0), (1000, 120.0, 0.5, 5.0)])
+    out = benchmark.plot_curves(benchmark.read_runs(tmp_path), "HaloRetrieval",
+                                tmp_path / "curve.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert benchmark.plot_curves([], "HaloRetrieval", tmp_path / "none.png") is None
+    assert not (tmp_path / "none.png").exists()
+
+
+def test_report_writes_table_and_readme_section(tmp_path):
+    fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 0, 1.0, 10.4,
+             [(0, 0.5, 0.0, 0.2), (1000, 60.0, 1.0, 10.4)])
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- benchmark start -->\nold\n<!-- benchmark end -->\nrest\n")
+    benchmark.report(tmp_path / "runs", tmp_path / "out", tmp_path / "fig", readme,
+                     tasks=["HaloRetrieval"], baselines=False)
+    body = readme.read_text()
+    assert "old" not in body and "| ppo (from scratch) | 0 | 100 % (1 seed) |" in body
+    assert body.startswith("intro\n") and body.endswith("<!-- benchmark end -->\nrest\n")
+    assert (tmp_path / "out" / "table.csv").read_text().splitlines()[1].startswith(
+        "HaloRetrieval,ppo (from scratch),0,100 % (1 seed)")
+    assert np.isfinite(benchmark.read_runs(tmp_path / "runs")[0].wall_seconds)
