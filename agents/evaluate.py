@@ -163,6 +163,42 @@ class NoisyPolicy(_EpisodeSeeded):
         return f"NoisyPolicy({self.base!r}, std={self.std:g}, seed={self.noise_seed})"
 
 
+class ObservationNoisePolicy(_EpisodeSeeded):
+    """``base`` acting on the observation plus Gaussian noise of std ``std`` on every
+    component (the observation's own units, each of order one), kept inside the observation
+    bounds; per episode from (``seed``, the episode's reset seed).  A sensor-noise shift for
+    the robustness table (``agents.robustness``)."""
+
+    def __init__(self, base: SupportsPredict, std: float, seed: int = 0,
+                 low: np.ndarray | None = None, high: np.ndarray | None = None):
+        std = float(std)
+        if not (np.isfinite(std) and std >= 0.0):
+            raise ValueError(f"obs_noise = {std!r} must be a finite std >= 0 (observation "
+                             "units)")
+        self.base = base
+        self.std = std
+        self.noise_seed = int(seed)
+        self.low, self.high = low, high
+
+    def predict(self, obs: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        o = np.asarray(obs, dtype=np.float64)
+        flat = o.reshape(-1, o.shape[-1])
+        noisy = flat + self._draw(flat.shape[0], flat.shape[1],
+                                  lambda g, n: g.normal(0.0, self.std, n))
+        if self.low is not None:
+            noisy = np.clip(noisy, self.low, self.high)
+        return self.base.predict(noisy.astype(np.float32).reshape(o.shape), state=state,
+                                 episode_start=episode_start, deterministic=deterministic)
+
+    def seed_episodes(self, seeds: Sequence[int]) -> None:
+        super().seed_episodes(seeds)
+        _seed_episodes(self.base, seeds)
+
+    def __repr__(self) -> str:
+        return f"ObservationNoisePolicy({self.base!r}, std={self.std:g})"
+
+
 #: Policy names :func:`make_policy` knows (besides the path of an SB3 .zip).
 POLICY_NAMES = (*LAWS, "classical", "zero", "random")
 

@@ -1,25 +1,31 @@
-# PPO settings for `python train.py --algo ppo` (the default algorithm), one block per scenario
-# (short names: HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration,
-# Formation) on top of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy,
-# norm_obs, norm_reward, clip_obs, checkpoint_freq, keep_checkpoints, n_eval_episodes,
-# eval_seed, residual, residual_scale, device, env_overrides) and the arguments of SB3's PPO
+# PPO from scratch (no controller underneath) for `python train.py --algo ppo` (the default
+# algorithm), one block per scenario (short names: HaloDeployment, HaloRetrieval,
+# HaloStationkeeping, L2StaticReconfiguration, Formation) on top of `default`.  Keys:
+# train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward, clip_obs,
+# checkpoint_freq, keep_checkpoints, n_eval_episodes, eval_seed, val_freq, val_episodes,
+# val_seed, residual, residual_scale, device, env_overrides) and the arguments of SB3's PPO
 # constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
-# need a dot or the !!float tag (YAML 1.1 reads a bare 3e-4 as a string).
+# need a dot or the !!float tag (YAML 1.1 reads a bare 3e-4 as a string).  The residual agents
+# on the classical controller are configs/train/ppo_residual.yaml.
 #
 # Sources: "SB3" = the PPO constructor's default in stable-baselines3 2.9; "zoo" =
 # rl-baselines3-zoo hyperparams/ppo.yml, its continuous-control (pybullet/MuJoCo) entries;
-# "here" = measured or reasoned on this project's envs (episodes of 460 one-day steps).
+# "here" = measured or reasoned on this project's envs (episodes of 360-460 control steps).
+# Tuning used the validation seeds 5000-5031 only (val_seed); the README's numbers are on the
+# held-out 10000-10099.  What was tried is under each block.
 default:
-  total_timesteps: !!float 1e6
+  total_timesteps: !!float 1e7
   n_envs: 16                # zoo (pybullet: 16); SB3VecEnv steps all 16 in one compiled call
   policy: MlpPolicy
-  norm_obs: true            # zoo: normalize: true for every continuous-control entry
-  norm_reward: true         # zoo, as above
+  norm_obs: true            # zoo: normalize: true for every continuous-control entry; here
+                            # the halo and mode components are ~0.03 before normalisation
+  norm_reward: true         # zoo, as above; here the per-step shaping is ~1e-3
   learning_rate: !!float 3e-4   # SB3
   n_steps: 512              # zoo (pybullet: 512); 512 > 460, a whole episode per env and rollout
   batch_size: 256           # here: 16 x 512 = 8192 samples in 32 minibatches (zoo: 64..256)
   n_epochs: 10              # SB3
-  gamma: 0.995              # here: 1/(1-gamma) = 200 steps, ~half an episode of 460 (SB3: 0.99)
+  gamma: 0.995              # here: 1/(1-gamma) = 200 steps, ~half an episode (SB3: 0.99); the
+                            # halo's unstable mode e-folds in 24.5 steps, the schedule in ~100
   gae_lambda: 0.95          # SB3
   clip_range: 0.2           # SB3
   ent_coef: 0.0             # SB3, zoo
@@ -29,49 +35,26 @@ default:
     net_arch: [64, 64]      # SB3 (pi and vf each [64, 64])
     log_std_init: -1.0      # here: std 0.37; SB3's 0 (std 1) saturates the [-1, 1] actions;
                             # zoo uses -2 on pybullet
-  checkpoint_freq: 500000   # here: a checkpoint every ~90 s at the measured 5,800 steps/s
-  n_eval_episodes: 20
-
-HaloDeployment:
-  # `python train.py` with no arguments: the shipped agents/pretrained/halo_deployment_ppo.zip
-  # (1.5e7 steps in 34 min of training here, with other jobs on the machine; a rerun took
-  # 33 min and gave the same weights bit for bit; about 9,000 steps/s, 28 min, when alone).  A residual agent on the classical controller (agents/classical.py): its actions
-  # are added, x residual_scale, to the controller's, which succeeds on 100 % of the held-out
-  # seeds.  Measured here with this controller, return on 100 validation seeds (5000-5099;
-  # the controller's: 295.70), success 100 % for all:
-  #   residual 0.1, lr 3e-5, log_std -5, target_kl 0.01, 1e6 steps: 291.84;
-  #   as above with lr 1e-5: 293.64; with lr 1e-5 and 3e6 steps: 292.73;
-  #   residual 0.03, lr 3e-5, log_std -4, target_kl 0.01, 1e6 steps: 295.62;
-  #   the same, 1.5e7 steps (these settings): 294.86, 295.15, 295.29 and 295.84 at 2, 4, 6
-  #   and 8e6 steps, 296.49 at the end.
-  # Plain PPO (no residual, the default block's settings alone: a --config file holding only
-  # `default`, --residual none), 9.4e6 steps in 28 min: 0 % (it goes slack).
-  # On the earlier controller (67 %), five residual recipes got 0-60 %.
-  # Why exploration must be tiny: Gaussian noise of std 0.01 on the reel actions cuts the
-  # controller's success from 100 % to 12 % (agents/classical.py); here the std is
-  # 0.018 x 0.03 = 5.5e-4 in action units (1 = full scale).
-  residual: classical
-  residual_scale: 0.03
-  learning_rate: !!float 3e-5
-  target_kl: 0.01           # here: stops each update early, so the policy moves little
-  policy_kwargs:
-    net_arch: [64, 64]
-    log_std_init: -4.0      # here: std 0.018 (see above)
-  total_timesteps: !!float 1.5e7
-  checkpoint_freq: 2000000  # here: a checkpoint every 3-6 min
-  n_eval_episodes: 100
+  checkpoint_freq: 1000000  # here: a checkpoint every 3-8 min
+  n_eval_episodes: 100      # the held-out evaluation after training (seeds 10000-10099)
+  val_freq: 250000          # here: the learning curve, 32 validation episodes per point (~2 %
+                            # of the training time)
+  val_episodes: 32
+  residual: none
 
 HaloRetrieval:
-  # the shipped agents/pretrained/halo_retrieval_ppo.zip: 100 % of the held-out seeds, like
-  # the paper's law and the controller, with a return of 441.7 against the controller's
-  # 441.8 (README).  Retrieval is slower to simulate (the spin reaches ~3000 n: ~10x the
-  # integrator steps per day): 1.5e6 steps took about 16 min with a deployment training on
-  # the other core.
-  residual: classical
-  residual_scale: 0.15
-  learning_rate: !!float 1e-4
-  policy_kwargs:
-    net_arch: [64, 64]
-    log_std_init: -2.0
-  total_timesteps: !!float 1.5e6
-  n_eval_episodes: 100
+  # `python train.py` with no arguments (the task where learning from scratch is most
+  # convincing: the paper's law and the controller both succeed, so success is reachable, and
+  # the agent must learn the orbit, the schedule and the 1 m final tolerance at once).
+  # Retrieval steps are the dearest (the spin reaches ~3000 n): 1,700-2,500 env-steps/s here
+  # with another training on the other core, so 4e6 steps is ~30-40 minutes.
+  total_timesteps: !!float 4e6
+
+HaloStationkeeping:
+  total_timesteps: !!float 1e7
+
+L2StaticReconfiguration:
+  total_timesteps: !!float 6e6
+
+HaloDeployment:
+  total_timesteps: !!float 1e7
