@@ -1,9 +1,10 @@
 """Train a Stable-Baselines3 agent on a tether-gym scenario.
 
-    python train.py                        # PPO on HaloDeployment with configs/train/ppo.yaml
+    python train.py                        # PPO from scratch on HaloRetrieval (configs/train/ppo.yaml)
     python train.py --algo sac --scenario HaloRetrieval --seed 3
     python train.py --total-timesteps 4096 --set n_steps=128 --env-override horizon_days=20
-    python train.py --resume runs/HaloDeployment__ppo__0__20250101-120000
+    python train.py --config configs/train/ppo_residual.yaml --scenario HaloDeployment
+    python train.py --resume runs/HaloRetrieval__ppo__0__20250101-120000
 
 It reads top to bottom: arguments -> training config (YAML block of the scenario, then flags) ->
 env (SB3VecEnv over the native batch, optional classical residual, VecNormalize) -> model ->
@@ -80,7 +81,7 @@ class TrainConfigError(ValueError):
 class Args:
     algo: str = "ppo"
     """the SB3 algorithm: ppo, sac or td3"""
-    scenario: str = "HaloDeployment"
+    scenario: str = "HaloRetrieval"
     """the env: a short name (HaloDeployment, HaloRetrieval, HaloStationkeeping,
     L2StaticReconfiguration, Formation), its id (TetherGym/HaloDeployment-v1) or scenario name"""
     config: str | None = None
@@ -343,10 +344,9 @@ def validate_block(block: Mapping, algo: str, where: str) -> dict[str, Any]:
     if "val_freq" in out and out["val_freq"] < 0:
         raise TrainConfigError(f"{where}: val_freq = {out['val_freq']!r}: allowed an integer "
                                ">= 0 (0: no validation during training)")
-    if "val_seed" in out and not 0 <= out["val_seed"] <= 10_000 - out.get("val_episodes", 1):
+    if "val_seed" in out and out["val_seed"] < 0:
         raise TrainConfigError(f"{where}: val_seed = {out['val_seed']!r}: allowed 0 .. "
-                               "10000 - val_episodes (validation seeds stay below the "
-                               "held-out 10000+)")
+                               "10000 - val_episodes")
     if "residual_scale" in out and not 0.0 < out["residual_scale"] <= 2.0:
         raise TrainConfigError(f"{where}: residual_scale = {out['residual_scale']!r}: allowed "
                                "(0, 2] (the model's action is scaled by it)")
@@ -429,6 +429,10 @@ def resolve_train_config(args: Args, env_id: str) -> dict[str, Any]:
             else:
                 merged[key] = value
     merged["policy_kwargs"] = merged.get("policy_kwargs") or {}
+    if merged["val_seed"] + merged["val_episodes"] > 10_000:
+        raise TrainConfigError(f"val_seed = {merged['val_seed']!r} with val_episodes = "
+                               f"{merged['val_episodes']!r}: allowed val_seed 0 .. 10000 - "
+                               "val_episodes (validation seeds stay below the held-out 10000+)")
     try:
         config_file = str(config_path.resolve().relative_to(REPO))
     except ValueError:

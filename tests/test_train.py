@@ -48,7 +48,7 @@ def test_smoke_subprocess(tmp_path):
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     (run_dir,) = tmp_path.iterdir()
-    assert run_dir.name.startswith("HaloDeployment__ppo__1__")
+    assert run_dir.name.startswith("HaloRetrieval__ppo__1__")
     expected = ["model.zip", "model.vecnormalize.pkl", "model.json", "config.yaml",
                 "episode.rrd", "logs/progress.csv"]
     if HAS_EVALUATE:
@@ -58,13 +58,13 @@ def test_smoke_subprocess(tmp_path):
     assert not list(run_dir.rglob(".*.tmp*")), "a temporary file was left behind"
 
     meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloDeployment-v1"
+    assert meta["algo"] == "ppo" and meta["scenario"] == "TetherGym/HaloRetrieval-v1"
     assert meta["seed"] == 1 and meta["total_timesteps"] == 2048
-    assert meta["residual"] == "classical" and meta["sb3_version"]  # configs/train/ppo.yaml
+    assert meta["residual"] is None and meta["sb3_version"]  # configs/train/ppo.yaml: scratch
     assert meta["train_config"]["n_steps"] == 64 and meta["train_config"]["n_envs"] == 2
     config = yaml.safe_load((run_dir / "config.yaml").read_text())
     assert config["train"] == meta["train_config"]
-    assert config["scenario"]["name"] == "halo_deployment"
+    assert config["scenario"]["name"] == "halo_retrieval"
     assert config["scenario"]["task"]["horizon_days"] == 20.0  # --env-override reached the env
 
     model = PPO.load(run_dir / "model.zip", device="cpu")
@@ -75,7 +75,7 @@ def test_smoke_subprocess(tmp_path):
         table = (run_dir / "evaluation.md").read_text()
         assert "ppo" in table and "exponential" in table
         rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
-        assert [r["policy"] for r in rows] == ["ppo+classical", "exponential", "classical"]
+        assert [r["policy"] for r in rows] == ["ppo", "exponential", "classical"]
         assert all(int(r["episodes"]) == 2 for r in rows)
 
 
@@ -172,10 +172,11 @@ def _first_obs(cfg, seed):
                     or importlib.util.find_spec("agents.classical") is None,
                     reason="agents.residual / agents.classical not available")
 def test_residual_run(tmp_path):
-    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--residual",
-                                     "classical"))
+    config = REPO / "configs" / "train" / "ppo_residual.yaml"
+    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--config",
+                                     str(config), "--scenario", "HaloDeployment"))
     meta = json.loads((run_dir / "model.json").read_text())
-    committed = yaml.safe_load((REPO / "configs" / "train" / "ppo.yaml").read_text())
+    committed = yaml.safe_load(config.read_text())
     assert meta["residual"] == "classical"
     assert meta["residual_scale"] == committed["HaloDeployment"]["residual_scale"]
     assert meta["train_config"]["residual"] == "classical"
@@ -209,7 +210,7 @@ def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_pa
     rows = train.read_validation_csv(run_dir / "logs" / "validation.csv")
     assert [r["num_timesteps"] for r in rows] == [0, 1024, 2048]  # no row twice
     assert rows[-1]["time_s"] >= rows[1]["time_s"]
-    result = evaluate({"final": str(run_dir / "model.zip")}, "HaloDeployment", n_episodes=3,
+    result = evaluate({"final": str(run_dir / "model.zip")}, "HaloRetrieval", n_episodes=3,
                       seed=5000, horizon_days=20)
     final = result.policies["final"]
     assert rows[-1]["success_rate"] == final.success_rate
@@ -218,7 +219,7 @@ def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_pa
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--set", "val_seed=9990"], "val_seed = 9990: allowed 0 .. 10000 - val_episodes"),
+    (["--set", "val_seed=9990"], "val_seed = 9990 with val_episodes = 32: allowed val_seed"),
     (["--set", "val_freq=-1"], "val_freq = -1: allowed an integer >= 0"),
     (["--set", "n_stepz=64"], "unknown key 'n_stepz'.*allowed keys: .*n_steps"),
     (["--set", "n_steps=abc"], "n_steps = 'abc' has the wrong type: expected an integer"),
@@ -260,10 +261,11 @@ def test_bad_flags(capsys, argv, message):
 
 
 def test_committed_configs_are_valid():
-    for algo in train.ALGOS:
-        blocks = train.load_train_yaml(train.CONFIG_DIR / f"{algo}.yaml", algo)
+    for path in train.CONFIG_DIR.glob("*.yaml"):
+        algo = path.stem.split("_")[0]
+        blocks = train.load_train_yaml(path, algo)
         assert set(blocks) >= {"default", "HaloDeployment"}
-        args = train.Args(algo=algo)
+        args = train.Args(algo=algo, config=str(path))
         cfg = train.resolve_train_config(args, "TetherGym/HaloDeployment-v1")
         assert 0.99 <= cfg["gamma"] <= 0.995  # episodes are ~460 steps
         kwargs = train.sb3_kwargs(cfg, n_actions=5)
