@@ -1,6 +1,6 @@
 """Train a Stable-Baselines3 agent on a tether-gym scenario.
 
-    python train.py                        # PPO from scratch on HaloRetrieval (configs/train/ppo.yaml)
+    python train.py                        # PPO from scratch on HaloRetrieval (ppo.yaml)
     python train.py --algo sac --scenario HaloRetrieval --seed 3
     python train.py --total-timesteps 4096 --set n_steps=128 --env-override horizon_days=20
     python train.py --config configs/train/ppo_residual.yaml --scenario HaloDeployment
@@ -742,16 +742,25 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
     if trained_policy is None:
         print("skipping the evaluation: no policy of the trained model (agents.sb3_policy)")
         return False
+    from agents.evaluate import PAPER_LAW
+
     name = cfg["algo"] if cfg["residual"] == "none" else f"{cfg['algo']}+{cfg['residual']}"
     policies = {name: trained_policy}
-    for baseline in ("exponential", "classical"):
+    law = PAPER_LAW.get(short_name(cfg["scenario"]), "exponential")
+    for baseline in dict.fromkeys(("zero", "random", law, "classical")):
         try:
             policies[baseline] = make_policy(baseline, scenario_config)
         except (ImportError, ValueError) as exc:  # ValueError: make_policy's "not importable"
             print(f"evaluation without the {baseline!r} baseline: {exc}")
+    print(f"evaluating {', '.join(policies)} on {cfg['n_eval_episodes']} held-out episodes "
+          f"(seeds {cfg['eval_seed']}+) ...", flush=True)
+    t0 = time.perf_counter()
     result = evaluate(policies, cfg["scenario"], n_episodes=cfg["n_eval_episodes"],
-                      seed=cfg["eval_seed"], **cfg["env_overrides"])
-    markdown = result.to_markdown()
+                      seed=cfg["eval_seed"], **cfg["env_overrides"],
+                      progress=lambda line: print(f"  {line}", flush=True))
+    print(f"evaluated in {time.perf_counter() - t0:.0f} s")
+    # success first, then the mission's metrics, the return last
+    markdown = result.to_markdown(mission=True)
     atomic_write_text(run_dir / "evaluation.md", markdown.rstrip("\n") + "\n")
     atomic_write_text(run_dir / "evaluation.csv", result.to_csv())
     print(markdown)

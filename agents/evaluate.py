@@ -518,6 +518,21 @@ TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: (summary key, markdown header) of the mission table (``mission=True``): success first,
+#: then the mission's metrics, the return last (train.py's evaluation report).
+MISSION_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("policy", "policy"),
+    ("success_rate", "success"),
+    ("most_common_failure", "most common failure"),
+    ("final_target_error_m", "final length error, mean (m)"),
+    ("min_tension_n", "smallest tension, min (N)"),
+    ("delta_v_m_s", "Δv, mean (m/s)"),
+    ("max_phi_deviation_deg", "max \\|φ−90°\\|, worst (deg)"),
+    ("max_halo_deviation_km", "max halo deviation, worst (km)"),
+    ("return", "return (mean ± std)"),
+)
+
+
 def _cell(key: str, s: dict[str, Any]) -> str:
     if key == "policy":
         return f"`{s['policy']}`"
@@ -587,17 +602,18 @@ class EvaluationResult:
                      "min tension: the smallest of all episodes; Δv: mean over episodes. ")
         return text + describe_success(success, self.config) + "."
 
-    def to_markdown(self, caption: bool = True, wide: bool = False) -> str:
-        """The table as markdown (with a one-paragraph caption below); compact, or every
-        column with ``wide``."""
-        columns = TABLE_COLUMNS if wide else COMPACT_COLUMNS
+    def to_markdown(self, caption: bool = True, wide: bool = False,
+                    mission: bool = False) -> str:
+        """The table as markdown (with a one-paragraph caption below); compact, every column
+        with ``wide``, or success then the mission metrics with ``mission``."""
+        columns = MISSION_COLUMNS if mission else TABLE_COLUMNS if wide else COMPACT_COLUMNS
         rows = ["| " + " | ".join(h for _, h in columns) + " |",
                 "|" + "|".join("---" for _ in columns) + "|"]
         for s in self.summaries():
             rows.append("| " + " | ".join(_cell(k, s) for k, _ in columns) + " |")
         text = "\n".join(rows) + "\n"
         if caption:
-            text += "\n" + self.caption(wide) + "\n"
+            text += "\n" + self.caption(wide or mission) + "\n"
         return text
 
     def to_csv(self, header: bool = True) -> str:

@@ -74,8 +74,12 @@ def test_smoke_subprocess(tmp_path):
     if HAS_EVALUATE:
         table = (run_dir / "evaluation.md").read_text()
         assert "ppo" in table and "exponential" in table
+        header = table.splitlines()[0]
+        assert header.index("success") < header.index("final length error") \
+            < header.index("smallest tension") < header.index("return")
         rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
-        assert [r["policy"] for r in rows] == ["ppo", "exponential", "classical"]
+        assert [r["policy"] for r in rows] == ["ppo", "zero", "random", "exponential",
+                                               "classical"]
         assert all(int(r["episodes"]) == 2 for r in rows)
 
 
