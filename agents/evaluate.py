@@ -808,11 +808,20 @@ PANEL_TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval",
 PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
              "HaloRetrieval": "exponential", "L2StaticReconfiguration": "linear"}
 
-#: The shipped agent trained for each task (``agents/pretrained/<stem>.zip``): PPO residuals
-#: on the classical controller, trained on the v0 tasks (same observation layout as v1).
-PRETRAINED = {"HaloDeployment": "halo_deployment_ppo", "HaloRetrieval": "halo_retrieval_ppo"}
-
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+
+
+def task_stem(task: str) -> str:
+    """``HaloRetrieval`` -> ``halo_retrieval`` (the shipped agents' file-name prefix)."""
+    return "".join(f"_{c.lower()}" if c.isupper() else c for c in task).lstrip("_")
+
+
+def shipped_agents(task: str) -> list[str]:
+    """Stems of the agents shipped for ``task`` in ``agents/pretrained/``: from scratch
+    ``<task>_<algo>.zip`` first, then the residuals on the classical controller
+    ``<task>_<algo>_residual.zip`` (the PPO residuals trained on the v0 tasks)."""
+    stems = sorted(p.stem for p in PRETRAINED_DIR.glob(f"{task_stem(task)}_*.zip"))
+    return sorted(stems, key=lambda s: (s.endswith("_residual"), s))
 
 #: The noise levels of the noisy classical controller in the panel (std, action units).
 PANEL_NOISE = (0.01, 0.1)
@@ -829,8 +838,8 @@ def panel_policies(task: str) -> dict[str, str]:
            "classical": "classical"}
     for std in PANEL_NOISE:
         out[f"classical:noise={std:g}"] = f"classical:noise={std:g}"
-    if task in PRETRAINED:
-        out[f"pretrained/{PRETRAINED[task]}"] = str(PRETRAINED_DIR / f"{PRETRAINED[task]}.zip")
+    for stem in shipped_agents(task):
+        out[f"pretrained/{stem}"] = str(PRETRAINED_DIR / f"{stem}.zip")
     return out
 
 

@@ -15,7 +15,7 @@ subcommand      runs
 Examples::
 
     tether-gym replay --policy exponential --scenario HaloDeployment --out deploy.rrd
-    tether-gym replay --policy agents/pretrained/halo_deployment_ppo.zip --out agent.rrd
+    tether-gym replay --policy agents/pretrained/halo_deployment_ppo_residual.zip --out agent.rrd
     tether-gym evaluate --scenario HaloRetrieval --policies exponential classical
     tether-gym reproduce --equations paper
     tether-gym benchmark envs --quick

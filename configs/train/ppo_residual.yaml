@@ -40,7 +40,7 @@ default:
   n_eval_episodes: 20
 
 HaloDeployment:
-  # agents/pretrained/halo_deployment_ppo.zip (trained on v0 with this block)
+  # agents/pretrained/halo_deployment_ppo_residual.zip (trained on v0 with this block)
   # (1.5e7 steps in 34 min of training here, with other jobs on the machine; a rerun took
   # 33 min and gave the same weights bit for bit; about 9,000 steps/s, 28 min, when alone).  A residual agent on the classical controller (agents/classical.py): its actions
   # are added, x residual_scale, to the controller's, which succeeds on 100 % of the held-out
@@ -69,7 +69,7 @@ HaloDeployment:
   n_eval_episodes: 100
 
 HaloRetrieval:
-  # the shipped agents/pretrained/halo_retrieval_ppo.zip: 100 % of the held-out seeds, like
+  # the shipped agents/pretrained/halo_retrieval_ppo_residual.zip: 100 % of the held-out seeds, like
   # the paper's law and the controller, with a return of 441.7 against the controller's
   # 441.8 (README).  Retrieval is slower to simulate (the spin reaches ~3000 n: ~10x the
   # integrator steps per day): 1.5e6 steps took about 16 min with a deployment training on

@@ -11,10 +11,11 @@ import pytest
 
 from agents.evaluate import (
     PANEL_TASKS,
-    PRETRAINED,
+    PRETRAINED_DIR,
     evaluate,
     main,
     panel_policies,
+    task_stem,
     update_readme_panel,
 )
 
@@ -37,7 +38,10 @@ def test_panel_policies_cover_every_task():
         labels = list(panel_policies(task))
         assert labels[:2] == ["zero", "random"] and "classical" in labels
         assert {"classical:noise=0.01", "classical:noise=0.1"} <= set(labels)
-        assert any(label.startswith("pretrained/") for label in labels) == (task in PRETRAINED)
+        shipped = [f"pretrained/{p.stem}" for p in PRETRAINED_DIR.glob("*.zip")
+                   if p.stem.startswith(task_stem(task) + "_")]
+        assert sorted(label for label in labels if label.startswith("pretrained/")) \
+            == sorted(shipped)
     assert "exponential" in panel_policies("HaloDeployment")
     assert "linear" in panel_policies("L2StaticReconfiguration")
     assert "constant" in panel_policies("HaloStationkeeping")
@@ -55,7 +59,7 @@ def test_tiny_panel_regenerates_bit_for_bit(tmp_path, capsys):
     assert main(argv) == 0
     first = readme.read_bytes()
     out = capsys.readouterr().out
-    assert "[HaloDeployment-v1] pretrained/halo_deployment_ppo: 3 episodes ..." in out
+    assert "[HaloDeployment-v1] pretrained/halo_deployment_ppo_residual: 3 episodes ..." in out
     assert "old table" not in first.decode()
     assert first.decode().startswith("# t\n\n<!-- panel:HaloStationkeeping start -->\n"
                                      "| policy | success | return (mean ± std) |")

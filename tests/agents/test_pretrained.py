@@ -14,7 +14,9 @@ from agents.sb3_policy import SB3Policy
 
 REPO = Path(__file__).resolve().parents[2]
 PRETRAINED = REPO / "agents" / "pretrained"
-AGENTS = {"HaloDeployment": "halo_deployment_ppo", "HaloRetrieval": "halo_retrieval_ppo"}
+#: the PPO residuals on the classical controller, trained on the v0 tasks
+AGENTS = {"HaloDeployment": "halo_deployment_ppo_residual",
+          "HaloRetrieval": "halo_retrieval_ppo_residual"}
 
 
 @pytest.mark.parametrize("short, stem", AGENTS.items())
