@@ -14,8 +14,10 @@ default:
   total_timesteps: !!float 1e6
   n_envs: 4                 # here: off-policy cost is the gradient steps, not the env
   policy: MlpPolicy
-  norm_obs: false           # zoo: no normalize for SAC; the observations are of order one
-  norm_reward: false        # zoo
+  norm_obs: true            # here (zoo: none): the halo and mode components are ~0.03 before
+                            # normalisation, the same as for PPO
+  norm_reward: true         # here (zoo: none): the per-step shaping is ~1e-3, so without it
+                            # the automatic entropy term swamps the reward
   learning_rate: !!float 7.3e-4  # zoo
   buffer_size: 300000       # zoo
   learning_starts: 10000    # zoo
@@ -31,7 +33,17 @@ default:
     net_arch: [256, 256]    # SB3 (zoo: [400, 300])
     log_std_init: -3.0      # zoo
   checkpoint_freq: 50000    # here: ~a checkpoint every few minutes
-  n_eval_episodes: 20
+  n_eval_episodes: 100      # the held-out evaluation after training
+  val_freq: 50000           # the learning curve (32 validation episodes per point)
+  val_episodes: 32
+  residual: none
+
+HaloStationkeeping:
+  # One scouting run from scratch (these settings, seed 0, validation seeds 5000-5031): 0 %
+  # at 1.5e5 steps after 13 min (~200 env-steps/s with two other jobs on the machine), the
+  # orbit not yet held (31/32 episodes beyond 1000 km); stopped for the PPO runs.  Not tuned
+  # further: SAC has no row in the README's benchmark yet.
+  total_timesteps: !!float 5e5
 
 HaloDeployment:
   # Measured here (2 cores, load average ~2.8 from other work, torch with one thread): these
