@@ -30,7 +30,7 @@ actuators:
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7
 reward:
-  length_scale_m: 50.0
+  length_scale_m: 10.0        # about the success tolerance (2 % of the 500 m target)
   spin_floor_n: 2.0
 termination:
   min_separation_m: 5.0

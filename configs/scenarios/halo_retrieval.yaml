@@ -28,7 +28,10 @@ actuators:
   max_tether_length_m: 600.0
   max_thrust_n: 1.0e-7
 reward:
-  length_scale_m: 50.0
+  # about the success tolerance (1 m at the 50 m target): the length terms must tell 1 m from
+  # 5 m, which a 50 m scale did not (from-scratch PPO stopped at the 45 m floor); far from the
+  # schedule the potential's part linear over the whole leg draws the tether back
+  length_scale_m: 5.0
 termination:
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0

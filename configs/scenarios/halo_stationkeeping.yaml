@@ -32,7 +32,7 @@ actuators:
   max_tether_length_m: 250.0
   max_thrust_n: 1.0e-7
 reward:
-  length_scale_m: 20.0
+  length_scale_m: 5.0         # about the success tolerance (2 % of 200 m = 4 m)
   halo_scale_km: 100.0
 termination:
   slack_tension_n: 0.0

@@ -36,7 +36,7 @@ actuators:
 reward:
   spin_weight: 0.0
   spin_floor_weight: 0.0
-  length_scale_m: 2000.0
+  length_scale_m: 200.0       # the success tolerance (2 % of the 10 km target)
   halo_scale_km: 10.0
 termination:
   min_separation_m: 1000.0
