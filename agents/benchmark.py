@@ -5,6 +5,7 @@ Two commands (the README's "Benchmark" section):
     python -m agents.benchmark report [--runs results/benchmark/runs] [--readme README.md]
     python -m agents.benchmark train --tasks HaloStationkeeping ... --algos ppo sac \\
         --seeds 0 1 2 [--jobs 2]
+    python -m agents.benchmark ship results/benchmark/runs/<run>   # into agents/pretrained/
 
 ``report`` reads every run directory of ``train.py`` under ``--runs`` (its ``config.yaml``,
 ``model.json``, ``logs/validation.csv`` and ``evaluation.csv``) and writes
@@ -299,6 +300,36 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
     return codes
 
 
+def ship(run_dir: Path, dest: Path | None = None) -> Path:
+    """Copy a finished run's model into ``agents/pretrained/<task>_<algo>[_residual].zip``
+    with its VecNormalize statistics and JSON sidecar (``"vecnormalize"`` renamed to match,
+    ``"run"`` naming where it came from); every file written atomically."""
+    import shutil
+
+    from agents.evaluate import PRETRAINED_DIR, task_stem
+    from tether_gym.io import atomic_path, atomic_write_json
+
+    run = read_run(Path(run_dir))
+    if run is None or not run.finished:
+        raise ValueError(f"{run_dir}: not a finished train.py run (no model.json)")
+    meta = json.loads((run.path / "model.json").read_text())
+    stem = f"{task_stem(run.task)}_{run.algo}" + ("_residual" if meta.get("residual") else "")
+    dest = Path(dest) if dest is not None else PRETRAINED_DIR
+    with atomic_path(dest / f"{stem}.zip") as tmp:
+        shutil.copyfile(run.path / "model.zip", tmp)
+    if meta.get("vecnormalize"):
+        with atomic_path(dest / f"{stem}.vecnormalize.pkl") as tmp:
+            shutil.copyfile(run.path / meta["vecnormalize"], tmp)
+        meta["vecnormalize"] = f"{stem}.vecnormalize.pkl"
+    try:
+        meta["run"] = str(run.path.resolve().relative_to(REPO))
+    except ValueError:
+        meta["run"] = str(run.path)
+    meta["held_out_success_rate"] = run.success
+    atomic_write_json(dest / f"{stem}.json", meta)
+    return dest / f"{stem}.zip"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents.benchmark", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -315,7 +346,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     tr.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
     tr.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     tr.add_argument("--jobs", type=int, default=2)
+    sh = sub.add_parser("ship", help="copy a finished run into agents/pretrained/")
+    sh.add_argument("run", type=Path)
     args = parser.parse_args(argv)
+    if args.command == "ship":
+        print(ship(args.run))
+        return 0
     if args.command == "report":
         print(report(args.runs, args.out, args.figures, args.readme, args.tasks))
         return 0

@@ -69,3 +69,18 @@ def test_report_writes_table_and_readme_section(tmp_path):
     assert (tmp_path / "out" / "table.csv").read_text().splitlines()[1].startswith(
         "HaloRetrieval,ppo (from scratch),0,100 % (1 seed)")
     assert np.isfinite(benchmark.read_runs(tmp_path / "runs")[0].wall_seconds)
+
+
+def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
+    d = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 2, 0.93, 9.8,
+                 [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.9, 9.6)])
+    (d / "model.zip").write_bytes(b"zip")
+    (d / "model.vecnormalize.pkl").write_bytes(b"stats")
+    (d / "model.json").write_text(json.dumps({"num_timesteps": 1000, "residual": None,
+                                              "vecnormalize": "model.vecnormalize.pkl"}))
+    out = benchmark.ship(d, tmp_path / "pretrained")
+    assert out.name == "halo_retrieval_ppo.zip" and out.read_bytes() == b"zip"
+    meta = json.loads((tmp_path / "pretrained" / "halo_retrieval_ppo.json").read_text())
+    assert meta["vecnormalize"] == "halo_retrieval_ppo.vecnormalize.pkl"
+    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == b"stats"
+    assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
