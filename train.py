@@ -579,8 +579,8 @@ class ValidationCallback(BaseCallback):
     """Every ``freq`` env steps, the deterministic policy's success on validation seeds.
 
     The evaluation runs once the update that follows the crossing is done (at the start of
-    the next rollout, or at the end of training), so a row's weights are those trained on
-    its ``num_timesteps`` steps (the row's count) and the last row is the saved model's.
+    the next rollout), so a row's weights are those trained on its ``num_timesteps`` steps;
+    training ends with one more row, the saved model's.
 
     ``episodes`` episodes, seeds ``seed`` .. ``seed + episodes - 1`` (the validation range,
     never the held-out 10000+ of the README), are run in one batch with the model's current
@@ -631,8 +631,12 @@ class ValidationCallback(BaseCallback):
             self.evaluate()
 
     def _on_training_end(self) -> None:
-        if self._pending:
-            self.evaluate()
+        last = self.rows[-1]["num_timesteps"] if self.rows else -1
+        if self._pending or last < self.model.num_timesteps:
+            self.evaluate()  # the last row is the saved model's
+        if self._venv is not None:
+            self._venv.close()
+            self._venv = None
 
     def _policy(self):
         from agents.sb3_policy import SB3Policy

@@ -118,8 +118,8 @@ def decode_observation(obs: np.ndarray, cfg: ScenarioConfig) -> DecodedObservati
 
     Time is t_days = (1 - obs[..., -1]) x ``horizon_days`` (rounded to the control step);
     the halo deviation is sinh(obs x den) km with den = max(1, asinh(max_halo_deviation_km/1
-    km)), the velocity sinh(obs asinh(1e4)) x 1e-4 m/s; rates S sinh(obs) [n]; lengths obs x
-    L_i [m]; reel rates obs x ``max_reel_rate_m_s``; tensions T_ref sinh(obs).  float32
-    observations carry about 7 significant digits.
+    km)), the velocity sinh(obs asinh(1e4)) x 1e-4 m/s; rates S sinh(obs) [n]; length errors
+    sinh(obs asinh(L_i/1 m)) x 1 m; reel rates obs x ``max_reel_rate_m_s``; tensions T_ref
+    sinh(obs).  float32 observations carry about 7 significant digits.
     """
     return observation_decoder(cfg).decode(obs)

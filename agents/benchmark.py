@@ -92,6 +92,8 @@ def _read_evaluation(path: Path, label: str) -> tuple[float, float, int] | None:
 
 def read_run(path: Path) -> Run | None:
     """The run in ``path``, or None if it is not a train.py run directory."""
+    if str(REPO) not in sys.path:
+        sys.path.insert(0, str(REPO))
     import train  # the repository's train.py: read_validation_csv
 
     config = path / "config.yaml"
@@ -103,9 +105,11 @@ def read_run(path: Path) -> Run | None:
     curve = train.read_validation_csv(path / "logs" / "validation.csv")
     meta_path = path / "model.json"
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    steps = meta.get("num_timesteps") or (curve[-1]["num_timesteps"] if curve else 0)
+    # finished once train.py wrote the held-out evaluation (it writes model.json first)
     run = Run(path=path, task=_short(cfg["scenario"]), algo=cfg["algo"], seed=int(cfg["seed"]),
-              finished=bool(meta), num_timesteps=int(meta.get("num_timesteps") or (
-                  curve[-1]["num_timesteps"] if curve else 0)),
+              finished=bool(meta) and (path / "evaluation.csv").is_file(),
+              num_timesteps=int(steps),
               wall_seconds=float(curve[-1]["time_s"]) if curve else math.nan, curve=curve)
     label = cfg["algo"] if cfg.get("residual", "none") == "none" else \
         f"{cfg['algo']}+{cfg['residual']}"
@@ -205,7 +209,7 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
     """Success rate and mean return on the validation seeds against env steps."""
     from tether_gym.figures import _pyplot
 
-    group = [r for r in runs if r.task == task and r.curve]
+    group = [r for r in runs if r.task == task and r.curve and r.finished]
     if not group:
         return None
     plt = _pyplot()
@@ -280,7 +284,10 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
                 runs_dir: Path = DEFAULT_RUNS, jobs: int = 2,
                 extra: Sequence[str] = ()) -> list[int]:
     """Run train.py for every task x algo x seed not finished yet in ``runs_dir``."""
-    done = {(r.task, r.algo, r.seed) for r in read_runs(runs_dir) if r.finished}
+    found = read_runs(runs_dir)
+    done = {(r.task, r.algo, r.seed) for r in found if r.finished}
+    unfinished = {(r.task, r.algo, r.seed): r.path for r in found if not r.finished
+                  and list((r.path / "checkpoints").glob("model_*_steps.json"))}
     todo = [(t, a, s) for t in tasks for a in algos for s in seeds if (t, a, s) not in done]
     codes: list[int] = []
     running: list[subprocess.Popen] = []
@@ -288,12 +295,17 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
         while len(running) >= jobs:
             running[0].wait()
             codes.append(running.pop(0).returncode)
-        cmd = [sys.executable, str(REPO / "train.py"), "--algo", algo, "--scenario", task,
-               "--seed", str(seed), "--out", str(runs_dir), "--no-progress-bar", *extra]
+        if (task, algo, seed) in unfinished:  # cut short: continue it from its checkpoint
+            cmd = [sys.executable, str(REPO / "train.py"), "--resume",
+                   str(unfinished[task, algo, seed]), "--no-progress-bar"]
+        else:
+            cmd = [sys.executable, str(REPO / "train.py"), "--algo", algo, "--scenario", task,
+                   "--seed", str(seed), "--out", str(runs_dir), "--no-progress-bar", *extra]
         print("running:", " ".join(cmd), flush=True)
         log = runs_dir / f"{task}__{algo}__{seed}.log"
         runs_dir.mkdir(parents=True, exist_ok=True)
-        running.append(subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT))
+        with log.open("a") as handle:
+            running.append(subprocess.Popen(cmd, stdout=handle, stderr=subprocess.STDOUT))
     for p in running:
         p.wait()
         codes.append(p.returncode)
@@ -325,7 +337,7 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
         meta["run"] = str(run.path.resolve().relative_to(REPO))
     except ValueError:
         meta["run"] = str(run.path)
-    meta["held_out_success_rate"] = run.success
+    meta["held_out_success_rate"] = run.success if np.isfinite(run.success) else None
     atomic_write_json(dest / f"{stem}.json", meta)
     return dest / f"{stem}.zip"
 

@@ -70,6 +70,7 @@ from gymnasium.vector import AutoresetMode
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig, SuccessConfig, load_scenario
 from tether_gym.envs.formation_env import TetherFormationEnv
+from tether_gym.envs.observation import OBS_PHASE_COS, OBS_PHASE_SIN
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 from tether_gym.io import atomic_write_text
 
@@ -164,10 +165,11 @@ class NoisyPolicy(_EpisodeSeeded):
 
 
 class ObservationNoisePolicy(_EpisodeSeeded):
-    """``base`` acting on the observation plus Gaussian noise of std ``std`` on every
+    """``base`` acting on the observation plus Gaussian noise of std ``std`` on every measured
     component (the observation's own units, each of order one), kept inside the observation
-    bounds; per episode from (``seed``, the episode's reset seed).  A sensor-noise shift for
-    the robustness table (``agents.robustness``)."""
+    bounds; the clock (the halo phase's sin and cos, the horizon fraction) is left exact.  Per
+    episode from (``seed``, the episode's reset seed).  A sensor-noise shift for the
+    robustness table (``agents.robustness``)."""
 
     def __init__(self, base: SupportsPredict, std: float, seed: int = 0,
                  low: np.ndarray | None = None, high: np.ndarray | None = None):
@@ -184,8 +186,9 @@ class ObservationNoisePolicy(_EpisodeSeeded):
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         o = np.asarray(obs, dtype=np.float64)
         flat = o.reshape(-1, o.shape[-1])
-        noisy = flat + self._draw(flat.shape[0], flat.shape[1],
-                                  lambda g, n: g.normal(0.0, self.std, n))
+        noise = self._draw(flat.shape[0], flat.shape[1], lambda g, n: g.normal(0.0, self.std, n))
+        noise[:, [OBS_PHASE_SIN, OBS_PHASE_COS, flat.shape[1] - 1]] = 0.0  # the clock
+        noisy = flat + noise
         if self.low is not None:
             noisy = np.clip(noisy, self.low, self.high)
         return self.base.predict(noisy.astype(np.float32).reshape(o.shape), state=state,

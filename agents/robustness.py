@@ -1,7 +1,7 @@
 """How much each policy loses under documented shifts from its training conditions.
 
     python -m agents.robustness --tasks HaloRetrieval --policies classical \\
-        agents/pretrained/halo_retrieval_ppo.zip [--episodes 100] [--readme README.md]
+        agents/pretrained/halo_retrieval_ppo_residual.zip [--episodes 100] [--readme README.md]
 
 Each policy runs the held-out seeds 10000-10099 of its task, once as trained and once under
 each shift (:func:`shifts`), all drawn at reset through ``reset(options=...)`` except the
@@ -31,7 +31,7 @@ from typing import Any
 from tether_gym.envs.config import ScenarioConfig
 
 from .base import resolve_scenario
-from .evaluate import DEFAULT_SEED, ObservationNoisePolicy, evaluate, make_policy
+from .evaluate import DEFAULT_SEED, ObservationNoisePolicy, evaluate, make_policy, task_stem
 
 MARKERS = ("<!-- robustness start -->", "<!-- robustness end -->")
 OBS_NOISE = 0.01
@@ -109,7 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tasks", nargs="+", required=True)
     parser.add_argument("--policies", nargs="+", required=True,
                         help="make_policy specs; a .zip path applies to the task it names in "
-                             "its file name (halo_retrieval_ppo.zip: HaloRetrieval)")
+                             "its file name (halo_retrieval_ppo_residual.zip: HaloRetrieval); "
+                             "any other .zip is skipped with a note")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
     parser.add_argument("--readme", type=Path, default=None)
@@ -118,9 +119,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--episodes = {args.episodes}: allowed an integer >= 1")
     tables = {}
     for task in args.tasks:
-        snake = "".join(f"_{c.lower()}" if c.isupper() else c for c in task).lstrip("_")
         mine = [p for p in args.policies
-                if not p.endswith(".zip") or Path(p).name.startswith(snake + "_")]
+                if not p.endswith(".zip") or Path(p).name.startswith(task_stem(task) + "_")]
+        for p in sorted(set(args.policies) - set(mine)):
+            if not any(Path(p).name.startswith(task_stem(t) + "_") for t in args.tasks):
+                print(f"note: {p} names none of the tasks {args.tasks}; skipped")
+        if not mine:
+            print(f"note: no policy for {task}; skipped")
+            continue
         tables[task] = robustness(mine, task, args.episodes, args.seed)
         print(f"{task}: done", flush=True)
     text = markdown(tables, args.episodes)

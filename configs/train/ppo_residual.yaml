@@ -1,7 +1,7 @@
 # PPO residual agents on the classical controller: `python train.py --config
 # configs/train/ppo_residual.yaml --scenario HaloDeployment` (or HaloRetrieval).  The shipped
-# agents/pretrained/halo_{deployment,retrieval}_ppo.zip were trained with these blocks on the
-# v0 tasks (commit 0351ffe; they read the v1 observation through agents/sb3_policy.py's v0
+# agents/pretrained/halo_{deployment,retrieval}_ppo_residual.zip were trained with these
+# blocks on the v0 tasks (commit 0351ffe; they read the v1 observation through agents/sb3_policy.py's v0
 # path); run on v1, the same command trains a v1 residual, not those weights.  The
 # from-scratch agents are configs/train/ppo.yaml and sac.yaml.
 #

@@ -22,7 +22,7 @@ AGENTS = {"HaloDeployment": "halo_deployment_ppo_residual",
 @pytest.mark.parametrize("short, stem", AGENTS.items())
 def test_shipped_agent_loads_and_acts(short, stem):
     meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
-    # trained on the v0 task, whose observation and action layouts v1 keeps
+    # trained on the v0 task; they read v1's observation through SB3Policy's v0 path
     assert meta["scenario"] == f"TetherGym/{short}-v0" and meta["residual"] == "classical"
     assert (PRETRAINED / f"{stem}.zip").stat().st_size < 1_000_000  # small files
     policy = SB3Policy.load(PRETRAINED / f"{stem}.zip")

@@ -8,6 +8,7 @@ import pytest
 from agents.evaluate import ObservationNoisePolicy
 from agents.robustness import markdown, shifts
 from tether_gym.envs.formation_env import TetherFormationEnv
+from tether_gym.envs.observation import OBS_PHASE_COS, OBS_PHASE_SIN
 
 
 @pytest.mark.parametrize("scenario", ["halo_stationkeeping", "halo_retrieval",
@@ -40,15 +41,17 @@ class Echo:
 
 
 def test_observation_noise_is_seeded_per_episode_and_bounded():
-    obs = np.zeros((3, 4), dtype=np.float32)
-    a = ObservationNoisePolicy(Echo(), 0.5, low=-np.ones(4), high=np.ones(4))
-    b = ObservationNoisePolicy(Echo(), 0.5, low=-np.ones(4), high=np.ones(4))
+    obs = np.full((3, 30), 0.5, dtype=np.float32)
+    a = ObservationNoisePolicy(Echo(), 0.5, low=-np.ones(30), high=np.ones(30))
+    b = ObservationNoisePolicy(Echo(), 0.5, low=-np.ones(30), high=np.ones(30))
     a.seed_episodes([7, 8, 9])
     b.seed_episodes([7, 8, 9])
     seen_a, _ = a.predict(obs)
     seen_b, _ = b.predict(obs)
     assert np.array_equal(seen_a, seen_b) and np.all(np.abs(seen_a) <= 1.0)
     assert np.std(seen_a) > 0.1  # std 0.5 noise, clipped at 1
+    clock = [OBS_PHASE_SIN, OBS_PHASE_COS, 29]  # the phase and the horizon fraction: exact
+    assert np.array_equal(seen_a[:, clock], obs[:, clock])
     b.seed_episodes([1, 2, 3])
     assert not np.array_equal(b.predict(obs)[0], seen_a)
     with pytest.raises(ValueError, match="obs_noise"):

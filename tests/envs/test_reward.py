@@ -24,9 +24,12 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
     mode = abs(info["halo_unstable_mode_km"])
     halo_bad = 0.5 * d / (d + rw.halo_scale_km) + 0.5 * mode / (mode + rw.halo_mode_scale_km)
     leg_m = units.nd_to_m(np.asarray(batch.obs_scales.lscale))  # L_i, the largest leg
-    length_bad = length_err / (length_err + rw.length_scale_m)
-    sched_bad = (0.5 * np.minimum(1.0, length_err / leg_m) + 0.5 * length_bad).mean()
-    phi = -rw.potential_budget * (0.5 * sched_bad + 0.5 * halo_bad)
+
+    def badness(e):  # g(e) = min(1, e/L_i)/2 + e/(e + length_scale_m)/2
+        return 0.5 * np.minimum(1.0, e / leg_m) + 0.5 * e / (e + rw.length_scale_m)
+
+    length_bad = badness(length_err)
+    phi = -rw.potential_budget * (0.5 * length_bad.mean() + 0.5 * halo_bad)
     out = dict.fromkeys(core.REWARD_TERMS, 0.0)
     out["potential"] = phi - phi_prev
     if terminated:
@@ -57,8 +60,7 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         if at_end:
             final = np.asarray(task.length_schedule[-1][1])
             err = np.abs(info["tether_length_m"] - final)
-            out["final"] = rw.final_length_budget * (1.0 - (err / (err + rw.length_scale_m))
-                                                     .mean())
+            out["final"] = rw.final_length_budget * (1.0 - badness(err).mean())
     if (terminated or at_end) and info["is_success"]:
         out["success"] = rw.success_bonus
     assert n == len(info["tether_length_m"])

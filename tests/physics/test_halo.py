@@ -389,10 +389,10 @@ def test_unstable_mode_rate_is_the_monodromy_eigenvalue_and_w_is_periodic():
     # left eigenvector of that monodromy: w0 M = lambda w0
     lam = ref.orbit.largest_eigenvalue
     assert np.abs(w0 @ ref.orbit.monodromy - lam * w0).max() < 1e-6 * lam * np.abs(w0).max()
-    # carried once around the orbit it comes back to itself (the stored last row is w0; the
-    # row before it was propagated)
-    w_before = mode.at_phase(1.0 - 1e-9)
-    assert np.abs(w_before - w0).max() < 1e-6 * np.abs(w0).max()
+    # carried once around the orbit it comes back to itself: the last propagated row (one
+    # sample before w(T) = w0) is as close to w0 as neighbouring samples are to each other
+    step = np.abs(np.diff(mode.vectors[:64], axis=0)).max()
+    assert np.abs(mode.vectors[-2] - w0).max() < 2.0 * step
     assert w0[0] == 1.0
 
 

@@ -373,24 +373,23 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
 
 @njit(cache=True)
 def _potential(b, out, p, sc, n):
-    """Shaping potential Phi in [-potential_budget, 0]: half the schedule error, half the halo
-    badness (:func:`_halo_badness`).  The schedule error of tether i is half min(1, e/L_i),
-    linear over the whole leg L_i (so a tether far off its schedule is still drawn back),
-    and half :func:`_length_badness` (steep near the schedule)."""
+    """Shaping potential Phi in [-potential_budget, 0]: half the mean schedule badness
+    (:func:`_length_badness`), half the halo badness (:func:`_halo_badness`)."""
     length = 0.0
     for i in range(n):
         err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
-        leg_m = sc.lscale[i] * units.LENGTH_UNIT_M
-        length += 0.5 * min(1.0, err_m / leg_m) + 0.5 * _length_badness(err_m, p)
+        length += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
     return -p.potential_budget * (0.5 * length / n + 0.5 * _halo_badness(b, out, p))
 
 
 @njit(cache=True)
-def _length_badness(err_m, p):
-    """e/(e + length_scale_m) in [0, 1): steepest at the schedule, and never flat (a
+def _length_badness(err_m, leg_m, p):
+    """In [0, 1): half min(1, e/L_i), linear over the tether's whole leg L_i, half
+    e/(e + length_scale_m), steep within the success tolerance.  Neither half alone works: a
     saturating min(1, e/scale) gave no gradient back once a tether was off by more than the
-    scale, and from-scratch agents left tethers there)."""
-    return err_m / (err_m + p.length_scale_m)
+    scale (from-scratch agents left tethers there), and e/(e + scale) with a scale of the
+    tolerance is flat beyond a few scales (they parked a tether at its maximum length)."""
+    return 0.5 * min(1.0, err_m / leg_m) + 0.5 * err_m / (err_m + p.length_scale_m)
 
 
 @njit(cache=True)
@@ -485,7 +484,7 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
             if n > 1:
                 config += min(1.0, (out.tm[b, T_SPACING, i] / p.spacing_scale_deg) ** 2)
             err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
-            length += _length_badness(err_m, p)
+            length += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
             reel += min(1.0, abs(s.tens[b, i] * s.ld[b, i]) / (sc.tension_ref * p.vmax))
         shortfall = 0.0
         if p.target_spin_n > 0.0:
@@ -504,7 +503,7 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
             final = 0.0
             for i in range(n):
                 err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
-                final += _length_badness(err_m, p)
+                final += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
             terms[b, R_FINAL] = p.final_length_budget * (1.0 - final / n)
     ended = at_end or reason != REASON_NONE
     if ended:

@@ -182,8 +182,9 @@ class TetherFormationEnv(gym.Env):
     D = ``max_halo_deviation_km``; S = the largest spin of the scenario (>= 1 n); L_i = the
     largest leg of the schedule (>= 10 % of the longest length); T_ref = l_max ((S+1)^2 + 8)
     n^2, the tension of a tether along x in Hill's field (U_xx = 9 at L2).  c = w(t) .
-    (parent - reference) is the deviation along the reference's unstable Floquet mode (the left
-    eigenvector of the monodromy matrix carried along the orbit; at the L2 point the saddle's),
+    (centre of mass - reference) is the formation's deviation along the reference's unstable
+    Floquet mode (the left eigenvector of the monodromy matrix carried along the orbit; at the
+    L2 point the saddle's),
     scaled to x-equivalent km: the part of the deviation that grows on its own (x e every
     24.5 d on the Genesis halo) and that a station-keeping thrust must hold near zero
     (``tether_gym.physics.halo.UnstableMode``); also ``info["halo_unstable_mode_km"]``.
@@ -207,13 +208,15 @@ class TetherFormationEnv(gym.Env):
       d the parent's distance [km] from the reference and c its unstable-mode coordinate [km]
       (the distance term alone says nothing until the orbit is already lost: a 0.5 km error
       along the mode can no longer be caught with 1e-7 N, and reaches 100 km 130 days later);
-    - length: w_length mean_i min(1, |l_i - l_sched,i(t)|/``length_scale_m``);
+    - length: w_length mean_i g(|l_i - l_sched,i(t)|), the schedule badness g(e) = min(1,
+      e/L_i)/2 + e/(e + ``length_scale_m``)/2 (linear over the tether's largest leg L_i, and
+      steep within the success tolerance, about ``length_scale_m``);
     - effort: w_thrust |F|/F_max + w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
-    - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i min(1, |l_i -
-      l_sched,i|/``length_scale_m``)/2 + h/2): potential-based shaping
+    - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i g(|l_i -
+      l_sched,i|)/2 + h/2): potential-based shaping
       toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
-    - final = ``final_length_budget`` (1 - mean_i min(1, |l_i - l_final,i|/``length_scale_m``))
-      on the step that reaches the horizon;
+    - final = ``final_length_budget`` (1 - mean_i g(|l_i - l_final,i|)) on the step that
+      reaches the horizon;
     - termination = -``termination_penalty`` on a terminating step (no quality is paid there);
     - success = ``success_bonus`` on the last step of a successful episode
       (``info["is_success"]``).

@@ -25,12 +25,13 @@ last        fraction of the horizon left                     1 -> 0
 :func:`encode` writes one row from physical quantities and :class:`ObservationDecoder` inverts
 it, both from the same scales.
 
-The unstable-mode coordinate c = w(t) . (parent - reference) is the x-equivalent deviation
-along the reference's unstable Floquet mode (:class:`tether_gym.physics.halo.UnstableMode`):
-the one combination of the six deviations that grows on its own (x e every 24.5 d on the
-Genesis halo) and that the thruster must hold near zero.  It is a linear function of
-components 0..5 with phase-dependent weights, given explicitly so that a policy need not learn
-that product.
+The unstable-mode coordinate c = w(t) . (centre of mass - reference) is the formation's
+x-equivalent deviation along the reference's unstable Floquet mode
+(:class:`tether_gym.physics.halo.UnstableMode`): the one combination of the six deviations
+that grows on its own (x e every 24.5 d on the Genesis halo) and that the thruster must hold
+near zero.  On the halo tasks it is, to metres, a linear function of the (un-scaled)
+deviations 0..5 with phase-dependent weights; it is given explicitly so that a policy need not
+learn that product.
 """
 
 from __future__ import annotations
@@ -142,9 +143,9 @@ def observation_bounds(sc: ObsScales, n_tethers: int, min_length_m: float,
     """(low, high) float32 bounds that no observation of the scenario can leave.
 
     The asinh-scaled components are bounded by ASINH_BOUND (unreachable), the trigonometric and
-    angle ones by 1, the length ones by (l_max + l_min)/L_i + 1 (the reel keeps l within a
-    fraction of l_min of [l_min, l_max]) and the rate ones by 1 (reels never exceed the
-    commanded rate; 1.01 for round-off).
+    angle ones by 1, the length ones by asinh((l_max + l_min + L_i)/1 m)/asinh(L_i/1 m) (|e| <=
+    l_max + l_min + L_i: the reel keeps l within a fraction of l_min of [l_min, l_max]) and
+    the rate ones by 1 (reels never exceed the commanded rate; 1.01 for round-off).
     """
     n = n_tethers
     high = np.empty(observation_size(n))

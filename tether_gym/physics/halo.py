@@ -1139,7 +1139,7 @@ class ReferenceHalo:
         rate = math.log(abs(vals[j].real)) / self.period
         w = np.linalg.solve(np.transpose(phis, (0, 2, 1)), np.broadcast_to(w0, (len(phis), 6))
                             [..., None])[..., 0] * np.exp(rate * self.times)[:, None]
-        w[-1] = w0  # periodic: the integration reproduces it to ~1e-9 (tested)
+        w[-1] = w0  # periodic: the integration reproduces it to ~1e-9
         w.setflags(write=False)
         return UnstableMode(rate, w, self.period)
 
