@@ -186,6 +186,8 @@ def table_markdown(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
         out.append("|" + "---|" * len(COLUMNS))
         for row in rows:
             out.append("| " + " | ".join(str(row[k]) for k, _ in COLUMNS) + " |")
+        if not any(row["policy"].endswith("(from scratch)") for row in rows):
+            out.append("| *no finished from-scratch run yet* | | | | | |")
         out.append("")
     out.append("Success and return of an agent: mean ± std over its training seeds of the final "
                "model's held-out numbers (seeds 10000–10099); baselines: 100 held-out episodes "
