@@ -892,7 +892,15 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
     callbacks = list(callbacks)
-    if cfg["val_freq"] > 0:
+    validation = cfg["val_freq"] > 0
+    if validation:
+        try:
+            import agents.evaluate  # noqa: F401  (the validation runs the evaluator)
+            import agents.sb3_policy  # noqa: F401
+        except ImportError as exc:
+            print(f"note: no validation curve (val_freq): {exc}")
+            validation = False
+    if validation:
         val_path = run_dir / "logs" / "validation.csv"
         rows = read_validation_csv(val_path)
         rows = [r for r in rows if r["num_timesteps"] <= model.num_timesteps]

@@ -257,8 +257,10 @@ def test_final_length_term_is_paid_once_at_the_horizon():
         *_, trunc, info = env.step(np.zeros(5, np.float32))
         finals.append(info["reward_final"])
     assert finals[:2] == [0.0, 0.0] and trunc
-    # zero actions keep 50 m: 450 m short of 500 m on both tethers, against a 1000 m scale
+    # zero actions keep 50 m: 450 m short of 500 m on both tethers, the whole 450 m leg,
+    # against a 1000 m scale: badness min(1, 450/450)/2 + 450/(450 + 1000)/2
     err = np.abs(info["tether_length_m"] - 500.0)
     assert err == pytest.approx([450.0, 450.0], abs=1e-6)
-    assert finals[2] == pytest.approx(0.5 * (1.0 - err.mean() / 1000.0), rel=1e-12)
+    badness = 0.5 * 1.0 + 0.5 * 450.0 / 1450.0
+    assert finals[2] == pytest.approx(0.5 * (1.0 - badness), rel=1e-6)
     assert info["is_success"] is False and "final length" in info["success_failures"]
