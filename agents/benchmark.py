@@ -228,7 +228,8 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
                 ys.append(np.interp(grid, x, y, right=np.nan))
             ys = np.array(ys)
             mean = np.nanmean(ys, axis=0)
-            ax.plot(grid, mean, color=colors.get(algo), label=f"{algo} ({len(mine)} seeds)")
+            seeds = f"{len(mine)} seed" + ("s" if len(mine) > 1 else "")
+            ax.plot(grid, mean, color=colors.get(algo), label=f"{algo} ({seeds})")
             if len(mine) > 1:
                 ax.fill_between(grid, np.nanmin(ys, axis=0), np.nanmax(ys, axis=0),
                                 color=colors.get(algo), alpha=0.2, linewidth=0)

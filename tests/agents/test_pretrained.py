@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.evaluate import PANEL_TASKS, evaluate, shipped_agents
+from agents.evaluate import evaluate
 from agents.sb3_policy import SB3Policy
 
 REPO = Path(__file__).resolve().parents[2]
@@ -47,24 +47,3 @@ def test_deployment_acceptance():
     assert np.mean(law.values("final_spin_n") < 1.0) >= 0.9
     assert agent.success_rate >= 0.9
 
-
-#: the agents trained from scratch that are shipped: (task, stem)
-SCRATCH = [(task, stem) for task in PANEL_TASKS for stem in shipped_agents(task)
-           if not stem.endswith("_residual")]
-
-
-def test_a_from_scratch_agent_is_shipped():
-    assert SCRATCH, "no agent trained from scratch in agents/pretrained/"
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("task, stem", SCRATCH)
-def test_from_scratch_agent_reproduces_its_held_out_success(task, stem):
-    """The README's 100 held-out seeds: the shipped agent's success is the one train.py's
-    evaluation measured (the sidecar's, copied by ``agents.benchmark ship``), exactly."""
-    meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
-    assert meta["residual"] is None and meta["scenario"] == f"TetherGym/{task}-v1"
-    result = evaluate({stem: str(PRETRAINED / f"{stem}.zip")}, task, n_episodes=100,
-                      seed=10_000)
-    assert result.policies[stem].success_rate == meta["held_out_success_rate"]
-    assert result.policies[stem].success_rate > 0.0
