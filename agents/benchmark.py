@@ -18,8 +18,8 @@ Two commands (the README's "Benchmark" section):
 - ``docs/figures/benchmark_<task>.png``: success rate and mean return on the validation seeds
   (5000-5031, the deterministic policy, every ``val_freq`` steps) against env steps, mean and
   min-max band over the training seeds, one line per algorithm (needs matplotlib);
-- with ``--readme``, the table between ``<!-- benchmark start -->`` and
-  ``<!-- benchmark end -->``.
+- with ``--readme``, the table between ``<!-- benchmark:table start -->`` and
+  ``<!-- benchmark:table end -->``.
 
 ``train`` runs ``train.py`` once per task x algorithm x seed with the committed benchmark
 configs (``configs/train/<algo>.yaml``), ``--jobs`` at a time, into ``--runs``; a run that
@@ -53,7 +53,8 @@ TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval", "L2StaticRecon
 ALGOS = ("ppo", "sac")
 #: the panel rows shown beside the agents (make_policy specs; the paper law per task)
 BASELINES = ("zero", "random", "law", "classical")
-MARKERS = ("<!-- benchmark start -->", "<!-- benchmark end -->")
+#: the README section the table replaces: <!-- benchmark:table start --> ... end -->
+MARKER_PREFIX, MARKER_KEY = "benchmark", "table"
 
 
 @dataclass
@@ -255,7 +256,7 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
            figures_dir: Path = FIGURES, readme: Path | None = None,
            tasks: Sequence[str] = TASKS, baselines: bool = True) -> str:
     """Write the table (and the curves, and the README section); returns the markdown."""
-    from agents.evaluate import replace_between_markers  # noqa: F401  (same marker style)
+    from agents.evaluate import replace_between_markers
     from tether_gym.io import atomic_write_text
 
     runs = read_runs(runs_dir)
@@ -273,13 +274,8 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
     atomic_write_text(out_dir / "table.md", text)
     atomic_write_text(out_dir / "table.csv", table_csv(rows_by_task))
     if readme is not None:
-        body = readme.read_text()
-        start, end = MARKERS
-        if start not in body or end not in body:
-            raise ValueError(f"{readme} has no {start} ... {end} section")
-        head, rest = body.split(start, 1)
-        _, tail = rest.split(end, 1)
-        atomic_write_text(readme, f"{head}{start}\n{text}{end}{tail}")
+        atomic_write_text(readme, replace_between_markers(readme.read_text(), [MARKER_KEY], text,
+                                                          prefix=MARKER_PREFIX))
     return text
 
 

@@ -31,9 +31,17 @@ from typing import Any
 from tether_gym.envs.config import ScenarioConfig
 
 from .base import resolve_scenario
-from .evaluate import DEFAULT_SEED, ObservationNoisePolicy, evaluate, make_policy, task_stem
+from .evaluate import (
+    DEFAULT_SEED,
+    ObservationNoisePolicy,
+    evaluate,
+    make_policy,
+    replace_between_markers,
+    task_stem,
+)
 
-MARKERS = ("<!-- robustness start -->", "<!-- robustness end -->")
+#: the README section the table replaces: <!-- robustness:table start --> ... end -->
+MARKER_PREFIX, MARKER_KEY = "robustness", "table"
 OBS_NOISE = 0.01
 
 
@@ -134,13 +142,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.readme is not None:
         from tether_gym.io import atomic_write_text
 
-        body = args.readme.read_text()
-        start, end = MARKERS
-        if start not in body or end not in body:
-            parser.error(f"{args.readme} has no {start} ... {end} section")
-        head, rest = body.split(start, 1)
-        _, tail = rest.split(end, 1)
-        atomic_write_text(args.readme, f"{head}{start}\n{text}{end}{tail}")
+        try:
+            body = replace_between_markers(args.readme.read_text(), [MARKER_KEY], text,
+                                           prefix=MARKER_PREFIX)
+        except ValueError as exc:
+            parser.error(f"{args.readme}: {exc}")
+        atomic_write_text(args.readme, body)
     return 0
 
 

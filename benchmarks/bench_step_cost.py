@@ -78,6 +78,9 @@ from tether_gym.physics import eom, units
 from tether_gym.physics.integrate import NO_GEOMETRY, dop853_interval
 from tether_gym.physics.laws import ConstantLength, ExponentialLaw
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_envs import _load  # noqa: E402  (the 1-minute load average)
+
 TASKS = ("TetherGym/HaloStationkeeping-v1", "TetherGym/HaloDeployment-v1",
          "TetherGym/HaloRetrieval-v1", "TetherGym/L2StaticReconfiguration-v1")
 CASES = ("zero", "reel_out", "reel_in", "random", "bang_bang")
@@ -325,13 +328,6 @@ def geometry_overhead(repeats: int, target_s: float, compiled: bool = True) -> l
 # ----------------------------------------------------------------------------
 # Report
 # ----------------------------------------------------------------------------
-def _load() -> float:
-    try:
-        return os.getloadavg()[0]
-    except OSError:
-        return float("nan")
-
-
 def _uptime() -> str:
     try:
         with open("/proc/loadavg", encoding="ascii") as fh:

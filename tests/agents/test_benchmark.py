@@ -60,12 +60,13 @@ def test_report_writes_table_and_readme_section(tmp_path):
     fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 0, 1.0, 10.4,
              [(0, 0.5, 0.0, 0.2), (1000, 60.0, 1.0, 10.4)])
     readme = tmp_path / "README.md"
-    readme.write_text("intro\n<!-- benchmark start -->\nold\n<!-- benchmark end -->\nrest\n")
+    readme.write_text("intro\n<!-- benchmark:table start -->\nold\n<!-- benchmark:table end -->"
+                      "\nrest\n")
     benchmark.report(tmp_path / "runs", tmp_path / "out", tmp_path / "fig", readme,
                      tasks=["HaloRetrieval"], baselines=False)
     body = readme.read_text()
     assert "old" not in body and "| ppo (from scratch) | 0 | 100 % (1 seed) |" in body
-    assert body.startswith("intro\n") and body.endswith("<!-- benchmark end -->\nrest\n")
+    assert body.startswith("intro\n") and body.endswith("<!-- benchmark:table end -->\nrest\n")
     assert (tmp_path / "out" / "table.csv").read_text().splitlines()[1].startswith(
         "HaloRetrieval,ppo (from scratch),0,100 % (1 seed)")
     assert np.isfinite(benchmark.read_runs(tmp_path / "runs")[0].wall_seconds)
