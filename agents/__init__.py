@@ -8,7 +8,7 @@
   residual mode.
 - :mod:`agents.evaluate`: held-out-seed evaluation on the vector env (success is the env's
   ``info["is_success"]``), the results tables and the policy panel of every task
-  (``python -m agents.evaluate --panel``).
+  (``python -m tether_gym.agents.evaluate --panel``).
 
 Submodules are imported on demand, so ``import agents`` stays light.
 """

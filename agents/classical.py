@@ -158,11 +158,10 @@ import numpy as np
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
+from tether_gym.agents.base import observation_decoder
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.physics import halo, units
-
-from .base import observation_decoder
 
 
 @functools.lru_cache(maxsize=16)

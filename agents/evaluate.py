@@ -29,12 +29,12 @@ failure, min tension, Delta-v).
 
 CLI::
 
-    python -m agents.evaluate --scenario HaloDeployment \\
+    python -m tether_gym.agents.evaluate --scenario HaloDeployment \\
         --policies exponential classical classical:noise=0.01 runs/ppo/model.zip \\
         --episodes 100 --seed 10000 --out results/ [--markdown FILE] [--csv FILE] \\
         [--readme README.md] [--wide] [--set horizon_days=100 ...]
 
-    python -m agents.evaluate --panel [--tasks HaloDeployment ...] [--episodes 100] \\
+    python -m tether_gym.agents.evaluate --panel [--tasks HaloDeployment ...] [--episodes 100] \\
         [--readme README.md] [--out results/]
 
 ``--out`` writes ``<scenario>.md``, ``<scenario>.csv`` (one row per policy) and
@@ -67,15 +67,15 @@ import numpy as np
 import yaml
 from gymnasium.vector import AutoresetMode
 
+from tether_gym.agents.base import Policy, SupportsPredict, resolve_scenario
+from tether_gym.agents.laws import LAWS
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig, SuccessConfig, load_scenario
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.observation import OBS_PHASE_COS, OBS_PHASE_SIN
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 from tether_gym.io import atomic_write_text
-
-from .base import Policy, SupportsPredict, resolve_scenario
-from .laws import LAWS
+from tether_gym.resources import pretrained_dir
 
 __all__ = ["PANEL_TASKS", "POLICY_NAMES", "EpisodeResult", "EvaluationResult", "NoisyPolicy",
            "PolicyEvaluation", "RandomPolicy", "SuccessCriteria", "ZeroPolicy",
@@ -263,12 +263,12 @@ def _base_policy(name: str, kwargs: dict[str, Any], cfg: ScenarioConfig) -> Supp
         return RandomPolicy(cfg, **kwargs)
     if name == "classical":
         try:
-            from agents.classical import ClassicalController
+            from tether_gym.agents.classical import ClassicalController
         except ModuleNotFoundError as exc:
             raise ValueError(f"policy 'classical' needs agents.classical, which cannot be "
                              f"imported ({exc})") from exc
         return ClassicalController(cfg, **kwargs)
-    from .sb3_policy import SB3Policy
+    from tether_gym.agents.sb3_policy import SB3Policy
 
     if not Path(name).is_file():
         raise FileNotFoundError(f"policy file {name!r} does not exist: give one of "
@@ -811,7 +811,7 @@ PANEL_TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval",
 PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
              "HaloRetrieval": "exponential", "L2StaticReconfiguration": "linear"}
 
-PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+PRETRAINED_DIR = pretrained_dir()
 
 
 def task_stem(task: str) -> str:
@@ -937,7 +937,7 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m agents.evaluate",
+        prog="python -m tether_gym.agents.evaluate",
         description="Evaluate policies on held-out seeds of a tether-gym scenario, or the "
                     "fixed panel of policies on every task (--panel).")
     p.add_argument("--scenario",

@@ -36,10 +36,9 @@ from abc import abstractmethod
 
 import numpy as np
 
+from tether_gym.agents.base import Policy, observation_decoder
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.physics import units
-
-from .base import Policy, observation_decoder
 
 __all__ = ["LAWS", "ConstantLengthPolicy", "ExponentialLawPolicy", "LengthLawPolicy",
            "LinearLawPolicy"]

@@ -1,6 +1,6 @@
 """How much each policy loses under documented shifts from its training conditions.
 
-    python -m agents.robustness --tasks HaloRetrieval --policies classical \\
+    python -m tether_gym.agents.robustness --tasks HaloRetrieval --policies classical \\
         agents/pretrained/halo_retrieval_ppo_residual.zip [--episodes 100] [--readme README.md]
 
 Each policy runs the held-out seeds 10000-10099 of its task, once as trained and once under
@@ -28,10 +28,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from tether_gym.envs.config import ScenarioConfig
-
-from .base import resolve_scenario
-from .evaluate import (
+from tether_gym.agents.base import resolve_scenario
+from tether_gym.agents.evaluate import (
     DEFAULT_SEED,
     ObservationNoisePolicy,
     evaluate,
@@ -39,6 +37,7 @@ from .evaluate import (
     replace_between_markers,
     task_stem,
 )
+from tether_gym.envs.config import ScenarioConfig
 
 #: the README section the table replaces: <!-- robustness:table start --> ... end -->
 MARKER_PREFIX, MARKER_KEY = "robustness", "table"
@@ -112,7 +111,8 @@ def markdown(tables: Mapping[str, Mapping[str, Mapping[str, float]]], n_episodes
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.robustness", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m tether_gym.agents.robustness",
+                                     description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="+", required=True)
     parser.add_argument("--policies", nargs="+", required=True,

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from tether_gym.agents.base import Policy, resolve_scenario
 from tether_gym.envs.config import ScenarioConfig, load_scenario
 from tether_gym.envs.observation import (
     OBS_HALO_MODE,
@@ -42,8 +43,6 @@ from tether_gym.envs.observation import (
     TETHER_BASE,
     observation_size,
 )
-
-from .base import Policy, resolve_scenario
 
 __all__ = ["ALGORITHMS", "SB3Policy", "sidecar_paths"]
 
@@ -129,7 +128,7 @@ class SB3Policy(Policy):
         self.action_size = int(np.prod(model.action_space.shape))
         self.n_tethers = self.action_size - 3
         #: a model trained on the observation before the unstable-mode coordinate (the v0
-        #: agents: 19 + 10 N numbers) sees the observation without that component
+        #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
         if cfg is not None:
             if observation_size(cfg.n_tethers) - self.legacy_layout != self.obs_size:
@@ -182,7 +181,7 @@ class SB3Policy(Policy):
             scale = float(meta["residual_scale"])
             if cfg is None:
                 cfg = cls._scenario_from_metadata(meta, meta_path)
-            from agents.classical import ClassicalController  # lazy: optional module
+            from tether_gym.agents.classical import ClassicalController  # lazy: optional module
 
             base = ClassicalController(cfg)
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
@@ -252,7 +251,7 @@ class SB3Policy(Policy):
                              "with its scenario (SB3Policy.load(path, cfg)) or a sidecar naming "
                              "it, so that its length errors can be re-scaled")
         if getattr(self, "_decoder", None) is None:
-            from agents.base import observation_decoder
+            from tether_gym.agents.base import observation_decoder
 
             self._decoder = observation_decoder(self.cfg)
         x = np.array(obs, dtype=np.float64)
@@ -284,7 +283,7 @@ class SB3Policy(Policy):
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
             return np.clip(actions, -1.0, 1.0).astype(np.float32), state
-        from agents.residual import residual_action  # lazy: optional module
+        from tether_gym.agents.residual import residual_action  # lazy: optional module
 
         base_actions, state = self.base.predict(x, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)

@@ -62,7 +62,7 @@ def best_time(env: gym.Env, repeats: int, policy=None) -> tuple[float, int]:
 def policy_episode(horizon: float, repeats: int) -> None:
     """The same comparison for an episode driven by a policy: the classical controller on
     HaloDeployment (what a replay of a controller or agent costs)."""
-    from agents.classical import ClassicalController
+    from tether_gym.agents.classical import ClassicalController
 
     env_id = "TetherGym/HaloDeployment-v1"
     with tempfile.TemporaryDirectory() as folder:

@@ -52,7 +52,7 @@ def test_reproduce_cli_figures_option(tmp_path, monkeypatch, capsys):
         calls.append((outdir, equations))
         return [tmp_path / "fig02.png"]
 
-    monkeypatch.setattr(figures, "write_figures", fake)
+    monkeypatch.setattr(reproduce, "write_figures", fake)  # the CLI imports it
     assert reproduce.main(["--figures", str(tmp_path), "--equations", "paper"]) == 0
     out, _ = capsys.readouterr()
     assert calls == [(str(tmp_path), "paper")]

@@ -7,7 +7,6 @@ the file takes well under a minute and a half on 2 cores.
 from __future__ import annotations
 
 import csv
-import importlib.util
 import io
 import json
 import subprocess
@@ -20,15 +19,13 @@ import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
+from tether_gym import training as train
+
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
-import train  # noqa: E402
 
 # settings of every test run: small and fast
 SMALL = ["--set", "n_steps=64", "--set", "batch_size=64", "--set", "n_eval_episodes=2",
          "--env-override", "horizon_days=20", "--no-progress-bar"]
-HAS_EVALUATE = importlib.util.find_spec("agents.evaluate") is not None
 
 
 def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:
@@ -42,17 +39,31 @@ def fixed_observations(model, n: int = 32) -> np.ndarray:
     return rng.normal(size=(n, *model.observation_space.shape)).astype(np.float32)
 
 
+SMOKE = ["--total-timesteps", "2048", "--n-envs", "2", "--seed", "1", *SMALL]
+
+
+@pytest.mark.slow
 def test_smoke_subprocess(tmp_path):
-    cmd = [sys.executable, str(REPO / "train.py"), "--total-timesteps", "2048", "--n-envs", "2",
-           "--out", str(tmp_path), "--seed", "1", *SMALL]
+    """``python train.py`` as a user runs it."""
+    cmd = [sys.executable, str(REPO / "train.py"), "--out", str(tmp_path), *SMOKE]
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    (run_dir,) = tmp_path.iterdir()
+    check_smoke_run(tmp_path)
+
+
+def test_smoke_in_process(tmp_path):
+    """The same run through :func:`tether_gym.training.main` (``tether-gym train``)."""
+    from tether_gym.cli import main
+
+    assert main(["train", "--out", str(tmp_path), *SMOKE]) == 0
+    check_smoke_run(tmp_path)
+
+
+def check_smoke_run(out: Path) -> None:
+    (run_dir,) = out.iterdir()
     assert run_dir.name.startswith("HaloRetrieval__ppo__1__")
     expected = ["model.zip", "model.vecnormalize.pkl", "model.json", "config.yaml",
-                "episode.rrd", "logs/progress.csv"]
-    if HAS_EVALUATE:
-        expected += ["evaluation.md", "evaluation.csv"]
+                "episode.rrd", "logs/progress.csv", "evaluation.md", "evaluation.csv"]
     for name in expected:
         assert (run_dir / name).is_file(), name
     assert not list(run_dir.rglob(".*.tmp*")), "a temporary file was left behind"
@@ -71,16 +82,14 @@ def test_smoke_subprocess(tmp_path):
     assert model.num_timesteps == 2048
     actions, _ = model.predict(fixed_observations(model), deterministic=True)
     assert actions.shape == (32, 5) and np.all(np.isfinite(actions))
-    if HAS_EVALUATE:
-        table = (run_dir / "evaluation.md").read_text()
-        assert "ppo" in table and "exponential" in table
-        header = table.splitlines()[0]
-        assert header.index("success") < header.index("final length error") \
-            < header.index("smallest tension") < header.index("return")
-        rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
-        assert [r["policy"] for r in rows] == ["ppo", "zero", "random", "exponential",
-                                               "classical"]
-        assert all(int(r["episodes"]) == 2 for r in rows)
+    table = (run_dir / "evaluation.md").read_text()
+    assert "ppo" in table and "exponential" in table
+    header = table.splitlines()[0]
+    assert header.index("success") < header.index("final length error") \
+        < header.index("smallest tension") < header.index("return")
+    rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
+    assert [r["policy"] for r in rows] == ["ppo", "zero", "random", "exponential", "classical"]
+    assert all(int(r["episodes"]) == 2 for r in rows)
 
 
 def test_same_seed_same_actions(tmp_path):
@@ -154,27 +163,12 @@ def test_resume_from_checkpoint(tmp_path):
     assert config["train"]["total_timesteps"] == 2560
 
 
-def test_without_the_agents_modules(tmp_path, monkeypatch):
-    # a None entry in sys.modules makes `from agents.evaluate import ...` raise ImportError
-    for name in ("agents.evaluate", "agents.sb3_policy"):
-        monkeypatch.setitem(sys.modules, name, None)
-    run_dir = train.train(small_args(tmp_path, "--total-timesteps", "256", "--residual", "none"))
-    assert (run_dir / "model.zip").is_file() and (run_dir / "episode.rrd").is_file()
-    assert not (run_dir / "evaluation.md").exists()
-    monkeypatch.setitem(sys.modules, "agents.residual", None)
-    with pytest.raises(train.TrainConfigError, match="agents.residual"):
-        train.train(small_args(tmp_path / "residual", "--residual", "classical"))
-
-
 def _first_obs(cfg, seed):
     from tether_gym.envs import TetherFormationEnv
 
     return TetherFormationEnv(config=cfg).reset(seed=seed)[0]
 
 
-@pytest.mark.skipif(importlib.util.find_spec("agents.residual") is None
-                    or importlib.util.find_spec("agents.classical") is None,
-                    reason="agents.residual / agents.classical not available")
 def test_residual_run(tmp_path):
     config = REPO / "configs" / "train" / "ppo_residual.yaml"
     run_dir = train.train(small_args(tmp_path, "--total-timesteps", "512", "--config",
@@ -186,7 +180,7 @@ def test_residual_run(tmp_path):
     assert meta["train_config"]["residual"] == "classical"
     # a checkpoint of a residual run loads as the residual policy it is, and acts as the
     # final model (the last checkpoint is the final model)
-    from agents.sb3_policy import SB3Policy
+    from tether_gym.agents.sb3_policy import SB3Policy
 
     (last,) = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"))
     final, ckpt = SB3Policy.load(run_dir / "model.zip"), SB3Policy.load(last)
@@ -199,7 +193,7 @@ def test_residual_run(tmp_path):
 def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_path):
     """val_freq: the deterministic policy on validation seeds during training, appended to
     logs/validation.csv; the last row is what the evaluator gives the final model."""
-    from agents.evaluate import evaluate
+    from tether_gym.agents.evaluate import evaluate
 
     args = small_args(tmp_path, "--set", "val_freq=1024", "--set", "val_episodes=3",
                       "--set", "checkpoint_freq=1024")
@@ -231,7 +225,7 @@ def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_pa
     (["--set", "residual=pid"], "residual = 'pid': allowed none, classical"),
     (["--scenario", "HaloDeploy"], "--scenario: unknown scenario 'HaloDeploy': allowed "
                                    "HaloStationkeeping, HaloDeployment"),
-    (["--config", "nonexistent.yaml"], "--config: cannot read"),
+    (["--config", "nonexistent.yaml"], "no such file, nor a shipped training config"),
 ])
 def test_bad_values_name_the_setting(tmp_path, argv, message):
     with pytest.raises(train.TrainConfigError, match=message):

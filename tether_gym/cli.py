@@ -7,7 +7,7 @@ subcommand      runs
 ==============  ==================================================================
 ``replay``      one episode of a policy, recorded to an ``.rrd`` file
                 (:func:`tether_gym.replay.record_episode`); open it with ``rerun FILE``
-``evaluate``    ``python -m agents.evaluate`` (policies over held-out seeds)
+``evaluate``    ``python -m tether_gym.agents.evaluate`` (policies over held-out seeds)
 ``reproduce``   ``python -m tether_gym.reproduce`` (the paper's numbers; ``--figures``)
 ``benchmark``   ``benchmarks/bench_<name>.py`` (``physics``, ``envs``, ``replay``)
 ==============  ==================================================================
@@ -46,8 +46,8 @@ def _parse_overrides(items: Sequence[str]) -> dict:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from agents.base import resolve_scenario
-    from agents.evaluate import make_policy
+    from tether_gym.agents.base import resolve_scenario
+    from tether_gym.agents.evaluate import make_policy
     from tether_gym.envs.config import ConfigError, load_scenario
     from tether_gym.replay import record_episode
 
@@ -88,8 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--max-steps", type=int, default=None, help="stop after this many steps")
     rp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario override, e.g. horizon_days=30 (repeatable)")
-    for name, help_text in (("evaluate", "evaluate policies over held-out seeds "
-                                         "(python -m agents.evaluate)"),
+    for name, help_text in (("train", "train an SB3 agent (python train.py)"),
+                            ("evaluate", "evaluate policies over held-out seeds "
+                                         "(python -m tether_gym.agents.evaluate)"),
                             ("reproduce", "the paper's numbers and figures "
                                           "(python -m tether_gym.reproduce)")):
         p = sub.add_parser(name, help=help_text, add_help=False)
@@ -124,10 +125,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     # the delegating subcommands pass everything after their name to their module's own parser
     if argv and argv[0] == "evaluate":
-        from agents.evaluate import main as evaluate_main
+        from tether_gym.agents.evaluate import main as evaluate_main
 
         sys.argv[0] = "tether-gym evaluate"
         return int(evaluate_main(argv[1:]) or 0)
+    if argv and argv[0] == "train":
+        from tether_gym.training import main as train_main
+
+        sys.argv[0] = "tether-gym train"
+        return int(train_main(argv[1:]) or 0)
     if argv and argv[0] == "reproduce":
         from tether_gym.reproduce import main as reproduce_main
 

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tether_gym import reproduce as rep
+from tether_gym import reproduction as rep
 from tether_gym.physics import eom, halo, integrate, laws, statics, units
 
 #: Equation-set label used in titles.

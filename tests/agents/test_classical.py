@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents import classical
-from agents.evaluate import evaluate
+from tether_gym.agents import classical
+from tether_gym.agents.evaluate import evaluate
 from tether_gym.envs import core, load_scenario
 from tether_gym.physics import halo
 

@@ -9,7 +9,7 @@ import io
 import numpy as np
 import pytest
 
-from agents.evaluate import (
+from tether_gym.agents.evaluate import (
     DEFAULT_SEED,
     EpisodeResult,
     NoisyPolicy,
@@ -23,7 +23,7 @@ from agents.evaluate import (
     replace_between_markers,
     run_scalar_episode,
 )
-from agents.laws import ExponentialLawPolicy
+from tether_gym.agents.laws import ExponentialLawPolicy
 from tether_gym.envs import TetherFormationEnv, load_scenario
 
 
@@ -310,7 +310,7 @@ def test_bad_policy_names_and_paths_are_clear_errors(tmp_path, capsys):
 
 
 def test_classical_controller_runs_through_the_evaluation():
-    pytest.importorskip("agents.classical")
+    pytest.importorskip("tether_gym.agents.classical")
     result = evaluate(["classical", "constant"], "HaloStationkeeping", n_episodes=2,
                       horizon_days=5.0)
     ev = result.policies["classical"]

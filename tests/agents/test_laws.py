@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from agents.base import Policy, decode_observation, observation_decoder, resolve_scenario
-from agents.laws import (
+from tether_gym.agents.base import Policy, decode_observation, observation_decoder, resolve_scenario
+from tether_gym.agents.laws import (
     LAWS,
     ConstantLengthPolicy,
     ExponentialLawPolicy,

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from agents.evaluate import (
+from tether_gym.agents.evaluate import (
     PANEL_TASKS,
     PRETRAINED_DIR,
     evaluate,
@@ -123,7 +123,7 @@ def test_success_and_return_rank_the_panel_alike(task):
 @pytest.mark.slow
 @pytest.mark.parametrize("task", PANEL_TASKS)
 def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
-    """The README's panel table of ``task`` is a fresh run of ``python -m agents.evaluate
+    """The README's panel table of ``task`` is a fresh run of ``python -m tether_gym.agents.evaluate
     --panel --readme README.md``, bit for bit."""
     text = README.read_text(encoding="utf-8")
     assert f"<!-- panel:{task} start -->" in text, f"README.md has no panel:{task} markers"

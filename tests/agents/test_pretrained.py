@@ -9,8 +9,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.evaluate import evaluate
-from agents.sb3_policy import SB3Policy
+from tether_gym.agents.evaluate import evaluate
+from tether_gym.agents.sb3_policy import SB3Policy
 
 REPO = Path(__file__).resolve().parents[2]
 PRETRAINED = REPO / "agents" / "pretrained"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.evaluate import ObservationNoisePolicy
-from agents.robustness import markdown, shifts
+from tether_gym.agents.evaluate import ObservationNoisePolicy
+from tether_gym.agents.robustness import markdown, shifts
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.observation import OBS_PHASE_COS, OBS_PHASE_SIN
 

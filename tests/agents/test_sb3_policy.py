@@ -10,8 +10,8 @@ import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
-from agents.evaluate import evaluate, make_policy
-from agents.sb3_policy import SB3Policy, sidecar_paths
+from tether_gym.agents.evaluate import evaluate, make_policy
+from tether_gym.agents.sb3_policy import SB3Policy, sidecar_paths
 from tether_gym.envs import load_scenario
 from tether_gym.envs.sb3 import SB3VecEnv
 
@@ -91,9 +91,9 @@ def test_a_zip_path_is_a_policy_of_the_evaluation(trained):
 
 
 def test_residual_mode_adds_the_scaled_model_action_to_the_classical_one(trained, tmp_path):
-    pytest.importorskip("agents.classical")
-    pytest.importorskip("agents.residual")
-    from agents.classical import ClassicalController
+    pytest.importorskip("tether_gym.agents.classical")
+    pytest.importorskip("tether_gym.agents.residual")
+    from tether_gym.agents.classical import ClassicalController
 
     d, model, venv, raw = trained
     shutil.copy(d / "model.zip", tmp_path / "res.zip")

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import tether_gym  # noqa: F401  (registers the ids)
-from agents.evaluate import make_policy
+from tether_gym.agents.evaluate import make_policy
 from tether_gym.physics.integrate import propagate_reference
 from tether_gym.physics.laws import SEG_POLY, LengthLaw, eval_segments
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.classical import ClassicalController
+from tether_gym.agents.classical import ClassicalController
 from tether_gym.envs import core
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.physics import units

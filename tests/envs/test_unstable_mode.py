@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.base import observation_decoder
+from tether_gym.agents.base import observation_decoder
 from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.observation import OBS_HALO_MODE
 from tether_gym.physics import halo, units

@@ -30,30 +30,19 @@ def test_bad_masses(parent, subs, match):
         Formation(parent, subs)
 
 
-def test_physics_core_imports_no_env_stack():
-    """The layering rule (as import-linter would check it): no module of tether_gym.physics
-    imports gymnasium, torch, rerun, SB3 or any other part of tether_gym.
+@pytest.mark.slow
+def test_importing_the_physics_imports_no_env_stack():
+    """``import tether_gym.physics.eom`` (and with it the package) loads neither Gymnasium nor
+    any learning or rendering library (the import-linter contracts in pyproject.toml check
+    the modules' own imports; this checks what an import actually loads)."""
+    import subprocess
+    import sys
 
-    (``import tether_gym`` itself registers the environments and so imports gymnasium; the
-    rule is about the physics modules' own dependencies.)
-    """
-    import ast
-    from pathlib import Path
+    code = ("import sys, tether_gym.physics.eom, tether_gym.physics.halo, "
+            "tether_gym.physics.integrate; "
+            "print(sorted(m for m in ('gymnasium', 'torch', 'rerun', 'stable_baselines3', "
+            "'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout
+    assert out.strip() == "[]"
 
-    import tether_gym.physics as phys
-
-    forbidden = {"gymnasium", "torch", "rerun", "stable_baselines3", "yaml"}
-    for path in Path(phys.__file__).parent.glob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                names = [node.module or ""] if node.level == 0 else []
-            else:
-                continue
-            for name in names:
-                top = name.split(".")[0]
-                assert top not in forbidden, (path.name, name)
-                assert not name.startswith("tether_gym.") or name.startswith(
-                    "tether_gym.physics"), (path.name, name)

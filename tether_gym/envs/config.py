@@ -41,8 +41,11 @@ from typing import Any
 
 import yaml
 
-#: Directory of the shipped scenario files (``configs/scenarios`` at the repository root).
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
+from tether_gym.resources import scenario_dir
+
+#: Directory of the shipped scenario files (package data ``tether_gym.configs``; the repository's
+#: ``configs/scenarios``).
+SCENARIO_DIR = scenario_dir()
 
 MAX_TETHERS = 8
 

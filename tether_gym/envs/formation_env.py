@@ -159,7 +159,7 @@ class TetherFormationEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (20 + 10 N,), float32)``, each component of order one; ``low``/``high``
+    ``Box(low, high, (10 + 10 N,), float32)``, each component of order one; ``low``/``high``
     are bounds no state can reach (``core.observation_bounds``).  Tether block i starts at
     index 9 + 10 i (layout and codec: ``tether_gym.envs.observation``).
 
@@ -303,7 +303,7 @@ class TetherFormationEnv(gym.Env):
       HaloStationkeeping's injection box within the recoverable set (+-0.3 km, +-3e-5 m/s);
       a tension-governed payout on L2StaticReconfiguration (its round trip becomes
       feasible); ``max_episode_steps`` sets the horizon; info adds ``reel_accel_m_s2``,
-      ``governor_engaged`` and ``episode_min_separation_m``; the observation (20 + 10 N)
+      ``governor_engaged`` and ``episode_min_separation_m``; the observation (10 + 10 N)
       and the halo terms of the reward include the unstable-mode coordinate c
       (``halo_mode_scale_km``, ``info["halo_unstable_mode_km"]``), the length errors in
       the observation are asinh-scaled (1 m resolved on every leg) and the length terms of

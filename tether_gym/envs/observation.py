@@ -1,6 +1,6 @@
 """The observation of the formation env, defined once: layout, scales, encoder and decoder.
 
-Layout (``20 + 10 N`` float32 numbers, each of order one; tether block i starts at
+Layout (``10 + 10 N`` float32 numbers, each of order one; tether block i starts at
 ``TETHER_BASE + OBS_PER_TETHER * i``):
 
 ==========  ===============================================  ==============================

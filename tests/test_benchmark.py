@@ -1,4 +1,4 @@
-"""agents/benchmark.py: the table and the curves from train.py run directories."""
+"""tether_gym/training/benchmark.py: the table and the curves from train.py run directories."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import numpy as np
 import yaml
 
-from agents import benchmark
+from tether_gym.training import benchmark
 
 HEADER = ("num_timesteps,time_s,success_rate,return_mean,return_std,ep_len_mean,slack_rate,"
           "failures")

@@ -2,10 +2,13 @@
 
 Two commands (the README's "Benchmark" section):
 
-    python -m agents.benchmark report [--runs results/benchmark/runs] [--readme README.md]
-    python -m agents.benchmark train --tasks HaloStationkeeping ... --algos ppo sac \\
-        --seeds 0 1 2 [--jobs 2]
-    python -m agents.benchmark ship results/benchmark/runs/<run>   # into agents/pretrained/
+    python -m tether_gym.training.benchmark report [--runs results/benchmark/runs] \\
+        [--readme README.md]
+    python -m tether_gym.training.benchmark train --tasks HaloStationkeeping ... \\
+        --algos ppo sac --seeds 0 1 2 [--jobs 2]
+    python -m tether_gym.training.benchmark ship results/benchmark/runs/<run>  # -> pretrained/
+
+run from the repository root (the default paths are relative to the working directory).
 
 ``report`` reads every run directory of ``train.py`` under ``--runs`` (its ``config.yaml``,
 ``model.json``, ``logs/validation.csv`` and ``evaluation.csv``) and writes
@@ -45,10 +48,13 @@ from typing import Any
 import numpy as np
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
-DEFAULT_RUNS = REPO / "results" / "benchmark" / "runs"
-DEFAULT_OUT = REPO / "results" / "benchmark"
-FIGURES = REPO / "docs" / "figures"
+from tether_gym.training.callbacks import read_validation_csv
+
+# the study's files, relative to the working directory (the repository root, where the README
+# runs these commands)
+DEFAULT_RUNS = Path("results") / "benchmark" / "runs"
+DEFAULT_OUT = Path("results") / "benchmark"
+FIGURES = Path("docs") / "figures"
 TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval", "L2StaticReconfiguration")
 ALGOS = ("ppo", "sac")
 #: the panel rows shown beside the agents (make_policy specs; the paper law per task)
@@ -93,9 +99,6 @@ def _read_evaluation(path: Path, label: str) -> tuple[float, float, int] | None:
 
 def read_run(path: Path) -> Run | None:
     """The run in ``path``, or None if it is not a train.py run directory."""
-    if str(REPO) not in sys.path:
-        sys.path.insert(0, str(REPO))
-    import train  # the repository's train.py: read_validation_csv
 
     config = path / "config.yaml"
     if not config.is_file():
@@ -103,7 +106,7 @@ def read_run(path: Path) -> Run | None:
     cfg = (yaml.safe_load(config.read_text()) or {}).get("train") or {}
     if "algo" not in cfg or "scenario" not in cfg:
         return None
-    curve = train.read_validation_csv(path / "logs" / "validation.csv")
+    curve = read_validation_csv(path / "logs" / "validation.csv")
     meta_path = path / "model.json"
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
     steps = meta.get("num_timesteps") or (curve[-1]["num_timesteps"] if curve else 0)
@@ -138,7 +141,7 @@ def _mean_std(values: Sequence[float], scale: float = 1.0, digits: int = 2,
 
 def baseline_rows(task: str, n_episodes: int = 100, seed: int = 10_000) -> list[dict[str, Any]]:
     """The panel's zero, random, paper-law and classical rows on ``task`` (held-out seeds)."""
-    from agents.evaluate import PAPER_LAW, evaluate
+    from tether_gym.agents.evaluate import PAPER_LAW, evaluate
 
     specs = {"zero": "zero", "random": "random", PAPER_LAW[task]: PAPER_LAW[task],
              "classical": "classical"}
@@ -256,7 +259,7 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
            figures_dir: Path = FIGURES, readme: Path | None = None,
            tasks: Sequence[str] = TASKS, baselines: bool = True) -> str:
     """Write the table (and the curves, and the README section); returns the markdown."""
-    from agents.evaluate import replace_between_markers
+    from tether_gym.agents.evaluate import replace_between_markers
     from tether_gym.io import atomic_write_text
 
     runs = read_runs(runs_dir)
@@ -295,10 +298,10 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
             running[0].wait()
             codes.append(running.pop(0).returncode)
         if (task, algo, seed) in unfinished:  # cut short: continue it from its checkpoint
-            cmd = [sys.executable, str(REPO / "train.py"), "--resume",
+            cmd = [sys.executable, "-m", "tether_gym.training", "--resume",
                    str(unfinished[task, algo, seed]), "--no-progress-bar"]
         else:
-            cmd = [sys.executable, str(REPO / "train.py"), "--algo", algo, "--scenario", task,
+            cmd = [sys.executable, "-m", "tether_gym.training", "--algo", algo, "--scenario", task,
                    "--seed", str(seed), "--out", str(runs_dir), "--no-progress-bar", *extra]
         print("running:", " ".join(cmd), flush=True)
         log = runs_dir / f"{task}__{algo}__{seed}.log"
@@ -317,7 +320,7 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
     ``"run"`` naming where it came from); every file written atomically."""
     import shutil
 
-    from agents.evaluate import PRETRAINED_DIR, task_stem
+    from tether_gym.agents.evaluate import PRETRAINED_DIR, task_stem
     from tether_gym.io import atomic_path, atomic_write_json
 
     run = read_run(Path(run_dir))
@@ -333,7 +336,7 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
             shutil.copyfile(run.path / meta["vecnormalize"], tmp)
         meta["vecnormalize"] = f"{stem}.vecnormalize.pkl"
     try:
-        meta["run"] = str(run.path.resolve().relative_to(REPO))
+        meta["run"] = str(run.path.resolve().relative_to(Path.cwd()))
     except ValueError:
         meta["run"] = str(run.path)
     meta["held_out_success_rate"] = run.success if np.isfinite(run.success) else None
@@ -342,7 +345,8 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m tether_gym.training.benchmark",
+                                     description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("report", help="the table and the curves from the training logs")
