@@ -37,7 +37,7 @@ returns the env's action: N reel-rate commands and the parent thrust.
    (U_xx - U_yy = 12).
    - At constant length this averages to zero. With l = l_s (1 - e sin 2 theta) it grows by
      6 e l_s^2 per tau: a swing pumped at twice its angle.
-   - When the mean spin is below ``target_spin_n``, the depth is e = ``pump_depth`` x
+   - When the mean spin is below ``target_spin_nmean``, the depth is e = ``pump_depth`` x
      clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1). The modulation is predicted over the
      interval at the current spin.
    - The two tethers of a pair share sin 2 theta, so they stay collinear.
@@ -45,7 +45,7 @@ returns the env's action: N reel-rate commands and the parent thrust.
 3. **Deployment limited by the spin** (``spin_limited_deployment``). Reeling leaves h
    unchanged, so reeling out from l0 to l divides theta' + 1 by (l/l0)^2. That is why the
    paper's law loses the spin.
-   - The controller reels out only as far as keeps theta' + 1 >= ``spin_margin_n`` + 1:
+   - The controller reels out only as far as keeps theta' + 1 >= ``spin_margin_nmean`` + 1:
      l <= sqrt(h_bar / (margin + 1)), where h_bar is h with its tidal oscillation
      3 l^2 cos(2 theta)/theta' removed.
    - The pumping then raises h, so the allowed length grows.
@@ -62,8 +62,8 @@ returns the env's action: N reel-rate commands and the parent thrust.
    - Its outward acceleration stays below ``tension_share`` of the worst-orientation tension
      per unit mass, l n^2 ((theta'+1)^2 - 4). A reel accelerating outward at l'' unloads its
      tether by m l''.
-   - A static formation (``task.target_spin_n`` = 0, ``formation.spin_n`` = 0 and no
-     ``randomization.spin_range_n``) uses the observed tension instead: the
+   - A static formation (``task.target_spin_nmean`` = 0, ``formation.spin_nmean`` = 0 and no
+     ``randomization.spin_range_nmean``) uses the observed tension instead: the
      bound above is zero below 1 n, and a tether that hardly turns keeps its tension over
      an interval. (With the bound, the controller never reeled out on
      L2StaticReconfiguration.) On v0 the 50 km turnaround at 51.8 days stayed out of reach
@@ -108,8 +108,8 @@ Each row changes one value from the defaults.
 | braking_share 0.25 / 0.35 | 100 / 97 | spin |
 | pump_depth 0.12 / 0.14 | 0 / 71 | spin at the end (and final length at 0.12) |
 | pump_depth 0.16 / 0.18 | 82 / 46 | slack |
-| spin_margin_n 3 / 4 | 100 / 100 | |
-| spin_margin_n 4.5 | 65 | spin at the end |
+| spin_margin_nmean 3 / 4 | 100 / 100 | |
+| spin_margin_nmean 4.5 | 65 | spin at the end |
 
 The defaults also succeed on all of seeds 200-299 and 300-399. The binding constraint is
 the spin at the end: about 1.9 n (1.1 n at the least over seeds 100-399) against the 1 n
@@ -145,7 +145,7 @@ leave the halo in every case). The cause is authority:
   1.1 km) but scissors the pair (slack on 19 of them). Thrust in the plane of the pair is enough;
   the z component is not needed.
 
-The defaults are pump_depth 0.15, spin_margin_n 3.5, tension_share 0.6, spacing_gain 4 and
+The defaults are pump_depth 0.15, spin_margin_nmean 3.5, tension_share 0.6, spacing_gain 4 and
 braking_share 0.3. LQR: 1 km, 0.1 mm/s, and half the maximum acceleration.
 """
 
@@ -274,7 +274,7 @@ class ClassicalController:
         line_thrust: fire the station-keeping thrust along the tether line only (N = 2).
         spin_limited_deployment: when the schedule reels out, reel out only as fast as the
             spin margin allows.
-        spin_margin_n: [n] the spin the deployment keeps.
+        spin_margin_nmean: [n] the spin the deployment keeps.
         spacing_gain: [1/tau] damping rate c asked of the spacing error by differential
             reeling (N = 2; 0 turns it off).
         braking_share: share of the reel's maximum acceleration its braking curve toward the
@@ -299,7 +299,7 @@ class ClassicalController:
                  length_gain: float = 0.5, pump_depth: float = 0.15,
                  closeout_days: float = 45.0, settle_days: float = 12.0,
                  line_thrust: bool = True, spin_limited_deployment: bool = True,
-                 spin_margin_n: float = 3.5, spacing_gain: float = 4.0,
+                 spin_margin_nmean: float = 3.5, spacing_gain: float = 4.0,
                  braking_share: float = 0.3, thrust_lead: float = 0.5,
                  line_turn_max_rad: float = 1.0, symmetric_reel: bool = True):
         self.cfg = cfg
@@ -310,7 +310,7 @@ class ClassicalController:
         self.closeout_days = closeout_days
         self.settle_days = settle_days
         self.line_thrust = line_thrust
-        self.spin_margin_n = spin_margin_n
+        self.spin_margin_nmean = spin_margin_nmean
         self.spacing_gain = spacing_gain
         self.braking_share = braking_share
         self.symmetric_reel = symmetric_reel
@@ -328,13 +328,13 @@ class ClassicalController:
         self.horizon_days = cfg.task.horizon_days
         self.mu = b.nominal_mass_ratios
         self.total_mass = b.total_mass_kg
-        self.f_max = cfg.actuators.max_thrust_n
+        self.f_max = cfg.actuators.max_thrust_newton
         self.v_max = cfg.actuators.max_reel_rate_m_s
         self._decoder = observation_decoder(cfg)
-        self.target_spin = cfg.task.target_spin_n
+        self.target_spin = cfg.task.target_spin_nmean
         # a static formation: no spin asked, none given, none drawn
-        self.static = (self.target_spin <= 0.0 and cfg.formation.spin_n == 0.0
-                       and cfg.randomization.spin_range_n is None)
+        self.static = (self.target_spin <= 0.0 and cfg.formation.spin_nmean == 0.0
+                       and cfg.randomization.spin_range_nmean is None)
         # a static formation brakes a payout with the reel's (fast) inward limit
         self.a_brake_payout = a_in if (self.static or not symmetric_reel) else self.a_max
         self.has_phase = b.reference.has_phase
@@ -356,10 +356,10 @@ class ClassicalController:
         d = self._decoder.decode(o)
         t_days = d.time_days.astype(np.float64)
         theta, phi = d.theta_rad, d.phi_rad
-        thd, phd = d.theta_dot_n, d.phi_dot_n
+        thd, phd = d.theta_dot_nmean, d.phi_dot_nmean
         length_m = d.tether_length_m
         rate_m_s = d.length_rate_m_s
-        tension_n = d.tension_per_mass_m_s2 * self.mu * self.total_mass
+        tension_newton = d.tension_per_mass_m_s2 * self.mu * self.total_mass
         sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
         u = np.stack([ct * sp, st * sp, cp], axis=-1)  # (B, N, 3)
         ud = (thd[..., None] * np.stack([-st * sp, ct * sp, np.zeros_like(sp)], axis=-1)
@@ -396,10 +396,10 @@ class ClassicalController:
         # pulled along); no tension may drop by more than tension_share, |F| <= F_max
         toward = np.einsum("bni,bi->bn", u, force) * self.mu
         with np.errstate(divide="ignore", invalid="ignore"):
-            limits = np.where(toward > 0, self.tension_share * tension_n / toward, np.inf)
+            limits = np.where(toward > 0, self.tension_share * tension_newton / toward, np.inf)
         norm = np.maximum(np.linalg.norm(force, axis=1), 1e-300)
         scale = np.minimum(np.minimum(1.0, limits.min(axis=1)), self.f_max / norm)
-        scale = np.where(np.all(tension_n > 0, axis=1), scale, 0.0)
+        scale = np.where(np.all(tension_newton > 0, axis=1), scale, 0.0)
         force = force * scale[:, None]
         if self.line_thrust and n == 2 and self.thrust_lead > 0:
             # the thrust is held for the whole interval while the line turns (about 10 deg a
@@ -429,15 +429,15 @@ class ClassicalController:
         # 3. the lengths aimed at
         if self.deploying:
             # spin-limited deployment: per unit mass h = l^2 (theta' + 1) is unchanged by
-            # reeling, so reel out only as far as keeps theta' + 1 >= spin_margin_n + 1, i.e.
+            # reeling, so reel out only as far as keeps theta' + 1 >= spin_margin_nmean + 1, i.e.
             # l <= sqrt(h / (margin + 1)), and let the pumping raise h; the tidal torque makes
             # h oscillate at 2 theta by 3 l^2 cos(2 theta)/theta', removed here
             h_bar = length_m**2 * (thd + 1.0 - 3.0 * np.cos(2.0 * theta)
                                    / np.maximum(thd, 1.0))
-            allowed = np.sqrt(np.maximum(h_bar.mean(axis=1), 0.0) / (self.spin_margin_n + 1.0))
+            allowed = np.sqrt(np.maximum(h_bar.mean(axis=1), 0.0) / (self.spin_margin_nmean + 1.0))
             base = np.minimum(allowed, float(self.l_final_m.max()))
             # below the margin: hold, do not reel out
-            base = np.where(thd.min(axis=1) < self.spin_margin_n,
+            base = np.where(thd.min(axis=1) < self.spin_margin_nmean,
                             np.minimum(base, length_m.mean(axis=1)), base)
             # the closing run: over the last closeout_days the aim blends into the targets,
             # reaching them settle_days before the end

@@ -288,7 +288,7 @@ def describe_success(success: SuccessConfig, cfg: ScenarioConfig | None = None) 
     With the scenario ``cfg``, the conditions it does not check are left out (the spin of a
     scenario without target spin, the intermediate waypoints of a schedule without any).
     """
-    spin = cfg is None or cfg.task.target_spin_n > 0.0
+    spin = cfg is None or cfg.task.target_spin_nmean > 0.0
     waypoints = cfg is None or len(cfg.task.length_schedule) > 2
     text = ("success = the env's `is_success`: reached the horizon (no slack, collision or "
             f"halo exit), every final length within max({success.length_tolerance_m:g} m, "
@@ -300,7 +300,7 @@ def describe_success(success: SuccessConfig, cfg: ScenarioConfig | None = None) 
     text += (f", max |φ−90°| ≤ {success.max_phi_deviation_deg:g}°, max spacing error ≤ "
              f"{success.max_spacing_error_deg:g}°")
     if spin:
-        text += f", spin at end ≥ {success.min_final_spin_n:g} n"
+        text += f", spin at end ≥ {success.min_final_spin_nmean:g} n"
         if cfg is None:
             text += " (if the scenario asks for spin)"
     return text + f", max halo deviation ≤ {success.halo_tolerance_km:g} km"
@@ -319,12 +319,12 @@ class EpisodeResult:
         final_length_error_m: max over tethers of |l - scheduled length| at the end [m].
         final_target_error_m: max over tethers of |l - last waypoint's length| at the end [m].
         final_tether_length_m: the lengths at the end [m].
-        min_tension_n: the smallest tension of the episode [N] (<= 0: slack).
+        min_tension_newton: the smallest tension of the episode [N] (<= 0: slack).
         max_phi_deviation_deg: the largest |phi - 90 deg| of the episode [deg].
         max_spacing_error_deg: the largest spacing error of the episode [deg].
         max_halo_deviation_km: the parent's largest distance from the reference [km].
         delta_v_m_s: parent Delta-v used [m/s].
-        final_spin_n: mean spin theta' at the end [n].
+        final_spin_nmean: mean spin theta' at the end [n].
         waypoint_lengths_m: the lengths at each intermediate waypoint of the schedule the
             episode reached (the first step at or after its time), in order [m].
         success: the last step's ``info["is_success"]`` (the env's criterion).
@@ -341,12 +341,12 @@ class EpisodeResult:
     final_length_error_m: float
     final_target_error_m: float
     final_tether_length_m: tuple[float, ...]
-    min_tension_n: float
+    min_tension_newton: float
     max_phi_deviation_deg: float
     max_spacing_error_deg: float
     max_halo_deviation_km: float
     delta_v_m_s: float
-    final_spin_n: float
+    final_spin_nmean: float
     waypoint_lengths_m: tuple[tuple[float, ...], ...] = ()
     success: bool = False
     failures: tuple[str, ...] = ()
@@ -373,12 +373,12 @@ def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, r
         final_length_error_m=float(np.abs(lengths - sched).max()),
         final_target_error_m=float(np.abs(lengths - final_wp).max()),
         final_tether_length_m=tuple(float(x) for x in lengths),
-        min_tension_n=float(get("episode_min_tension_n")),
+        min_tension_newton=float(get("episode_min_tension_newton")),
         max_phi_deviation_deg=float(get("episode_max_phi_deviation_deg")),
         max_spacing_error_deg=float(get("episode_max_spacing_error_deg")),
         max_halo_deviation_km=float(get("episode_max_halo_deviation_km")),
         delta_v_m_s=float(get("delta_v_m_s")),
-        final_spin_n=float(get("spin_n")),
+        final_spin_nmean=float(get("spin_nmean")),
         waypoint_lengths_m=() if waypoint_lengths is None else tuple(
             tuple(float(x) for x in row) for row in waypoint_lengths
             if not np.isnan(row).any()),  # reached in time order: a prefix
@@ -467,13 +467,13 @@ class PolicyEvaluation:
             "return_std": float(ret.std()),
             "final_length_error_m": float(self.values("final_length_error_m").mean()),
             "final_target_error_m": float(self.values("final_target_error_m").mean()),
-            "min_tension_n": float(self.values("min_tension_n").min()),
+            "min_tension_newton": float(self.values("min_tension_newton").min()),
             "min_separation_m": float(self.values("min_separation_m").min()),
             "max_phi_deviation_deg": float(self.values("max_phi_deviation_deg").max()),
             "max_spacing_error_deg": float(self.values("max_spacing_error_deg").max()),
             "max_halo_deviation_km": float(self.values("max_halo_deviation_km").max()),
             "delta_v_m_s": float(self.values("delta_v_m_s").mean()),
-            "final_spin_n": float(self.values("final_spin_n").mean()),
+            "final_spin_nmean": float(self.values("final_spin_nmean").mean()),
             "governed_steps": float(self.values("governed_steps").mean()),
             "most_common_end": reason,
             "most_common_end_count": count,
@@ -496,7 +496,7 @@ COMPACT_COLUMNS: tuple[tuple[str, str], ...] = (
     ("success_rate", "success"),
     ("return", "return (mean ± std)"),
     ("most_common_failure", "most common failure"),
-    ("min_tension_n", "min tension (N)"),
+    ("min_tension_newton", "min tension (N)"),
     ("delta_v_m_s", "Δv, mean (m/s)"),
 )
 
@@ -508,13 +508,13 @@ TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("return", "return (mean ± std)"),
     ("final_length_error_m", "length error at end vs schedule, mean (m)"),
     ("final_target_error_m", "length error at end vs last waypoint, mean (m)"),
-    ("min_tension_n", "min tension, min (N)"),
+    ("min_tension_newton", "min tension, min (N)"),
     ("min_separation_m", "min separation, min (m)"),
     ("max_phi_deviation_deg", "max \\|φ−90°\\|, worst (deg)"),
     ("max_spacing_error_deg", "max spacing error, worst (deg)"),
     ("max_halo_deviation_km", "max halo deviation, worst (km)"),
     ("delta_v_m_s", "Δv, mean (m/s)"),
-    ("final_spin_n", "spin at end, mean (n)"),
+    ("final_spin_nmean", "spin at end, mean (n)"),
     ("governed_steps", "governed steps, mean"),
     ("most_common_end", "most common end"),
     ("most_common_failure", "most common failure"),
@@ -528,7 +528,7 @@ MISSION_COLUMNS: tuple[tuple[str, str], ...] = (
     ("success_rate", "success"),
     ("most_common_failure", "most common failure"),
     ("final_target_error_m", "final length error, mean (m)"),
-    ("min_tension_n", "smallest tension, min (N)"),
+    ("min_tension_newton", "smallest tension, min (N)"),
     ("delta_v_m_s", "Δv, mean (m/s)"),
     ("max_phi_deviation_deg", "max \\|φ−90°\\|, worst (deg)"),
     ("max_halo_deviation_km", "max halo deviation, worst (km)"),
@@ -551,7 +551,7 @@ def _cell(key: str, s: dict[str, Any]) -> str:
         if not s["most_common_failure"]:
             return "—"
         return f"{s['most_common_failure']} ({s['most_common_failure_count']}/{s['episodes']})"
-    if key in ("max_phi_deviation_deg", "max_spacing_error_deg", "final_spin_n",
+    if key in ("max_phi_deviation_deg", "max_spacing_error_deg", "final_spin_nmean",
                "governed_steps"):
         return _f1(s[key])
     return _g(s[key])

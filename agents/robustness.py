@@ -54,9 +54,10 @@ def shifts(cfg: ScenarioConfig) -> dict[str, tuple[dict[str, Any], float]]:
         "injection x2": ({"injection_position_km": pos, "injection_velocity_m_s": vel}, 0.0),
         "mass ratio 0.25": ({"mass_ratio_range": [0.25, 0.25]}, 0.0),
     }
-    if cfg.task.target_spin_n > 0:
-        lo, hi = rz.spin_range_n if rz.spin_range_n is not None else (cfg.formation.spin_n,) * 2
-        out["spin -20 %"] = ({"spin_range_n": [0.8 * lo, 0.8 * hi]}, 0.0)
+    if cfg.task.target_spin_nmean > 0:
+        lo, hi = (rz.spin_range_nmean if rz.spin_range_nmean is not None
+                  else (cfg.formation.spin_nmean,) * 2)
+        out["spin -20 %"] = ({"spin_range_nmean": [0.8 * lo, 0.8 * hi]}, 0.0)
     out[f"obs noise {OBS_NOISE:g}"] = ({}, OBS_NOISE)
     return out
 

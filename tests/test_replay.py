@@ -65,12 +65,12 @@ def test_summary(recording):
 def test_entity_paths(recording):
     path, _ = recording
     entities = set(read_series(path))
-    expected = {"/series/spin_n", "/series/halo_deviation_km", "/series/delta_v_m_s",
-                "/series/thrust_n", "/events/termination",
+    expected = {"/series/spin_nmean", "/series/halo_deviation_km", "/series/delta_v_m_s",
+                "/series/thrust_newton", "/events/termination",
                 "/orbit/reference", "/orbit/parent", "/orbit/parent_trail", "/orbit/L2",
                 "/orbit/earth_direction", "/formation/parent", "/formation/subsatellites",
                 "/formation/tethers", "/formation/spin_plane"}
-    for key in ("tether_length_m", "reel_rate_m_s", "tension_n", "tether_spin_n",
+    for key in ("tether_length_m", "reel_rate_m_s", "tension_newton", "tether_spin_nmean",
                 "phi_deviation_deg", "spacing_error_deg"):
         expected |= {f"/series/{key}/{i}" for i in range(N_TETHERS)}
     expected |= {f"/series/reward/{k.removeprefix('reward_')}" for k in core.REWARD_KEYS}
@@ -87,10 +87,10 @@ def test_series_equal_the_episode(recording):
     for _ in range(5):
         infos.append(env.step(np.zeros(N_TETHERS + 3))[4])
     for i in range(N_TETHERS):
-        logged = series[f"/series/tension_n/{i}"]
+        logged = series[f"/series/tension_newton/{i}"]
         assert logged["step"] == list(range(6))  # the reset state, then one row per step
         np.testing.assert_array_equal([v[0] for v in logged["Scalars:scalars"]],
-                                      [inf["tension_n"][i] for inf in infos])
+                                      [inf["tension_newton"][i] for inf in infos])
         lengths = series[f"/series/tether_length_m/{i}"]["Scalars:scalars"]
         np.testing.assert_array_equal([v[0] for v in lengths],
                                       [inf["tether_length_m"][i] for inf in infos])
@@ -98,19 +98,21 @@ def test_series_equal_the_episode(recording):
     assert halo["step"] == list(range(6))
     np.testing.assert_array_equal([v[0] for v in halo["Scalars:scalars"]],
                                   [inf["halo_deviation_km"] for inf in infos])
-    for key, name in (("tether_rate_m_s", "reel_rate_m_s"), ("tether_spin_n", "tether_spin_n"),
+    for key, name in (("tether_rate_m_s", "reel_rate_m_s"),
+                      ("tether_spin_nmean", "tether_spin_nmean"),
                       ("spacing_error_deg", "spacing_error_deg")):
         for i in range(N_TETHERS):
             logged = series[f"/series/{name}/{i}"]["Scalars:scalars"]
             np.testing.assert_array_equal([v[0] for v in logged], [inf[key][i] for inf in infos])
-    np.testing.assert_array_equal([v[0] for v in series["/series/thrust_n"]["Scalars:scalars"]],
-                                  [inf["thrust_n"] for inf in infos])
+    thrust_series = series["/series/thrust_newton"]["Scalars:scalars"]
+    np.testing.assert_array_equal([v[0] for v in thrust_series],
+                                  [inf["thrust_newton"] for inf in infos])
     spin = series["/series/reward/spin"]
     assert spin["step"] == list(range(1, 6))
     np.testing.assert_array_equal([v[0] for v in spin["Scalars:scalars"]],
                                   [inf["reward_spin"] for inf in infos[1:]])
     # mission time in seconds on a duration timeline, 1 day per step
-    days = np.array(series["/series/spin_n"]["mission_time"], dtype="timedelta64[ns]")
+    days = np.array(series["/series/spin_nmean"]["mission_time"], dtype="timedelta64[ns]")
     np.testing.assert_allclose(days / np.timedelta64(86_400, "s"), np.arange(6.0))
     text = series["/events/termination"]["TextLog:text"]
     assert len(text) == 1 and "truncated" in str(text[0])
@@ -198,8 +200,8 @@ def test_wrapper_trigger(tmp_path):
     series = read_series(tmp_path / "run-episode-2.rrd")
     for i in range(N_TETHERS):
         np.testing.assert_array_equal(
-            [v[0] for v in series[f"/series/tension_n/{i}"]["Scalars:scalars"]],
-            [inf["tension_n"][i] for inf in infos[2]])
+            [v[0] for v in series[f"/series/tension_newton/{i}"]["Scalars:scalars"]],
+            [inf["tension_newton"][i] for inf in infos[2]])
 
 
 def test_wrapper_default_and_off(tmp_path):

@@ -484,7 +484,7 @@ def _exponential_figure(plt, runs: _Runs, deploy: bool):
                      "(added) parent distance from the periodic reference halo",
                      t_per * np.arange(1, rep.HALO_PERIODS + 1))
     ax = fig.add_subplot(236)
-    n_kg = units.force_nd_to_n(s.tension[:, 0], rep.SUB_MASS_KG)
+    n_kg = units.force_nd_to_newton(s.tension[:, 0], rep.SUB_MASS_KG)
     ax.plot(s.days, n_kg, lw=0.6, label="tether 1")
     _mark_law(ax, s)
     if deploy:

@@ -34,13 +34,13 @@ entity path                                  what
 ``/formation/spin_plane``                    circle of the largest length, x-y plane (static)
 ``/series/tether_length_m/<i>``              length of tether i [m]
 ``/series/reel_rate_m_s/<i>``                reel rate of tether i [m/s]
-``/series/tension_n/<i>``                    tension of tether i [N]
-``/series/tether_spin_n/<i>``                in-plane spin theta'_i of tether i [n]
-``/series/spin_n``                           mean in-plane spin [n]
+``/series/tension_newton/<i>``                    tension of tether i [N]
+``/series/tether_spin_nmean/<i>``                in-plane spin theta'_i of tether i [n]
+``/series/spin_nmean``                           mean in-plane spin [n]
 ``/series/phi_deviation_deg/<i>``            out-of-plane angle of tether i, phi_i - 90 [deg]
 ``/series/spacing_error_deg/<i>``            in-plane spacing error of tether i [deg]
 ``/series/halo_deviation_km``                parent's distance from the reference halo [km]
-``/series/thrust_n``                         parent thrust magnitude [N]
+``/series/thrust_newton``                         parent thrust magnitude [N]
 ``/series/delta_v_m_s``                      Delta-v spent so far [m/s]
 ``/series/reward/<term>``                    each ``info["reward_<term>"]`` (steps 1...T only)
 ``/events/termination``                      a text log: why and when the episode ended
@@ -81,11 +81,11 @@ _SECONDS_PER_DAY = 86_400.0
 
 #: per-tether info keys -> series name (``/series/<name>/<i>``)
 TETHER_SERIES = {"tether_length_m": "tether_length_m", "tether_rate_m_s": "reel_rate_m_s",
-                 "tension_n": "tension_n", "tether_spin_n": "tether_spin_n",
+                 "tension_newton": "tension_newton", "tether_spin_nmean": "tether_spin_nmean",
                  "phi_deviation_deg": "phi_deviation_deg",
                  "spacing_error_deg": "spacing_error_deg"}
 #: scalar info keys logged as ``/series/<key>``
-SCALAR_SERIES = ("spin_n", "halo_deviation_km", "thrust_n", "delta_v_m_s")
+SCALAR_SERIES = ("spin_nmean", "halo_deviation_km", "thrust_newton", "delta_v_m_s")
 
 
 class Predictor(Protocol):
@@ -137,12 +137,12 @@ def blueprint():
 
     series = rrb.Grid(plot("tether length [m]", "/series/tether_length_m"),
                       plot("reel rate [m/s]", "/series/reel_rate_m_s"),
-                      plot("tension [N]", "/series/tension_n"),
-                      plot("spin theta' [n]", "/series/tether_spin_n", "/series/spin_n"),
+                      plot("tension [N]", "/series/tension_newton"),
+                      plot("spin theta' [n]", "/series/tether_spin_nmean", "/series/spin_nmean"),
                       plot("phi - 90, spacing error [deg]", "/series/phi_deviation_deg",
                            "/series/spacing_error_deg"),
                       plot("halo deviation [km]", "/series/halo_deviation_km"),
-                      plot("thrust [N], delta-v [m/s]", "/series/thrust_n",
+                      plot("thrust [N], delta-v [m/s]", "/series/thrust_newton",
                            "/series/delta_v_m_s"),
                       plot("reward terms", "/series/reward"))
     return rrb.Blueprint(

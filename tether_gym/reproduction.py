@@ -441,7 +441,7 @@ def _exponential(cfg: _Config, deploy: bool) -> Section:
     phi_lo, phi_hi = _deg(phi[during].min()), _deg(phi[during].max())
     phi_lo_all, phi_hi_all = _deg(phi.min()), _deg(phi.max())
     t_min, t_max = float(run.tension.min()), float(run.tension.max())
-    newton = units.force_nd_to_n(np.array([t_min, t_max]), SUB_MASS_KG)
+    newton = units.force_nd_to_newton(np.array([t_min, t_max]), SUB_MASS_KG)
     t_slack, frac_slack, how = _first_slack(run)
     dev_km = ref.position_deviation_km(run.y[:, :6], run.t)
     dev_marks = [float(dev_km[np.searchsorted(run.t, m)]) for m in marks]

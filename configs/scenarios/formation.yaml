@@ -17,9 +17,9 @@ formation:
   # initial out-of-plane angles phi_i (90 = in the x-y plane); the paper starts at 85 and 95 deg (Sec. IV.B) [deg]
   phi_deg: 90.0
   # initial in-plane rate theta_i' of every tether [n]
-  spin_n: 10.0
+  spin_nmean: 10.0
   # initial out-of-plane rates phi_i' [n]
-  phi_rate_n: 0.0
+  phi_rate_nmean: 0.0
 orbit:
   # a corrected Table 1 row, the Genesis northern/southern halo (Fig. 8a), any A_z of a family ('family', with az_km and family), or the static equilibrium at L2 ('l2_point', Sec. III)
   reference: genesis_south
@@ -39,7 +39,7 @@ task:
   # time between actions (zero-order hold) [days]
   control_interval_days: 1.0
   # the spin theta' the reward asks for (0: none) [n]
-  target_spin_n: 10.0
+  target_spin_nmean: 10.0
 actuators:
   # reel rate at action +-1 [m/s]
   max_reel_rate_m_s: 0.0001
@@ -47,16 +47,16 @@ actuators:
   max_reel_accel_m_s2: 2.0e-10
   # bound on the inward acceleration -l'' > 0 (reeling in faster, or braking a payout), the reel's own hardware limit: it raises the tension, so the tension does not bound it; null: the same as max_reel_accel_m_s2 (a symmetric bound) [m/s^2]
   max_reel_inward_accel_m_s2: null
-  # tension governor: over each interval a reel never accelerates outward faster than keeps every tension at or above governor_min_tension_n (it brakes, down to the inward limit, if it must); the agent still commands reel rates
+  # tension governor: over each interval a reel never accelerates outward faster than keeps every tension at or above governor_min_tension_newton (it brakes, down to the inward limit, if it must); the agent still commands reel rates
   reel_governor: true
   # the tension margin the governor keeps at every integrator step of an interval [N]
-  governor_min_tension_n: 1.0e-11
+  governor_min_tension_newton: 1.0e-11
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0
   # the reel stops paying out at this length [m]
   max_tether_length_m: 1000.0
   # maximum parent thrust (|F| at |action| = 1); it must stay well below the tether tensions, ~1e-7 N at 200 m, 10 n [N]
-  max_thrust_n: 1.0e-07
+  max_thrust_newton: 1.0e-07
 reward:
   # paid on the last step of a successful episode
   success_bonus: 10.0
@@ -68,12 +68,12 @@ reward:
   final_length_budget: 0.1
   # cost of a terminating failure (slack, collision, halo limit, numerical failure)
   termination_penalty: 0.1
-  # relative weight: shortfall of the mean spin below target_spin_n
+  # relative weight: shortfall of the mean spin below target_spin_nmean
   spin_weight: 0.2
-  # relative weight: barrier as the slowest tether's spin falls toward spin_floor_n
+  # relative weight: barrier as the slowest tether's spin falls toward spin_floor_nmean
   spin_floor_weight: 0.2
   # spin floor of the barrier (which ramps from 2x this to 1x); at theta = 90 deg the tension is m l n^2 ((theta'+1)^2 - 4), zero at theta' = 1 n [n]
-  spin_floor_n: 2.0
+  spin_floor_nmean: 2.0
   # relative weight: out-of-plane angle phi_i - 90 deg
   plane_weight: 0.2
   # |phi - 90| at which the plane term saturates [deg]
@@ -105,13 +105,13 @@ success:
   max_phi_deviation_deg: 20.0
   # largest in-plane spacing error of the episode, over every integrator step [deg]
   max_spacing_error_deg: 20.0
-  # mean spin at the end at least this, when the scenario asks for spin (task.target_spin_n > 0); 1 n is what a tether across the tidal axis needs to stay taut [n]
-  min_final_spin_n: 1.0
+  # mean spin at the end at least this, when the scenario asks for spin (task.target_spin_nmean > 0); 1 n is what a tether across the tidal axis needs to stay taut [n]
+  min_final_spin_nmean: 1.0
   # largest distance of the parent from the reference over the episode [km]
   halo_tolerance_km: 1000.0
 termination:
   # a tether whose tension falls to or below this is slack [N]
-  slack_tension_n: 0.0
+  slack_tension_newton: 0.0
   # subsatellites closer than this have collided [m]
   min_separation_m: 5.0
   # parent farther than this from the reference at the same phase has left the orbit [km]
@@ -126,11 +126,11 @@ randomization:
   # half-width of the out-of-plane angle perturbation [deg]
   phi_noise_deg: 0.0
   # half-width of the in-plane rate perturbation [n]
-  theta_rate_noise_n: 0.0
+  theta_rate_noise_nmean: 0.0
   # half-width of the out-of-plane rate perturbation [n]
-  phi_rate_noise_n: 0.0
-  # initial spin drawn from [lo, hi] (null: spin_n) [n]
-  spin_range_n: null
+  phi_rate_noise_nmean: 0.0
+  # initial spin drawn from [lo, hi] (null: spin_nmean) [n]
+  spin_range_nmean: null
   # every subsatellite's mu_i = m_i/m drawn (one value) from [lo, hi], total mass kept; null: from the masses
   mass_ratio_range: null
 physics:

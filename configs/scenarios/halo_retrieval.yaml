@@ -9,7 +9,7 @@ formation:
   tether_length_m: 500.0
   theta_deg: [0.0, 180.0]
   phi_deg: [85.0, 95.0]
-  spin_n: 30.0
+  spin_nmean: 30.0
 orbit:
   reference: genesis_south
 task:
@@ -17,16 +17,16 @@ task:
   interpolation: exponential
   horizon_days: 460.0
   control_interval_days: 1.0
-  target_spin_n: 30.0          # a floor: retrieval spins up by itself
+  target_spin_nmean: 30.0          # a floor: retrieval spins up by itself
 actuators:
   max_reel_rate_m_s: 1.0e-4
   max_reel_accel_m_s2: 2.0e-9    # outward: 10 % of the 1.9e-8 m/s^2 centripetal acceleration at 500 m, 31 n
   max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
   reel_governor: true
-  governor_min_tension_n: 1.0e-11   # the governor keeps every tension above this
+  governor_min_tension_newton: 1.0e-11   # the governor keeps every tension above this
   min_tether_length_m: 45.0    # bounds the spin (h = l^2 (theta'+1) is kept): <= 32 n x (500/45)^2 ~ 4000 n, so no step costs more than ~2x the paper's 3000 n
   max_tether_length_m: 600.0
-  max_thrust_n: 1.0e-7
+  max_thrust_newton: 1.0e-7
 reward:
   # about the success tolerance (1 m at the 50 m target): the length terms must tell 1 m from
   # 5 m, which a 50 m scale did not (from-scratch PPO stopped at the 45 m floor); far from the
@@ -38,9 +38,9 @@ termination:
 randomization:
   theta_noise_deg: 5.0
   phi_noise_deg: 2.0
-  theta_rate_noise_n: 0.5
-  phi_rate_noise_n: 0.2
-  spin_range_n: [28.0, 32.0]
+  theta_rate_noise_nmean: 0.5
+  phi_rate_noise_nmean: 0.2
+  spin_range_nmean: [28.0, 32.0]
 physics:
   # an interval needs ~300 integrator steps at the retrieval's 4000 n; a pathological one fails
   # fast (numerical_failure) instead of costing seconds (the default allows 2,000,000)

@@ -12,7 +12,7 @@ formation:
   tether_length_m: 200.0
   theta_deg: [0.0, 180.0]
   phi_deg: [85.0, 95.0]
-  spin_n: 10.0
+  spin_nmean: 10.0
 orbit:
   reference: genesis_south
   start_phase: 0.0
@@ -21,21 +21,21 @@ task:
   interpolation: linear
   horizon_days: 360.0          # two periods of 178.86 days
   control_interval_days: 1.0
-  target_spin_n: 10.0
+  target_spin_nmean: 10.0
 actuators:
   max_reel_rate_m_s: 1.0e-4
   max_reel_accel_m_s2: 2.0e-10   # outward: T = m (l w^2 - l''): faster than ~1e-9 m/s^2 slackens the tether
   max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
   reel_governor: true
-  governor_min_tension_n: 1.0e-11   # the governor keeps every tension above this
+  governor_min_tension_newton: 1.0e-11   # the governor keeps every tension above this
   min_tether_length_m: 150.0
   max_tether_length_m: 250.0
-  max_thrust_n: 1.0e-7
+  max_thrust_newton: 1.0e-7
 reward:
   length_scale_m: 5.0         # about the success tolerance (2 % of 200 m = 4 m)
   halo_scale_km: 100.0
 termination:
-  slack_tension_n: 0.0
+  slack_tension_newton: 0.0
   min_separation_m: 5.0
   max_halo_deviation_km: 10000.0
 randomization:
@@ -48,9 +48,9 @@ randomization:
   injection_velocity_m_s: 3.0e-5
   theta_noise_deg: 5.0
   phi_noise_deg: 2.0
-  theta_rate_noise_n: 0.5
-  phi_rate_noise_n: 0.2
-  spin_range_n: [9.0, 11.0]
+  theta_rate_noise_nmean: 0.5
+  phi_rate_noise_nmean: 0.2
+  spin_range_nmean: [9.0, 11.0]
   mass_ratio_range: null
 physics:
   # an interval needs ~300 integrator steps at the retrieval's 4000 n; a pathological one fails

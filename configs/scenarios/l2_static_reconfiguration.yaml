@@ -15,7 +15,7 @@ formation:
   tether_length_m: 10000.0
   theta_deg: [5.0, 185.0]
   phi_deg: [85.0, 95.0]
-  spin_n: 0.0
+  spin_nmean: 0.0
 orbit:
   reference: l2_point
 task:
@@ -23,16 +23,16 @@ task:
   interpolation: linear
   horizon_days: 200.0
   control_interval_days: 0.5
-  target_spin_n: 0.0
+  target_spin_nmean: 0.0
 actuators:
   max_reel_rate_m_s: 0.02      # the law reels at 3e-5 eps*ell*n = 8.9e-3 m/s
   max_reel_accel_m_s2: 2.0e-8   # outward; above the tidal tension 9 n^2 l (3.6e-9 m/s^2 at 10 km, 1.8e-8 at 50 km): the governor binds
   max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
   reel_governor: true
-  governor_min_tension_n: 1.0e-8   # 3 % of the 3.6e-7 N tension of the 10 km formation
+  governor_min_tension_newton: 1.0e-8   # 3 % of the 3.6e-7 N tension of the 10 km formation
   min_tether_length_m: 1000.0
   max_tether_length_m: 60000.0
-  max_thrust_n: 1.0e-7
+  max_thrust_newton: 1.0e-7
 reward:
   spin_weight: 0.0
   spin_floor_weight: 0.0

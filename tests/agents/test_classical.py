@@ -100,5 +100,5 @@ def test_static_formation_reels_out_on_its_tension():
     9 n^2 l): it stays taut, reaches the 50 km turnaround by 51.79 days and comes back."""
     res = evaluate(["classical"], "L2StaticReconfiguration", n_episodes=4, seed=100)
     for ep in res.policies["classical"].episodes:
-        assert ep.end_reason == "truncated" and ep.min_tension_n > 0.0
+        assert ep.end_reason == "truncated" and ep.min_tension_newton > 0.0
         assert ep.success

@@ -35,16 +35,16 @@ def test_exponential_deployment_loses_the_spin():
     assert [e.seed for e in ev.episodes] == [DEFAULT_SEED + i for i in range(4)]
     assert ev.success_rate == 0.0
     assert all("spin" in e.failures and "final length" in e.failures for e in ev.episodes)
-    assert all(e.final_spin_n < 1.0 for e in ev.episodes)
+    assert all(e.final_spin_nmean < 1.0 for e in ev.episodes)
     assert ev.summary()["most_common_failure_count"] == 4
 
 
 def _ep(seed, failures):
     return EpisodeResult(seed=seed, episode_return=0.0, steps=1, end_reason="truncated",
                          time_days=1.0, final_length_error_m=0.0, final_target_error_m=0.0,
-                         final_tether_length_m=(1.0,), min_tension_n=1.0,
+                         final_tether_length_m=(1.0,), min_tension_newton=1.0,
                          max_phi_deviation_deg=0.0, max_spacing_error_deg=0.0,
-                         max_halo_deviation_km=0.0, delta_v_m_s=0.0, final_spin_n=1.0,
+                         max_halo_deviation_km=0.0, delta_v_m_s=0.0, final_spin_nmean=1.0,
                          success=not failures, failures=failures)
 
 
@@ -66,7 +66,7 @@ def test_exponential_retrieval_reaches_the_horizon_spun_up():
                       "TetherGym/HaloRetrieval-v1", n_episodes=4)
     ev = result.policies["exp"]
     assert all(e.end_reason == "truncated" and e.time_days == 460.0 for e in ev.episodes)
-    assert all(e.final_spin_n > 2000.0 for e in ev.episodes)
+    assert all(e.final_spin_nmean > 2000.0 for e in ev.episodes)
     assert all(e.final_target_error_m < 0.5 for e in ev.episodes)
     assert all(e.max_phi_deviation_deg < 10.0 for e in ev.episodes)
     assert ev.success_rate == 1.0

@@ -27,8 +27,8 @@ from tether_gym.physics import units
 
 #: Randomisation off and the paper's 30 n (Sec. IV.C).
 NOMINAL = dict(injection_position_km=0.0, injection_velocity_m_s=0.0, theta_noise_deg=0.0,
-               phi_noise_deg=0.0, theta_rate_noise_n=0.0, phi_rate_noise_n=0.0,
-               spin_range_n=30.0)
+               phi_noise_deg=0.0, theta_rate_noise_nmean=0.0, phi_rate_noise_nmean=0.0,
+               spin_range_nmean=30.0)
 
 #: The paper's exponential laws run 500 <-> 50 m in ln(10)/0.3 tau.
 LAW_END_DAYS = 446.18
@@ -75,7 +75,7 @@ def test_decode_observation_inverts_the_scaling_against_the_si_info(scenario):
         infos.append(info)
         assert not terminated
     batch = decode_observation(np.array(observations), cfg)  # batched decode, (B, ...)
-    assert batch.theta_dot_n.shape == (len(observations), cfg.n_tethers)
+    assert batch.theta_dot_nmean.shape == (len(observations), cfg.n_tethers)
     assert batch.halo_position_km.shape == (len(observations), 3)
     for k, (o, info) in enumerate(zip(observations, infos, strict=True)):
         d = decode_observation(o, cfg)
@@ -85,7 +85,8 @@ def test_decode_observation_inverts_the_scaling_against_the_si_info(scenario):
                                                     abs=1e-9)
         assert np.linalg.norm(d.halo_velocity_m_s) == pytest.approx(
             info["halo_velocity_deviation_m_s"], rel=1e-5, abs=1e-12)
-        np.testing.assert_allclose(d.theta_dot_n, info["tether_spin_n"], rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(d.theta_dot_nmean, info["tether_spin_nmean"], rtol=1e-5,
+                                   atol=1e-6)
         np.testing.assert_allclose(d.phi_deviation_deg, info["phi_deviation_deg"], atol=1e-5)
         np.testing.assert_allclose(d.spacing_error_deg, info["spacing_error_deg"], atol=1e-4)
         np.testing.assert_allclose(d.scheduled_length_m, info["scheduled_length_m"], rtol=1e-12)
@@ -95,7 +96,7 @@ def test_decode_observation_inverts_the_scaling_against_the_si_info(scenario):
                                    atol=1e-6 * d.tether_length_m.max())
         np.testing.assert_allclose(d.length_rate_m_s, info["tether_rate_m_s"], rtol=1e-6,
                                    atol=1e-12)
-        np.testing.assert_allclose(d.tension_n, info["tension_n"], rtol=1e-5)
+        np.testing.assert_allclose(d.tension_newton, info["tension_newton"], rtol=1e-5)
         np.testing.assert_allclose(batch.tether_length_m[k], d.tether_length_m)
         if cfg.orbit.reference == "l2_point":
             assert d.phase_rad == 0.0
@@ -239,13 +240,13 @@ def test_exponential_retrieval_ends_at_50_m_with_the_angular_momentum_spin():
     end = finals[0.5]
     assert end["time_days"] == 447.0
     np.testing.assert_allclose(end["tether_length_m"], 50.0, atol=0.5)
-    assert end["spin_n"] == pytest.approx(spin_estimate, rel=0.02)
+    assert end["spin_nmean"] == pytest.approx(spin_estimate, rel=0.02)
     assert end["episode_max_phi_deviation_deg"] < 6.0  # the paper's 90 +- 6 deg
     # commanding the rate at the end of the interval loses the first ramp's l' dt/2 for good
     start_loss_m = 0.3 * 500.0 * units.N_RAD_S * dt_s / 2.0  # 1.29 m
     late = finals[1.0]["tether_length_m"][0]
     assert late - 50.0 == pytest.approx(start_loss_m, abs=0.15)
-    assert finals[1.0]["spin_n"] < 0.96 * spin_estimate
+    assert finals[1.0]["spin_nmean"] < 0.96 * spin_estimate
 
 
 def test_exponential_deployment_loses_the_spin_then_a_tether_slackens():
@@ -260,7 +261,7 @@ def test_exponential_deployment_loses_the_spin_then_a_tether_slackens():
     assert end["termination_reason"] == "slack_tether"
     t_slack = end["time_days"]
     assert 415.0 < t_slack < LAW_END_DAYS  # before the deployment ends (core: ~424 d)
-    t_zero = next(i["time_days"] for i in infos if i["spin_n"] < 0.0)
+    t_zero = next(i["time_days"] for i in infos if i["spin_nmean"] < 0.0)
     assert 290.0 < t_zero < 305.0  # the physics core: through zero at 297 d
     assert t_zero < t_slack
     assert end["tether_length_m"][0] < 500.0
@@ -278,7 +279,7 @@ def test_governed_exponential_deployment_stays_taut_but_loses_the_spin():
     policy = ExponentialLawPolicy(env.config)
     infos, _, terminated = fly(env, policy, options=NOMINAL)
     end = infos[-1]
-    assert not terminated and end["episode_min_tension_n"] > 0.0
+    assert not terminated and end["episode_min_tension_newton"] > 0.0
     assert max(i["governor_engaged"] for i in infos) == 1.0
-    assert end["spin_n"] < 1.0  # the success floor
+    assert end["spin_nmean"] < 1.0  # the success floor
     assert end["is_success"] is False and "spin" in end["success_failures"]

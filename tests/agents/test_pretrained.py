@@ -44,6 +44,6 @@ def test_deployment_acceptance():
                       "HaloDeployment", n_episodes=100, seed=10_000)
     law, agent = result.policies.values()
     assert law.success_rate == 0.0
-    assert np.mean(law.values("final_spin_n") < 1.0) >= 0.9
+    assert np.mean(law.values("final_spin_nmean") < 1.0) >= 0.9
     assert agent.success_rate >= 0.9
 

@@ -17,13 +17,13 @@ def test_each_shift_is_applied_at_reset(scenario):
     env = TetherFormationEnv(scenario)
     cfg = env.config
     table = shifts(cfg)
-    assert ("spin -20 %" in table) == (cfg.task.target_spin_n > 0)
+    assert ("spin -20 %" in table) == (cfg.task.target_spin_nmean > 0)
     for name, (options, noise) in table.items():
         _, info = env.reset(seed=10_000, options=options or None)
         if name == "spin -20 %":
-            lo, hi = options["spin_range_n"]
-            assert lo <= np.mean(info["tether_spin_n"]) <= hi + 1.0  # plus theta_rate noise
-            assert hi == pytest.approx(0.8 * cfg.randomization.spin_range_n[1])
+            lo, hi = options["spin_range_nmean"]
+            assert lo <= np.mean(info["tether_spin_nmean"]) <= hi + 1.0  # plus theta_rate noise
+            assert hi == pytest.approx(0.8 * cfg.randomization.spin_range_nmean[1])
         if name == "mass ratio 0.25":
             mu = env.unwrapped._batch.state.mu[0]
             assert np.allclose(mu, 0.25)

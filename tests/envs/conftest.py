@@ -18,7 +18,7 @@ WARNING_WHITELIST: tuple[str, ...] = ()
 
 #: Randomisation switched off: the episode starts exactly at the scenario's nominal state.
 NO_NOISE = dict(injection_position_km=0.0, injection_velocity_m_s=0.0, theta_noise_deg=0.0,
-                phi_noise_deg=0.0, theta_rate_noise_n=0.0, phi_rate_noise_n=0.0)
+                phi_noise_deg=0.0, theta_rate_noise_nmean=0.0, phi_rate_noise_nmean=0.0)
 
 
 def unexpected_warnings(caught) -> list[str]:

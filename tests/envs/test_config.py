@@ -26,7 +26,7 @@ def test_formation_yaml_is_the_generated_template():
 def test_paper_parameters_of_the_scenarios():
     dep = load_scenario("halo_deployment")
     assert dep.orbit.reference == "genesis_south"
-    assert dep.formation.spin_n == 30.0
+    assert dep.formation.spin_nmean == 30.0
     # Eq. 27 with lambda_e = 0.3 from 50 to 500 m lasts ln(10)/0.3 tau = 446.18 days
     (t0, l0), (t1, l1) = dep.task.length_schedule
     assert (l0, l1) == ((50.0, 50.0), (500.0, 500.0))
@@ -42,7 +42,8 @@ def test_paper_parameters_of_the_scenarios():
     [
         (dict(horizon_days=-5.0), ["task.horizon_days", "-5.0", "(0, 10000] days"]),
         (dict(spin_wieght=1.0), ["spin_wieght", "did you mean 'spin_weight'"]),
-        (dict(max_thrust_n="big"), ["actuators.max_thrust_n", "'big'", "wrong type", "[0, 10] N"]),
+        (dict(max_thrust_newton="big"),
+         ["actuators.max_thrust_newton", "'big'", "wrong type", "[0, 10] N"]),
         (dict(reference="moon"), ["orbit.reference", "'moon'", "'genesis_south'"]),
         (dict(tether_length_m=[100.0, 200.0, 300.0]), ["formation.tether_length_m", "N = 2"]),
         (dict(tether_length_m=5000.0), ["formation.tether_length_m[0]", "5000.0",
@@ -56,7 +57,7 @@ def test_paper_parameters_of_the_scenarios():
         (dict(reward={"succes_bonus": 1.0}), ["reward.succes_bonus", "success_bonus"]),
         (dict(reel_governor="yes"), ["actuators.reel_governor", "'yes'", "true or false"]),
         (dict(alive_reward=1.0), ["alive_reward", "unknown setting"]),
-        (dict(spin_range_n=[5.0, 1.0]), ["randomization.spin_range_n", "lo <= hi"]),
+        (dict(spin_range_nmean=[5.0, 1.0]), ["randomization.spin_range_nmean", "lo <= hi"]),
     ],
 )
 def test_bad_settings_name_key_value_and_range(overrides, fragments):

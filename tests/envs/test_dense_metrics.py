@@ -84,7 +84,7 @@ def retrieval():
         action, _ = policy.predict(obs, deterministic=True)
         assert np.all(action[n:] == 0.0)  # the law never thrusts: the parent force is 0
         t0 = s.steps[0] * batch.dt
-        y0, l0, ld0, spin = s.y[0].copy(), s.l[0].copy(), s.ld[0].copy(), info["spin_n"]
+        y0, l0, ld0, spin = s.y[0].copy(), s.l[0].copy(), s.ld[0].copy(), info["spin_nmean"]
         obs, _, terminated, truncated, info = env.step(action)
         intervals.append((t0, s.steps[0] * batch.dt, y0, l0, ld0, s.ldd[0].copy(), spin,
                           s.y[0].copy()))
@@ -107,7 +107,7 @@ def retrieval():
         end_err = max(end_err, float(np.abs(traj.y[-1] - y1).max()))
     return {"env_episode": info["episode_max_phi_deviation_deg"],
             "env_interval": np.array(env_interval), "dense_interval": np.array(dense),
-            "ctrl": np.array(ctrl), "end_err": end_err, "final_spin_n": info["spin_n"],
+            "ctrl": np.array(ctrl), "end_err": end_err, "final_spin_nmean": info["spin_nmean"],
             "final_length_m": info["tether_length_m"], "steps": len(intervals)}
 
 
@@ -116,7 +116,7 @@ def test_reference_reproduces_the_env_trajectory(retrieval):
     on the env's next control state, and the episode reaches the fast spin of the paper."""
     assert retrieval["steps"] == 460
     assert retrieval["end_err"] < 1e-4, retrieval["end_err"]  # measured 1.4e-5 (rtol 1e-10)
-    assert retrieval["final_spin_n"] > 2500.0  # measured 3127 n
+    assert retrieval["final_spin_nmean"] > 2500.0  # measured 3127 n
     np.testing.assert_allclose(retrieval["final_length_m"], 50.0, atol=0.5)
 
 

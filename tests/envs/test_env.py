@@ -112,21 +112,21 @@ def test_reward_is_the_sum_of_its_terms_and_types_are_plain():
 
 def test_info_carries_si_metrics():
     env = gym.make("TetherGym/HaloStationkeeping-v1")
-    _, info = env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 10.0})
+    _, info = env.reset(seed=0, options=NO_NOISE | {"spin_range_nmean": 10.0})
     assert info["tether_length_m"] == pytest.approx([200.0, 200.0])
     # the spin is 10 n at the start, exactly (no perturbation)
-    assert info["tether_spin_n"] == pytest.approx([10.0, 10.0], rel=1e-12)
+    assert info["tether_spin_nmean"] == pytest.approx([10.0, 10.0], rel=1e-12)
     # tension of a 200 m tether spinning at 10 n along x carrying 100 kg, in Hill's field at
     # L2 (U_xx = 1 + 2 c2 = 9, of which 1 is the frame's own rotation, counted in theta' + 1):
     # T = m l n^2 ((theta'+1)^2 + 8) sin^2(phi) = 128 m l n^2 at phi = 85 deg.  The parent
     # is not at L2 but on the Genesis halo, where the Earth's gradient is stronger: 2.6 % more.
     n = 1.99099e-7
     estimate = 100.0 * 200.0 * n**2 * (11.0**2 + 8.0) * np.sin(np.radians(85.0)) ** 2
-    assert info["tension_n"] == pytest.approx([estimate] * 2, rel=0.04)
+    assert info["tension_newton"] == pytest.approx([estimate] * 2, rel=0.04)
     assert info["halo_deviation_km"] < 1e-6  # symmetric: the parent is the centre of mass
     f_n = 1e-7  # full thrust along +y for one day: Delta-v = F / m_P * dt
     _, _, _, _, info = env.step(np.array([0, 0, 0, 1, 0], np.float32))
-    assert info["thrust_n"] == pytest.approx(f_n, rel=1e-12)
+    assert info["thrust_newton"] == pytest.approx(f_n, rel=1e-12)
     assert info["delta_v_m_s"] == pytest.approx(f_n / 100.0 * 86400.0, rel=1e-12)
     assert info["time_days"] == pytest.approx(1.0)
 
@@ -149,10 +149,10 @@ def test_actions_are_clipped_and_bad_actions_raise():
 
 def test_reset_options_override_randomisation_for_one_episode():
     env = gym.make("TetherGym/HaloDeployment-v1")
-    _, info = env.reset(seed=0, options={"spin_range_n": 25.0, "theta_rate_noise_n": 0.0})
-    assert info["tether_spin_n"] == pytest.approx([25.0, 25.0], rel=1e-12)
+    _, info = env.reset(seed=0, options={"spin_range_nmean": 25.0, "theta_rate_noise_nmean": 0.0})
+    assert info["tether_spin_nmean"] == pytest.approx([25.0, 25.0], rel=1e-12)
     _, info = env.reset(seed=0)  # back to the scenario's range [28, 32]
-    assert 27.0 < info["spin_n"] < 33.0
+    assert 27.0 < info["spin_nmean"] < 33.0
     with pytest.raises(ValueError, match="unknown reset option 'spin'"):
         env.reset(options={"spin": 3.0})
     with pytest.raises(ConfigError, match=r"options\['injection_velocity_m_s'\] = -1.0"):
@@ -180,8 +180,8 @@ def test_truncation_at_the_horizon_and_step_after_end():
 def test_termination_reasons():
     # slack: a spin-free formation far from the tidal axis (theta = 90 deg) has no tension
     # (without the tension governor, which would reel in to hold the tension)
-    env = gym.make("TetherGym/Formation-v1", spin_n=0.0, theta_deg=[90.0, 270.0],
-                   phi_deg=90.0, target_spin_n=0.0, reel_governor=False)
+    env = gym.make("TetherGym/Formation-v1", spin_nmean=0.0, theta_deg=[90.0, 270.0],
+                   phi_deg=90.0, target_spin_nmean=0.0, reel_governor=False)
     env.reset(seed=0)
     *_, term, trunc, info = env.step(np.zeros(5, np.float32))
     assert term and not trunc and info["termination_reason"] == "slack_tether"
@@ -238,7 +238,7 @@ def test_static_tension_at_l2_is_the_closed_form():
     _, info = env.reset(seed=0, options=NO_NOISE)
     n = 1.99099e-7
     # (the next order of the tidal expansion, O(l/eps ell) ~ 1e-5, splits the two tethers)
-    assert info["tension_n"] == pytest.approx([9.0 * 100.0 * 10_000.0 * n**2] * 2, rel=2e-5)
+    assert info["tension_newton"] == pytest.approx([9.0 * 100.0 * 10_000.0 * n**2] * 2, rel=2e-5)
 
 
 def test_bad_render_mode_raises():

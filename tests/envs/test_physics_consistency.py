@@ -43,8 +43,8 @@ def core_run(law, t_days):
 def test_exponential_retrieval_through_actions_matches_the_prescribed_law_run():
     """Eq. 27 with lambda_e = -0.3 (500 -> 50 m, 30 n, southern Genesis halo, no thrust)."""
     env = gym.make("TetherGym/HaloRetrieval-v1").unwrapped
-    _, info0 = env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 30.0})
-    assert info0["tether_spin_n"] == pytest.approx([30.0, 30.0], rel=1e-12)
+    _, info0 = env.reset(seed=0, options=NO_NOISE | {"spin_range_nmean": 30.0})
+    assert info0["tether_spin_nmean"] == pytest.approx([30.0, 30.0], rel=1e-12)
     law = laws.ExponentialLaw(np.full(2, units.m_to_nd(500.0)), -0.3,
                               np.full(2, units.m_to_nd(50.0)))
     t_switch_days = units.tau_to_days(law.switch_times()[-1])  # 446.18 d
@@ -55,7 +55,7 @@ def test_exponential_retrieval_through_actions_matches_the_prescribed_law_run():
     # the spin rises ~100-fold (angular momentum: (30 + 1) (500/50)^2 - 1 = 3099 n) ...
     assert 2900.0 < spin_core < 3200.0
     # ... and the env, flying the law through its reel actuator, agrees within 1 %
-    assert info["spin_n"] == pytest.approx(spin_core, rel=0.01)
+    assert info["spin_nmean"] == pytest.approx(spin_core, rel=0.01)
     # the reels stop one interval after the law does (their rate ramps over a day): ~8 cm short
     assert info["tether_length_m"] == pytest.approx([50.0, 50.0], abs=0.1)
     assert info["delta_v_m_s"] == 0.0
@@ -64,7 +64,7 @@ def test_exponential_retrieval_through_actions_matches_the_prescribed_law_run():
 def test_constant_length_stationkeeping_matches_the_core_run_closely():
     """No reel motion, no thrust: the env's states are the core propagator's."""
     env = gym.make("TetherGym/HaloStationkeeping-v1").unwrapped
-    env.reset(seed=0, options=NO_NOISE | {"spin_range_n": 10.0})
+    env.reset(seed=0, options=NO_NOISE | {"spin_range_nmean": 10.0})
     y0 = env.state
     for _ in range(60):
         env.step(np.zeros(5))

@@ -39,9 +39,10 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
                    rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight)
         unit = rw.quality_budget / batch.horizon_steps
         c = unit / sum(weights)
-        spin = info["tether_spin_n"]
-        shortfall = np.clip((task.target_spin_n - spin.mean()) / task.target_spin_n, 0.0, 1.0)
-        floor = np.clip((2.0 * rw.spin_floor_n - spin.min()) / rw.spin_floor_n, 0.0, 1.0)
+        spin = info["tether_spin_nmean"]
+        shortfall = np.clip((task.target_spin_nmean - spin.mean()) / task.target_spin_nmean,
+                            0.0, 1.0)
+        floor = np.clip((2.0 * rw.spin_floor_nmean - spin.min()) / rw.spin_floor_nmean, 0.0, 1.0)
         out["spin"] = -c * (rw.spin_weight * shortfall + rw.spin_floor_weight * floor)
         out["plane"] = -c * rw.plane_weight * np.minimum(
             1.0, (info["phi_deviation_deg"] / rw.plane_scale_deg) ** 2).mean()
@@ -52,9 +53,9 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         # reel power |T_i l_i'| against the observation's tension scale x the maximum rate
         m_i = np.asarray(cfg.formation.sub_masses_kg)
         t_ref = batch.obs_scales.tension_ref * units.ACCELERATION_UNIT_M_S2  # per unit mass
-        reel = np.minimum(1.0, np.abs(info["tension_n"] / m_i * info["tether_rate_m_s"])
+        reel = np.minimum(1.0, np.abs(info["tension_newton"] / m_i * info["tether_rate_m_s"])
                           / (t_ref * cfg.actuators.max_reel_rate_m_s))
-        thrust_frac = info["thrust_n"] / cfg.actuators.max_thrust_n
+        thrust_frac = info["thrust_newton"] / cfg.actuators.max_thrust_newton
         out["effort"] = -c * (rw.thrust_weight * thrust_frac + rw.reel_power_weight * reel.mean())
         out["alive"] = unit
         if at_end:

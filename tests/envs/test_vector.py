@@ -80,7 +80,7 @@ def test_same_step_autoreset_and_infos():
     venv = TetherFormationVectorEnv(2, scenario="halo_stationkeeping", horizon_days=2.0,
                                     autoreset_mode=AutoresetMode.SAME_STEP)
     obs0, info = venv.reset(seed=0)
-    assert info["tether_length_m"].shape == (2, 2) and info["_spin_n"].all()
+    assert info["tether_length_m"].shape == (2, 2) and info["_spin_nmean"].all()
     venv.step(np.zeros((2, 5)))
     obs, r, te, tr, info = venv.step(np.zeros((2, 5)))
     assert tr.all() and not te.any()

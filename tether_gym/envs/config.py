@@ -86,9 +86,9 @@ class FormationConfig:
                            unit="deg", per_tether=True,
                            doc="initial out-of-plane angles phi_i (90 = in the x-y plane); "
                                "the paper starts at 85 and 95 deg (Sec. IV.B)")
-    spin_n: float = _spec(10.0, "float", -1e4, 1e4, unit="n",
+    spin_nmean: float = _spec(10.0, "float", -1e4, 1e4, unit="n",
                           doc="initial in-plane rate theta_i' of every tether")
-    phi_rate_n: tuple = _spec(0.0, "floats", -1e4, 1e4, unit="n", per_tether=True,
+    phi_rate_nmean: tuple = _spec(0.0, "floats", -1e4, 1e4, unit="n", per_tether=True,
                               doc="initial out-of-plane rates phi_i'")
 
 
@@ -128,7 +128,7 @@ class TaskConfig:
                                 doc="episode length; truncated afterwards")
     control_interval_days: float = _spec(1.0, "float", 0.0, 30.0, lo_open=True, unit="days",
                                          doc="time between actions (zero-order hold)")
-    target_spin_n: float = _spec(10.0, "float", 0.0, 1e4, unit="n",
+    target_spin_nmean: float = _spec(10.0, "float", 0.0, 1e4, unit="n",
                                  doc="the spin theta' the reward asks for (0: none)")
 
 
@@ -155,17 +155,17 @@ class ActuatorConfig:
     reel_governor: bool = _spec(True, "bool",
                                 doc="tension governor: over each interval a reel never "
                                     "accelerates outward faster than keeps every tension at "
-                                    "or above governor_min_tension_n (it brakes, down to "
+                                    "or above governor_min_tension_newton (it brakes, down to "
                                     "the inward limit, if it must); the agent still commands "
                                     "reel rates")
-    governor_min_tension_n: float = _spec(1e-11, "float", 0.0, 1e3, unit="N",
+    governor_min_tension_newton: float = _spec(1e-11, "float", 0.0, 1e3, unit="N",
                                           doc="the tension margin the governor keeps at every "
                                               "integrator step of an interval")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying out at this length")
-    max_thrust_n: float = _spec(1e-7, "float", 0.0, 10.0, unit="N",
+    max_thrust_newton: float = _spec(1e-7, "float", 0.0, 10.0, unit="N",
                                 doc="maximum parent thrust (|F| at |action| = 1); it must stay "
                                     "well below the tether tensions, ~1e-7 N at 200 m, 10 n")
 
@@ -211,11 +211,11 @@ class RewardConfig:
                                            "halo limit, numerical failure)")
     spin_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                doc="relative weight: shortfall of the mean spin below "
-                                   "target_spin_n")
+                                   "target_spin_nmean")
     spin_floor_weight: float = _spec(0.2, "float", 0.0, 1e3,
                                      doc="relative weight: barrier as the slowest tether's "
-                                         "spin falls toward spin_floor_n")
-    spin_floor_n: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
+                                         "spin falls toward spin_floor_nmean")
+    spin_floor_nmean: float = _spec(2.0, "float", 0.0, 1e4, lo_open=True, unit="n",
                                 doc="spin floor of the barrier (which ramps from 2x this to "
                                     "1x); at theta = 90 deg the tension is m l n^2 "
                                     "((theta'+1)^2 - 4), zero at theta' = 1 n")
@@ -284,9 +284,9 @@ class SuccessConfig:
     max_spacing_error_deg: float = _spec(20.0, "float", 0.0, 180.0, unit="deg",
                                          doc="largest in-plane spacing error of the episode, "
                                              "over every integrator step")
-    min_final_spin_n: float = _spec(1.0, "float", 0.0, 1e4, unit="n",
+    min_final_spin_nmean: float = _spec(1.0, "float", 0.0, 1e4, unit="n",
                                     doc="mean spin at the end at least this, when the "
-                                        "scenario asks for spin (task.target_spin_n > 0); 1 n "
+                                        "scenario asks for spin (task.target_spin_nmean > 0); 1 n "
                                         "is what a tether across the tidal axis needs to stay "
                                         "taut")
     halo_tolerance_km: float = _spec(1000.0, "float", 0.0, 1e7, unit="km",
@@ -298,7 +298,7 @@ class SuccessConfig:
 class TerminationConfig:
     """Limits whose violation ends the episode (``terminated``)."""
 
-    slack_tension_n: float = _spec(0.0, "float", 0.0, 1e3, unit="N",
+    slack_tension_newton: float = _spec(0.0, "float", 0.0, 1e3, unit="N",
                                    doc="a tether whose tension falls to or below this is slack")
     min_separation_m: float = _spec(5.0, "float", 0.0, 1e9, unit="m",
                                     doc="subsatellites closer than this have collided")
@@ -323,12 +323,12 @@ class RandomizationConfig:
                                    doc="half-width of the in-plane angle perturbation")
     phi_noise_deg: float = _spec(0.0, "float", 0.0, 45.0, unit="deg",
                                  doc="half-width of the out-of-plane angle perturbation")
-    theta_rate_noise_n: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
+    theta_rate_noise_nmean: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
                                       doc="half-width of the in-plane rate perturbation")
-    phi_rate_noise_n: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
+    phi_rate_noise_nmean: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
                                     doc="half-width of the out-of-plane rate perturbation")
-    spin_range_n: tuple | None = _spec(None, "range", -1e4, 1e4, unit="n", optional=True,
-                                       doc="initial spin drawn from [lo, hi] (null: spin_n)")
+    spin_range_nmean: tuple | None = _spec(None, "range", -1e4, 1e4, unit="n", optional=True,
+                                       doc="initial spin drawn from [lo, hi] (null: spin_nmean)")
     mass_ratio_range: tuple | None = _spec(None, "range", 0.0, 1.0, lo_open=True, hi_open=True,
                                            optional=True,
                                            doc="every subsatellite's mu_i = m_i/m drawn (one "
@@ -474,7 +474,20 @@ def _check_value(key: str, v, meta):
     raise AssertionError(kind)
 
 
+#: keys renamed when the unit suffixes were made unambiguous (``_n`` meant both the mean motion
+#: and the newton): ``_nmean`` is the mean-motion unit n, ``_newton`` the force unit
+RENAMED_KEYS: dict[str, str] = {
+    f"{stem}_n": f"{stem}_nmean" for stem in (
+        "spin", "target_spin", "spin_range", "spin_floor", "theta_rate_noise", "phi_rate_noise",
+        "min_final_spin", "phi_rate")
+} | {f"{stem}_n": f"{stem}_newton" for stem in (
+    "max_thrust", "governor_min_tension", "slack_tension")}
+
+
 def _suggest(key: str, allowed) -> str:
+    if key in RENAMED_KEYS and RENAMED_KEYS[key] in allowed:
+        return (f" ({key!r} was renamed {RENAMED_KEYS[key]!r}: the suffix _nmean is the mean "
+                "motion n, _newton the newton)")
     close = difflib.get_close_matches(key, list(allowed), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -634,7 +647,8 @@ def _cross_check(cfg: ScenarioConfig) -> None:
                        _broadcast("formation.tether_length_m", f.tether_length_m, n))
     object.__setattr__(f, "theta_deg", _broadcast("formation.theta_deg", f.theta_deg, n))
     object.__setattr__(f, "phi_deg", _broadcast("formation.phi_deg", f.phi_deg, n))
-    object.__setattr__(f, "phi_rate_n", _broadcast("formation.phi_rate_n", f.phi_rate_n, n))
+    object.__setattr__(f, "phi_rate_nmean",
+                       _broadcast("formation.phi_rate_nmean", f.phi_rate_nmean, n))
     a = cfg.actuators
     if a.min_tether_length_m >= a.max_tether_length_m:
         raise ConfigError(f"actuators.min_tether_length_m = {a.min_tether_length_m!r} must be "

@@ -63,11 +63,11 @@ class Params(NamedTuple):
     lmin: float
     lmax: float
     governor: bool
-    governor_min_tension_n: float
+    governor_min_tension_newton: float
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
     t_ref0: float  # time at which the reference is at phase 0 [tau]
-    target_spin_n: float
+    target_spin_nmean: float
     total_mass_kg: float
     # reward
     success_bonus: float
@@ -77,7 +77,7 @@ class Params(NamedTuple):
     termination_penalty: float
     w_spin: float
     w_floor: float
-    spin_floor_n: float
+    spin_floor_nmean: float
     w_plane: float
     plane_scale_deg: float
     w_config: float
@@ -94,10 +94,10 @@ class Params(NamedTuple):
     length_tol_frac: float
     max_phi_deg: float
     max_spacing_deg: float
-    min_final_spin_n: float
+    min_final_spin_nmean: float
     max_halo_km: float
     # termination
-    slack_tension_n: float
+    slack_tension_newton: float
     min_separation_m: float
     halo_limit_km: float
     # integrator
@@ -157,9 +157,9 @@ REWARD_KEYS = tuple(f"reward_{t}" for t in REWARD_TERMS)
 
 # scalar metrics (SI), info keys
 METRICS = (
-    "time_days", "halo_deviation_km", "halo_velocity_deviation_m_s", "min_tension_n",
-    "max_phi_deviation_deg", "max_spacing_error_deg", "spin_n", "delta_v_m_s", "thrust_n",
-    "min_separation_m", "episode_max_halo_deviation_km", "episode_min_tension_n",
+    "time_days", "halo_deviation_km", "halo_velocity_deviation_m_s", "min_tension_newton",
+    "max_phi_deviation_deg", "max_spacing_error_deg", "spin_nmean", "delta_v_m_s", "thrust_newton",
+    "min_separation_m", "episode_max_halo_deviation_km", "episode_min_tension_newton",
     "episode_max_phi_deviation_deg", "episode_max_spacing_error_deg",
     "episode_min_separation_m", "governor_engaged", "halo_unstable_mode_km",
 )
@@ -172,7 +172,7 @@ EP_HALO, EP_TENSION, EP_PHI, EP_SPACING, EP_SEP = range(5)
 EP_SIZE = 5
 
 # per-tether metrics (SI), info keys, each an array of N
-TETHER_METRICS = ("tether_length_m", "tether_rate_m_s", "tension_n", "tether_spin_n",
+TETHER_METRICS = ("tether_length_m", "tether_rate_m_s", "tension_newton", "tether_spin_nmean",
                   "phi_deviation_deg", "spacing_error_deg", "scheduled_length_m",
                   "reel_accel_m_s2")
 (T_LENGTH, T_RATE, T_TENSION, T_SPIN, T_PHI, T_SPACING, T_SCHED, T_ACCEL) = \
@@ -448,7 +448,7 @@ def _failures(b, s, out, p, task, reason):
         mask |= FAIL_PLANE
     if s.ep[b, EP_SPACING] > p.max_spacing_deg:
         mask |= FAIL_SPACING
-    if p.target_spin_n > 0.0 and out.metrics[b, M_SPIN] < p.min_final_spin_n:
+    if p.target_spin_nmean > 0.0 and out.metrics[b, M_SPIN] < p.min_final_spin_nmean:
         mask |= FAIL_SPIN
     if s.ep[b, EP_HALO] > p.max_halo_km:
         mask |= FAIL_HALO
@@ -487,10 +487,10 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
             length += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
             reel += min(1.0, abs(s.tens[b, i] * s.ld[b, i]) / (sc.tension_ref * p.vmax))
         shortfall = 0.0
-        if p.target_spin_n > 0.0:
-            shortfall = min(1.0, max(0.0, (p.target_spin_n - out.metrics[b, M_SPIN])
-                                     / p.target_spin_n))
-        floor = min(1.0, max(0.0, (2.0 * p.spin_floor_n - spin_min) / p.spin_floor_n))
+        if p.target_spin_nmean > 0.0:
+            shortfall = min(1.0, max(0.0, (p.target_spin_nmean - out.metrics[b, M_SPIN])
+                                     / p.target_spin_nmean))
+        floor = min(1.0, max(0.0, (2.0 * p.spin_floor_nmean - spin_min) / p.spin_floor_nmean))
         terms[b, R_SPIN] = -c * (p.w_spin * shortfall + p.w_floor * floor)
         terms[b, R_PLANE] = -c * p.w_plane * plane / n
         terms[b, R_CONFIG] = -c * p.w_config * config / n
@@ -596,7 +596,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     # of the classical controller's static round trip)
     acc_floor = np.empty(n)
     for i in range(n):
-        margin[i] = p.governor_min_tension_n / (s.mu[b, i] * p.total_mass_kg
+        margin[i] = p.governor_min_tension_newton / (s.mu[b, i] * p.total_mass_kg
                                                 * units.ACCELERATION_UNIT_M_S2)
         lim = max(-a_in, 2.0 * (p.lmin - s.l[b, i] - s.ld[b, i] * dt) / (dt * dt),
                   (-p.vmax - s.ld[b, i]) / dt)
@@ -686,7 +686,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     _check_waypoints(b, s, p, task, s.steps[b] * dt)
     r = REASON_NONE
     mt = out.metrics
-    if mt[b, M_MIN_TENSION] <= p.slack_tension_n:
+    if mt[b, M_MIN_TENSION] <= p.slack_tension_newton:
         r = REASON_SLACK
     elif mt[b, M_SEP] < p.min_separation_m:
         r = REASON_COLLISION
@@ -824,9 +824,9 @@ class FormationBatch:
         wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
         jumps = np.abs(np.diff(wl, axis=0)).max(axis=0) if len(wl) > 1 else 0.0
         lscale = np.maximum(jumps, 0.1 * wl.max(axis=0))
-        spin_hi = max(abs(f.spin_n), task.target_spin_n)
-        if cfg.randomization.spin_range_n is not None:
-            spin_hi = max(spin_hi, *map(abs, cfg.randomization.spin_range_n))
+        spin_hi = max(abs(f.spin_nmean), task.target_spin_nmean)
+        if cfg.randomization.spin_range_nmean is not None:
+            spin_hi = max(spin_hi, *map(abs, cfg.randomization.spin_range_nmean))
         l_ref = float(max(self.l0.max(), wl.max()))
         accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
                     else act.max_reel_inward_accel_m_s2)
@@ -836,18 +836,19 @@ class FormationBatch:
             vmax=units.m_s_to_nd(act.max_reel_rate_m_s),
             accel_out=units.m_s2_to_nd(act.max_reel_accel_m_s2),
             accel_in=units.m_s2_to_nd(accel_in),
-            fmax=units.force_n_to_nd(act.max_thrust_n, self.total_mass_kg),
+            fmax=units.force_newton_to_nd(act.max_thrust_newton, self.total_mass_kg),
             lmin=units.m_to_nd(act.min_tether_length_m),
             lmax=units.m_to_nd(act.max_tether_length_m),
             governor=bool(act.reel_governor),
-            governor_min_tension_n=act.governor_min_tension_n,
+            governor_min_tension_newton=act.governor_min_tension_newton,
             period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
             t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
-            target_spin_n=task.target_spin_n, total_mass_kg=self.total_mass_kg,
+            target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,
             success_bonus=rw.success_bonus, quality_budget=rw.quality_budget,
             potential_budget=rw.potential_budget, final_length_budget=rw.final_length_budget,
             termination_penalty=rw.termination_penalty,
-            w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight, spin_floor_n=rw.spin_floor_n,
+            w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight,
+            spin_floor_nmean=rw.spin_floor_nmean,
             w_plane=rw.plane_weight, plane_scale_deg=rw.plane_scale_deg,
             w_config=rw.config_weight, spacing_scale_deg=rw.spacing_scale_deg,
             w_halo=rw.halo_weight, halo_scale_km=rw.halo_scale_km,
@@ -856,8 +857,8 @@ class FormationBatch:
             w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
             length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
             max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
-            min_final_spin_n=sc.min_final_spin_n, max_halo_km=sc.halo_tolerance_km,
-            slack_tension_n=term.slack_tension_n, min_separation_m=term.min_separation_m,
+            min_final_spin_nmean=sc.min_final_spin_nmean, max_halo_km=sc.halo_tolerance_km,
+            slack_tension_newton=term.slack_tension_newton, min_separation_m=term.min_separation_m,
             halo_limit_km=term.max_halo_deviation_km,
             rtol=ph.rtol, atol=ph.atol, max_steps=int(ph.max_steps_per_interval),
         )
@@ -998,9 +999,9 @@ class FormationBatch:
         u_phd = rng.uniform(-1.0, 1.0, n)
         u_spin = rng.uniform(0.0, 1.0)
         u_mu = rng.uniform(0.0, 1.0)
-        spin = f.spin_n
-        if rz.spin_range_n is not None:
-            lo, hi = rz.spin_range_n
+        spin = f.spin_nmean
+        if rz.spin_range_nmean is not None:
+            lo, hi = rz.spin_range_nmean
             spin = lo + (hi - lo) * u_spin
         mu = self.nominal_mass_ratios.copy()
         if rz.mass_ratio_range is not None:
@@ -1015,8 +1016,8 @@ class FormationBatch:
         theta = theta0 + np.radians(rz.theta_noise_deg) * u_th
         phi = np.clip(np.radians(f.phi_deg) + np.radians(rz.phi_noise_deg) * u_ph,
                       np.radians(1.0), np.radians(179.0))
-        theta_dot = spin + rz.theta_rate_noise_n * u_thd
-        phi_dot = np.asarray(f.phi_rate_n) + rz.phi_rate_noise_n * u_phd
+        theta_dot = spin + rz.theta_rate_noise_nmean * u_thd
+        phi_dot = np.asarray(f.phi_rate_nmean) + rz.phi_rate_noise_nmean * u_phd
         l = self.l0.copy()
         ld = np.zeros(n)
         u, ud = eom.unit_vectors(theta, phi, theta_dot, phi_dot)
@@ -1087,9 +1088,9 @@ class FormationBatch:
         info["success_failures"] = failure_text(int(out.failures[b]), reason)
         return info
 
-    def thrust_action(self, force_n) -> np.ndarray:
+    def thrust_action(self, force_newton) -> np.ndarray:
         """Action components for a parent thrust [N] (3,) in the rotating frame."""
-        return np.asarray(force_n, dtype=float) / self.cfg.actuators.max_thrust_n
+        return np.asarray(force_newton, dtype=float) / self.cfg.actuators.max_thrust_newton
 
     def reel_action(self, rate_m_s) -> np.ndarray:
         """Action components for reel rates [m/s] (N,)."""

@@ -141,10 +141,10 @@ class TetherFormationEnv(gym.Env):
 
     | Num      | Action                                     | Min | Max | Unit (at +-1)           |
     |----------|--------------------------------------------|-----|-----|-------------------------|
-    | 0..N-1   | commanded reel rate l_i' of tether i       | -1  | 1   | ``max_reel_rate_m_s``   |
-    | N..N+2   | parent thrust along x, y, z (rotating S_L) | -1  | 1   | ``max_thrust_n``        |
+    | 0..N-1   | commanded reel rate l_i' of tether i       | -1  | 1   | ``max_reel_rate_m_s``  |
+    | N..N+2   | parent thrust along x, y, z (rotating S_L) | -1  | 1   | ``max_thrust_newton``  |
 
-    The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_n``).  Reel actuator:
+    The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_newton``).  Reel actuator:
     over each control interval (``control_interval_days``) a reel's rate ramps linearly toward
     its command, l'' = clip((command - l')/dt, -``max_reel_inward_accel_m_s2``,
     ``max_reel_accel_m_s2``) (outward acceleration unloads a tether, so its bound is set by the
@@ -152,7 +152,7 @@ class TetherFormationEnv(gym.Env):
     bounded and constant within the interval; the command is first limited so that the length
     stays in [``min_tether_length_m``, ``max_tether_length_m``] (end of interval and braking
     curves; a reel-in is braked within the tension).  With ``reel_governor`` (on in every v1
-    task) an interval whose tension fell below ``governor_min_tension_n`` at any integrator
+    task) an interval whose tension fell below ``governor_min_tension_newton`` at any integrator
     step is flown again with less outward acceleration on that tether, down to the inward
     limit (docs/environments.md); ``info["reel_accel_m_s2"]`` is what was flown.  The thrust
     is held constant over the interval (in the rotating frame).
@@ -200,8 +200,8 @@ class TetherFormationEnv(gym.Env):
     - alive = +u on every step that does not terminate; the next six terms subtract from it
       u w_k bad_k / W, each badness bad_k in [0, 1], so a step's quality lies in [0, u]:
     - spin: w_spin clip((Omega* - mean theta')/Omega*, 0, 1) + w_floor clip((2 Omega_f -
-      min theta')/Omega_f, 0, 1): shortfall below ``target_spin_n`` (spinning faster is not
-      penalised) and a barrier as the slowest tether nears ``spin_floor_n``;
+      min theta')/Omega_f, 0, 1): shortfall below ``target_spin_nmean`` (spinning faster is not
+      penalised) and a barrier as the slowest tether nears ``spin_floor_nmean``;
     - plane: w_plane mean_i min(1, ((phi_i - 90 deg)/``plane_scale_deg``)^2);
     - config: w_config mean_i min(1, (spacing error_i/``spacing_scale_deg``)^2);
     - halo: w_halo h, h = d/(d + ``halo_scale_km``)/2 + |c|/(|c| + ``halo_mode_scale_km``)/2,
@@ -232,7 +232,7 @@ class TetherFormationEnv(gym.Env):
     every length at an intermediate waypoint (at the first control step at or after it),
     within max(``length_tolerance_m``, ``length_tolerance_fraction`` x target); max |phi -
     90 deg| and max spacing error over every integrator step within their bounds; the mean
-    spin at the end >= ``min_final_spin_n`` if the task asks for spin; the parent within
+    spin at the end >= ``min_final_spin_nmean`` if the task asks for spin; the parent within
     ``halo_tolerance_km`` of the reference. The last step's ``info["success_failures"]``
     names what failed.
 
@@ -241,15 +241,16 @@ class TetherFormationEnv(gym.Env):
     The formation's centre of mass is placed on the reference at ``start_phase`` plus an
     injection error drawn uniformly within +-``injection_position_km`` and
     +-``injection_velocity_m_s`` per axis; the tether angles and rates are the scenario's
-    (``theta_deg``, ``phi_deg``, ``spin_n``, ``phi_rate_n``) plus uniform perturbations; the
-    spin and the mass ratio may be drawn from ``spin_range_n`` and ``mass_ratio_range``;
+    (``theta_deg``, ``phi_deg``, ``spin_nmean``, ``phi_rate_nmean``) plus uniform perturbations; the
+    spin and the mass ratio may be drawn from ``spin_range_nmean`` and ``mass_ratio_range``;
     reels start at the initial lengths at rest.  ``reset(options={...})`` overrides any
     ``randomization`` key for one episode (a single number fixes a range).
 
     ## Episode End
 
     ``terminated`` (with ``info["termination_reason"]``): ``"slack_tether"`` (a tension at or
-    below ``slack_tension_n`` at any integrator step of the interval), ``"subsatellite_collision"``
+    below ``slack_tension_newton`` at any integrator step of the interval),
+    ``"subsatellite_collision"``
     (two subsatellites closer than ``min_separation_m`` at any integrator step),
     ``"halo_deviation"`` (parent farther than ``max_halo_deviation_km`` from the reference) or
     ``"numerical_failure"`` (the integrator failed; the last good state is returned).
@@ -258,10 +259,11 @@ class TetherFormationEnv(gym.Env):
     in steps is ``env.unwrapped.horizon_steps``, and ``spec.max_episode_steps`` states it.
 
     ``info`` carries the reward terms and the mission metrics in SI: ``halo_deviation_km``,
-    ``min_tension_n`` (over the interval), ``max_phi_deviation_deg``,
-    ``max_spacing_error_deg``, ``spin_n``, ``delta_v_m_s`` (parent, cumulative), ``thrust_n``,
+    ``min_tension_newton`` (over the interval), ``max_phi_deviation_deg``,
+    ``max_spacing_error_deg``, ``spin_nmean``, ``delta_v_m_s`` (parent, cumulative),
+    ``thrust_newton``,
     ``min_separation_m``, their ``episode_*`` extremes, ``time_days`` and per-tether arrays
-    ``tether_length_m``, ``tether_rate_m_s``, ``tension_n``, ``tether_spin_n``,
+    ``tether_length_m``, ``tether_rate_m_s``, ``tension_newton``, ``tether_spin_nmean``,
     ``phi_deviation_deg``, ``spacing_error_deg``, ``scheduled_length_m``.
 
     ## Arguments
@@ -289,7 +291,7 @@ class TetherFormationEnv(gym.Env):
       min(K, horizon) and the observation counts down to the env's own horizon; pass
       ``horizon_days`` there to move the horizon itself;
     - ``**overrides``: any leaf key of the config (``horizon_days=30``, ``spin_weight=2.0``,
-      ``max_thrust_n=2e-7``) or a section dict (``reward={...}``); validated, with an error
+      ``max_thrust_newton=2e-7``) or a section dict (``reward={...}``); validated, with an error
       naming the key, the value and the allowed range.
 
     ## Version History
@@ -298,7 +300,7 @@ class TetherFormationEnv(gym.Env):
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
       the last info, from the ``success`` section); an asymmetric reel bound (outward by the
       tension, ``max_reel_inward_accel_m_s2`` inward) and a tension governor
-      (``reel_governor``, ``governor_min_tension_n``); max/min metrics, collision and slack
+      (``reel_governor``, ``governor_min_tension_newton``); max/min metrics, collision and slack
       checks over every integrator step; a 45 m floor on HaloRetrieval (bounded step cost);
       HaloStationkeeping's injection box within the recoverable set (+-0.3 km, +-3e-5 m/s);
       a tension-governed payout on L2StaticReconfiguration (its round trip becomes
@@ -412,9 +414,9 @@ class TetherFormationEnv(gym.Env):
         """Action components (before clipping) commanding reel rates ``rate_m_s`` [m/s]."""
         return self._batch.reel_action(rate_m_s)
 
-    def thrust_action(self, force_n) -> np.ndarray:
-        """Action components commanding a parent thrust ``force_n`` [N] (x, y, z)."""
-        return self._batch.thrust_action(force_n)
+    def thrust_action(self, force_newton) -> np.ndarray:
+        """Action components commanding a parent thrust ``force_newton`` [N] (x, y, z)."""
+        return self._batch.thrust_action(force_newton)
 
     def render(self):
         if self.render_mode is None:

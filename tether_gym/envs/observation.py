@@ -184,13 +184,13 @@ class DecodedObservation:
         theta_rad: (..., N) in-plane angles theta_i in (-pi, pi] [rad].
         spacing_error_rad: (..., N) theta_{i+1} - theta_i - 2 pi/N, wrapped [rad].
         phi_rad: (..., N) out-of-plane angles phi_i (pi/2 in the plane) [rad].
-        theta_dot_n: (..., N) theta_i' [n] (units of the mean motion n = 1.99e-7 rad/s).
-        phi_dot_n: (..., N) phi_i' [n].
+        theta_dot_nmean: (..., N) theta_i' [n] (units of the mean motion n = 1.99e-7 rad/s).
+        phi_dot_nmean: (..., N) phi_i' [n].
         length_error_target_m: (..., N) l_i minus the next waypoint's length [m].
         length_error_schedule_m: (..., N) l_i minus the scheduled length now [m].
         length_rate_m_s: (..., N) reel rates l_i' [m/s].
         tension_per_mass_m_s2: (..., N) tension T_i / m_i [m/s^2].
-        tension_n: (..., N) tension [N] with the scenario's nominal masses (exact unless
+        tension_newton: (..., N) tension [N] with the scenario's nominal masses (exact unless
             ``randomization.mass_ratio_range`` draws the masses).
         scheduled_length_m: (..., N) the schedule at this time [m].
         target_length_m: (..., N) the next waypoint's lengths [m].
@@ -207,13 +207,13 @@ class DecodedObservation:
     theta_rad: np.ndarray
     spacing_error_rad: np.ndarray
     phi_rad: np.ndarray
-    theta_dot_n: np.ndarray
-    phi_dot_n: np.ndarray
+    theta_dot_nmean: np.ndarray
+    phi_dot_nmean: np.ndarray
     length_error_target_m: np.ndarray
     length_error_schedule_m: np.ndarray
     length_rate_m_s: np.ndarray
     tension_per_mass_m_s2: np.ndarray
-    tension_n: np.ndarray
+    tension_newton: np.ndarray
     scheduled_length_m: np.ndarray
     target_length_m: np.ndarray
     tether_length_m: np.ndarray
@@ -245,7 +245,7 @@ class ObservationDecoder:
         sub_masses_kg: (N,) nominal subsatellite masses [kg].
 
     Attributes:
-        spin_scale_n: S [n].
+        spin_scale_nmean: S [n].
         length_scale_m: (N,) L_i [m].
         tension_ref_m_s2: T_ref per unit subsatellite mass [m/s^2].
         max_reel_rate_m_s: reel rate at action 1 [m/s].
@@ -260,7 +260,7 @@ class ObservationDecoder:
         self._sub_masses_kg = np.asarray(sub_masses_kg, dtype=np.float64)
         self.n_tethers = self._sub_masses_kg.size
         self.obs_size = observation_size(self.n_tethers)
-        self.spin_scale_n = float(scales.spin_scale)
+        self.spin_scale_nmean = float(scales.spin_scale)
         self.length_scale_m = np.asarray(units.nd_to_m(np.asarray(scales.lscale)),
                                          dtype=np.float64)
         self.tension_ref_m_s2 = float(scales.tension_ref) * units.ACCELERATION_UNIT_M_S2
@@ -311,13 +311,13 @@ class ObservationDecoder:
             theta_rad=np.arctan2(blocks[..., T_SIN], blocks[..., T_COS]),
             spacing_error_rad=blocks[..., T_SPACING] * math.pi,
             phi_rad=0.5 * math.pi + blocks[..., T_PHI] * (0.5 * math.pi),
-            theta_dot_n=np.sinh(blocks[..., T_THETA_RATE]) * self.spin_scale_n,
-            phi_dot_n=np.sinh(blocks[..., T_PHI_RATE]) * self.spin_scale_n,
+            theta_dot_nmean=np.sinh(blocks[..., T_THETA_RATE]) * self.spin_scale_nmean,
+            phi_dot_nmean=np.sinh(blocks[..., T_PHI_RATE]) * self.spin_scale_nmean,
             length_error_target_m=self._length_error(blocks[..., T_ERR_TARGET]),
             length_error_schedule_m=err_sched,
             length_rate_m_s=blocks[..., T_RATE] * self.max_reel_rate_m_s,
             tension_per_mass_m_s2=tension_m_s2,
-            tension_n=tension_m_s2 * self._sub_masses_kg,
+            tension_newton=tension_m_s2 * self._sub_masses_kg,
             scheduled_length_m=sched,
             target_length_m=target,
             tether_length_m=sched + err_sched,

@@ -300,6 +300,6 @@ class TetherFormationVectorEnv(VectorEnv):
         """Action components (before clipping) commanding reel rates ``rate_m_s`` [m/s]."""
         return self._batch.reel_action(rate_m_s)
 
-    def thrust_action(self, force_n) -> np.ndarray:
-        """Action components commanding a parent thrust ``force_n`` [N] (x, y, z)."""
-        return self._batch.thrust_action(force_n)
+    def thrust_action(self, force_newton) -> np.ndarray:
+        """Action components commanding a parent thrust ``force_newton`` [N] (x, y, z)."""
+        return self._batch.thrust_action(force_newton)

@@ -64,7 +64,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .units import EPS, force_nd_to_n
+from .units import EPS, force_nd_to_newton
 
 #: 1/eps^3 = 3 (Hill's problem in S_L units), computed as the paper does.
 K_GRAV: float = 1.0 / EPS**3
@@ -798,7 +798,7 @@ def tensions(
 
 def tensions_newton(tension_nd, sub_masses_kg) -> np.ndarray:
     """Nondimensional tensions -> newtons: T_i = tau_i * m_i * n^2 * eps * ell."""
-    return force_nd_to_n(np.asarray(tension_nd), np.asarray(sub_masses_kg, dtype=np.float64))
+    return force_nd_to_newton(np.asarray(tension_nd), np.asarray(sub_masses_kg, dtype=np.float64))
 
 
 def is_slack(tension_nd) -> np.ndarray:

@@ -103,26 +103,26 @@ def nd_to_m_s2(accel_nd):
     return accel_nd * ACCELERATION_UNIT_M_S2
 
 
-def force_n_to_nd(force_n, mass_kg):
+def force_newton_to_nd(force_newton, mass_kg):
     """Force [N] on a body, scaled by a mass [kg], -> units of mass * eps * ell * n^2.
 
     For the parent thrust of Eq. 12 pass the *total* formation mass; for the
     tension of tether i (Eq. 13c) pass the subsatellite mass m_i.
     """
-    return force_n / (mass_kg * ACCELERATION_UNIT_M_S2)
+    return force_newton / (mass_kg * ACCELERATION_UNIT_M_S2)
 
 
-def force_nd_to_n(force_nd, mass_kg):
-    """Inverse of :func:`force_n_to_nd`: nondimensional force -> [N]."""
+def force_nd_to_newton(force_nd, mass_kg):
+    """Inverse of :func:`force_newton_to_nd`: nondimensional force -> [N]."""
     return force_nd * mass_kg * ACCELERATION_UNIT_M_S2
 
 
-def rate_n_to_rad_s(rate_n):
+def rate_nmean_to_rad_s(rate_n):
     """Angular rate in units of n -> [rad/s]."""
     return rate_n * N_RAD_S
 
 
-def rad_s_to_rate_n(rate_rad_s):
+def rad_s_to_rate_nmean(rate_rad_s):
     """Angular rate [rad/s] -> units of n."""
     return rate_rad_s / N_RAD_S
 
