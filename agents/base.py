@@ -13,15 +13,15 @@ m); the layout, the encoder and the decoder are defined once, in
 from __future__ import annotations
 
 import functools
-import os
 from abc import ABC, abstractmethod
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from tether_gym.envs import SCENARIOS, core
-from tether_gym.envs.config import ScenarioConfig, scenario_names
+from tether_gym.envs import core
+from tether_gym.envs.config import ScenarioConfig
 from tether_gym.envs.observation import DecodedObservation, ObservationDecoder
+from tether_gym.registration import resolve_scenario
 
 __all__ = ["DecodedObservation", "ObservationDecoder", "Policy", "SupportsPredict",
            "decode_observation", "observation_decoder", "resolve_scenario"]
@@ -73,34 +73,6 @@ class Policy(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(scenario={self.cfg.name!r})"
-
-
-def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
-    """``(registered id or None, scenario name or YAML path)`` of a scenario given loosely.
-
-    Accepted: a registered id (``"TetherGym/HaloDeployment-v1"``), its short name
-    (``"HaloDeployment"`` or ``"HaloDeployment-v1"``), a shipped scenario name
-    (``"halo_deployment"``) or the path of an existing YAML file.
-    """
-    s = str(name)
-    ids = {v: k for k, v in SCENARIOS.items()}
-    if s in SCENARIOS:
-        return s, SCENARIOS[s]
-    if s.startswith("TetherGym/") and s.endswith("-v0") and s[:-3] + "-v1" in SCENARIOS:
-        # an agent trained on a v0 task (its metadata names it) acts on the task's v1 form,
-        # whose observation and action layouts are v0's
-        return s[:-3] + "-v1", SCENARIOS[s[:-3] + "-v1"]
-    for candidate in (f"TetherGym/{s}", f"TetherGym/{s}-v1"):
-        if candidate in SCENARIOS:
-            return candidate, SCENARIOS[candidate]
-    if s in scenario_names():
-        return ids.get(s), s
-    if s.endswith((".yaml", ".yml")) and os.path.isfile(s):
-        return None, s
-    short = [k.removeprefix("TetherGym/").removesuffix("-v1") for k in SCENARIOS]
-    raise ValueError(f"unknown scenario {s!r}: allowed a registered id ({', '.join(SCENARIOS)}), "
-                     f"a short name ({', '.join(short)}), a scenario name "
-                     f"({', '.join(scenario_names())}) or an existing .yaml path")
 
 
 # ------------------------------------------------------------------------------------------

@@ -64,7 +64,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from gymnasium.vector import AutoresetMode
 
 from tether_gym.agents.base import Policy, SupportsPredict, resolve_scenario
@@ -75,6 +74,8 @@ from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.observation import OBS_PHASE_COS, OBS_PHASE_SIN
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 from tether_gym.io import atomic_write_text
+from tether_gym.overrides import parse_assignments
+from tether_gym.registration import task_stem
 from tether_gym.resources import pretrained_dir
 
 __all__ = ["PANEL_TASKS", "POLICY_NAMES", "EpisodeResult", "EvaluationResult", "NoisyPolicy",
@@ -207,14 +208,11 @@ POLICY_NAMES = (*LAWS, "classical", "zero", "random")
 
 
 def _parse_kwargs(text: str, spec: str) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in filter(None, (s.strip() for s in text.split(","))):
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"policy {spec!r}: expected name:key=value[,key=value...], got "
-                             f"{item!r}")
-        out[key.strip()] = yaml.safe_load(value)
-    return out
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    try:
+        return parse_assignments(items, f"policy {spec!r}: expected name:key=value[,...], got")
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def _looks_like_path(name: str) -> bool:
@@ -814,11 +812,6 @@ PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
 PRETRAINED_DIR = pretrained_dir()
 
 
-def task_stem(task: str) -> str:
-    """``HaloRetrieval`` -> ``halo_retrieval`` (the shipped agents' file-name prefix)."""
-    return "".join(f"_{c.lower()}" if c.isupper() else c for c in task).lstrip("_")
-
-
 def shipped_agents(task: str) -> list[str]:
     """Stems of the agents shipped for ``task`` in ``agents/pretrained/``: from scratch
     ``<task>_<algo>.zip`` first, then the residuals on the classical controller
@@ -926,13 +919,7 @@ def update_readme(path: str | os.PathLike, result: EvaluationResult, wide: bool 
 # CLI
 # ------------------------------------------------------------------------------------------
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--set {item!r}: expected KEY=VALUE (e.g. horizon_days=100)")
-        out[key.strip()] = yaml.safe_load(value)
-    return out
+    return parse_assignments(items, "--set")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -29,20 +29,17 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import yaml
+from tether_gym.overrides import parse_assignments
 
 BENCHMARKS = ("physics", "envs", "replay")
 BENCHMARK_DIR = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 def _parse_overrides(items: Sequence[str]) -> dict:
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise SystemExit(f"tether-gym: error: --set {item!r}: expected KEY=VALUE")
-        out[key.strip()] = yaml.safe_load(value)
-    return out
+    try:
+        return parse_assignments(items, "--set")
+    except ValueError as exc:
+        raise SystemExit(f"tether-gym: error: {exc}") from None
 
 
 def _replay(args: argparse.Namespace) -> int:

@@ -13,9 +13,13 @@ from __future__ import annotations
 
 import importlib.abc
 import importlib.util
+import os
 import sys
 
-__all__ = ["SCENARIOS", "register_envs", "register_on_gymnasium_import"]
+from tether_gym.resources import scenario_dir
+
+__all__ = ["SCENARIOS", "register_envs", "register_on_gymnasium_import", "resolve_env_id",
+           "resolve_scenario", "scenario_names", "short_name", "task_stem"]
 
 #: registered id -> scenario name (``configs/scenarios/<name>.yaml``)
 SCENARIOS: dict[str, str] = {
@@ -25,6 +29,63 @@ SCENARIOS: dict[str, str] = {
     "TetherGym/L2StaticReconfiguration-v1": "l2_static_reconfiguration",
     "TetherGym/Formation-v1": "formation",
 }
+
+
+def scenario_names() -> list[str]:
+    """Names of the shipped scenario files (``configs/scenarios/<name>.yaml``)."""
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def short_name(env_id: str) -> str:
+    """``"TetherGym/HaloDeployment-v1"`` -> ``"HaloDeployment"``."""
+    return env_id.removeprefix("TetherGym/").rsplit("-v", 1)[0]
+
+
+def task_stem(task: str) -> str:
+    """``"HaloRetrieval"`` -> ``"halo_retrieval"`` (the shipped agents' file-name prefix)."""
+    return "".join(f"_{c.lower()}" if c.isupper() else c for c in task).lstrip("_")
+
+
+def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
+    """``(registered id or None, scenario name or YAML path)`` of a scenario given loosely:
+    the one resolver of the package (every command's ``--scenario``).
+
+    Accepted: a registered id (``"TetherGym/HaloDeployment-v1"``), its short name
+    (``"HaloDeployment"`` or ``"HaloDeployment-v1"``), a shipped scenario name
+    (``"halo_deployment"``) or the path of an existing YAML file.  A ``-v0`` id (the metadata
+    of an agent trained on a v0 task) resolves to the task's ``-v1`` form, whose observation
+    and action layouts extend v0's.  A ``ValueError`` lists what is allowed otherwise.
+    """
+    s = str(name)
+    if s in SCENARIOS:
+        return s, SCENARIOS[s]
+    if s.startswith("TetherGym/") and s.endswith("-v0") and s[:-3] + "-v1" in SCENARIOS:
+        return s[:-3] + "-v1", SCENARIOS[s[:-3] + "-v1"]
+    for candidate in (f"TetherGym/{s}", f"TetherGym/{s}-v1"):
+        if candidate in SCENARIOS:
+            return candidate, SCENARIOS[candidate]
+    ids = {v: k for k, v in SCENARIOS.items()}
+    names = scenario_names()
+    if s in names:
+        return ids.get(s), s
+    if s.endswith((".yaml", ".yml")) and os.path.isfile(s):
+        return None, s
+    short = ", ".join(short_name(k) for k in SCENARIOS)
+    raise ValueError(f"unknown scenario {s!r}: allowed {short} (short names), their ids "
+                     f"({', '.join(SCENARIOS)}), scenario names ({', '.join(names)}) or the "
+                     "path of an existing .yaml file")
+
+
+def resolve_env_id(scenario: str) -> str:
+    """The registered id of a scenario given as in :func:`resolve_scenario`; a ``ValueError``
+    if it has none (a YAML path, or a shipped file without an id)."""
+    env_id, name = resolve_scenario(scenario)
+    if env_id is None:
+        raise ValueError(f"scenario {scenario!r} has no registered id: allowed "
+                         f"{', '.join(short_name(i) for i in SCENARIOS)} (short names), their "
+                         f"ids ({', '.join(SCENARIOS)}) or scenario names "
+                         f"({', '.join(SCENARIOS.values())})")
+    return env_id
 
 
 def register_envs() -> None:

@@ -64,9 +64,10 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-from tether_gym.envs import SCENARIOS, core
+from tether_gym.envs import core
 from tether_gym.io import atomic_path
 from tether_gym.physics import units
+from tether_gym.registration import resolve_env_id, short_name
 
 __all__ = ["APP_ID", "EpisodeRecorder", "Predictor", "RecordEpisodes", "blueprint",
            "record_episode", "resolve_env_id", "short_name"]
@@ -93,25 +94,6 @@ class Predictor(Protocol):
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
                 deterministic: bool = False) -> tuple[np.ndarray, Any]: ...
-
-
-def short_name(env_id: str) -> str:
-    """``"TetherGym/HaloDeployment-v1"`` -> ``"HaloDeployment"``."""
-    return env_id.removeprefix("TetherGym/").rsplit("-v", 1)[0]
-
-
-def resolve_env_id(scenario: str) -> str:
-    """A registered id from an id, a short name (``"HaloDeployment"``) or a scenario name
-    (``"halo_deployment"``); a ``ValueError`` lists the allowed names otherwise."""
-    if scenario in SCENARIOS:
-        return scenario
-    for env_id, name in SCENARIOS.items():
-        if scenario in (short_name(env_id), name):
-            return env_id
-    allowed = ", ".join(short_name(i) for i in SCENARIOS)
-    raise ValueError(f"unknown scenario {scenario!r}: allowed {allowed} (short names), their ids "
-                     f"({', '.join(SCENARIOS)}) or scenario names "
-                     f"({', '.join(SCENARIOS.values())})")
 
 
 def _termination_text(status: str, reason: str, steps: int, time_days: float) -> tuple[str, str]:

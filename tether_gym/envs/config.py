@@ -41,6 +41,7 @@ from typing import Any
 
 import yaml
 
+from tether_gym.registration import scenario_names
 from tether_gym.resources import scenario_dir
 
 #: Directory of the shipped scenario files (package data ``tether_gym.configs``; the repository's
@@ -542,11 +543,6 @@ class ScenarioConfig:
     def replace(self, **overrides) -> ScenarioConfig:
         """A new validated config with leaf-key or section overrides applied."""
         return build_config(self.to_dict(), overrides)
-
-
-def scenario_names() -> list[str]:
-    """Names of the shipped scenario files (without ``.yaml``)."""
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
 def _read_yaml(path: Path) -> dict:

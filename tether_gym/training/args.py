@@ -11,6 +11,7 @@ import argparse
 from collections.abc import Sequence
 from dataclasses import MISSING, dataclass, field, fields
 
+from tether_gym.overrides import parse_assignment
 from tether_gym.training.config import ALGOS, RESIDUALS
 
 __all__ = ["Args", "build_parser", "parse_args"]
@@ -73,8 +74,10 @@ def _positive_int(flag: str):
 
 def _key_value(flag: str):
     def parse(text: str) -> str:
-        if "=" not in text or not text.split("=", 1)[0].strip():
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected KEY=VALUE")
+        try:
+            parse_assignment(text, flag)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
         return text
     return parse
 

@@ -22,6 +22,7 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
+from tether_gym.overrides import parse_assignment
 from tether_gym.replay import short_name
 from tether_gym.resources import train_config_dir
 
@@ -237,12 +238,12 @@ def load_train_yaml(path: Path, algo: str) -> dict[str, dict]:
 
 
 def _parse_assignment(flag: str, text: str) -> tuple[list[str], Any]:
-    key, raw = text.split("=", 1)
+    """``--set a.b=1`` -> ``(["a", "b"], 1)`` (dotted keys reach into mappings)."""
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError as exc:
-        raise TrainConfigError(f"{flag} {text!r}: the value is not valid YAML: {exc}") from exc
-    return key.strip().split("."), value
+        key, value = parse_assignment(text, flag)
+    except ValueError as exc:
+        raise TrainConfigError(str(exc)) from None
+    return key.split("."), value
 
 
 def _assign(target: dict, path: list[str], value: Any) -> None:

@@ -1,0 +1,33 @@
+"""``KEY=VALUE`` on the command line: the one parser of every ``--set`` / ``--env-override``.
+
+The value is read as YAML (``horizon_days=20`` is a number, ``phi_deg=[80,100]`` a list,
+``reel_governor=false`` a bool, an empty value None), so a flag takes what the YAML file does.
+This module imports nothing of the package.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import yaml
+
+__all__ = ["parse_assignment", "parse_assignments"]
+
+
+def parse_assignment(text: str, flag: str = "--set") -> tuple[str, Any]:
+    """``"key=value"`` -> ``("key", yaml value)``; a ``ValueError`` naming ``flag`` otherwise."""
+    key, sep, raw = str(text).partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ValueError(f"{flag} {text!r}: expected KEY=VALUE (e.g. horizon_days=100)")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{flag} {text!r}: the value is not valid YAML: {exc}") from exc
+    return key, value
+
+
+def parse_assignments(items: Iterable[str], flag: str = "--set") -> dict[str, Any]:
+    """Several ``KEY=VALUE`` into a dict (a later key wins)."""
+    return dict(parse_assignment(item, flag) for item in items)
