@@ -23,21 +23,26 @@ class ZeroPolicy:
         return np.zeros(N_TETHERS + 3, dtype=np.float32), state
 
 
-def read_series(path) -> dict[str, dict[str, np.ndarray]]:
-    """{entity path: {column name: values ordered by step}} of every temporal chunk."""
-    out: dict[str, dict[str, list]] = {}
+def read_series(path) -> dict[str, dict[str, list]]:
+    """{entity path: {column name: values ordered by step}} of every temporal chunk; an
+    entity's static components (colours, names, labels) under ``"static"``, and an entity
+    with static data only as its static columns."""
+    temporal: dict[str, dict[str, list]] = {}
+    static: dict[str, dict[str, list]] = {}
     for chunk in RrdReader(path).stream():
         table = chunk.to_record_batch().to_pydict()
-        cols = out.setdefault(chunk.entity_path, {})
+        cols = (temporal if "step" in table else static).setdefault(chunk.entity_path, {})
         for name, values in table.items():
             cols.setdefault(name, []).extend(values)
-    series = {}
-    for entity, cols in out.items():
-        if "step" in cols:
+    series: dict[str, dict] = {}
+    for entity in set(temporal) | set(static):
+        if entity in temporal:
+            cols = temporal[entity]
             order = np.argsort(cols["step"])
             series[entity] = {k: [v[i] for i in order] for k, v in cols.items()}
+            series[entity]["static"] = static.get(entity, {})
         else:
-            series[entity] = cols
+            series[entity] = static[entity]
     return series
 
 
@@ -65,16 +70,20 @@ def test_summary(recording):
 def test_entity_paths(recording):
     path, _ = recording
     entities = set(read_series(path))
-    expected = {"/series/spin_nmean", "/series/halo_deviation_km", "/series/delta_v_m_s",
-                "/series/thrust_newton", "/events/termination",
-                "/orbit/reference", "/orbit/parent", "/orbit/parent_trail", "/orbit/L2",
-                "/orbit/earth_direction", "/formation/parent", "/formation/subsatellites",
-                "/formation/tethers", "/formation/spin_plane"}
-    for key in ("tether_length_m", "reel_rate_m_s", "tension_newton", "tether_spin_nmean",
-                "phi_deviation_deg", "spacing_error_deg"):
-        expected |= {f"/series/{key}/{i}" for i in range(N_TETHERS)}
-    expected |= {f"/series/reward/{k.removeprefix('reward_')}" for k in core.REWARD_KEYS}
-    assert expected <= entities
+    expected = {"/series/tether_spin_nmean/mean", "/series/halo_deviation_km",
+                "/series/delta_v_mm_per_s", "/series/thrust_nanonewton", "/series/return",
+                "/events/termination", "/orbit/reference", "/orbit/parent",
+                "/orbit/parent_trail", "/orbit/L2", "/orbit/earth_direction", "/orbit/scale",
+                "/formation/parent", "/formation/subsatellites", "/formation/tethers",
+                "/formation/spin_plane", "/formation/scale", "/formation/axes"}
+    for key in ("tether_length_m", "reel_rate_m_per_day", "tension_nanonewton",
+                "tether_spin_nmean", "phi_deviation_deg", "spacing_error_deg"):
+        expected |= {f"/series/{key}/tether_{i + 1}" for i in range(N_TETHERS)}
+    terms = [k.removeprefix("reward_") for k in core.REWARD_KEYS]
+    events = ("alive", "termination", "success")
+    expected |= {f"/series/reward/shaping/{t}" for t in terms if t not in events}
+    expected |= {f"/series/reward/events/{t}" for t in events}
+    assert expected <= entities, expected - entities
 
 
 def test_series_equal_the_episode(recording):
@@ -87,32 +96,39 @@ def test_series_equal_the_episode(recording):
     for _ in range(5):
         infos.append(env.step(np.zeros(N_TETHERS + 3))[4])
     for i in range(N_TETHERS):
-        logged = series[f"/series/tension_newton/{i}"]
+        logged = series[f"/series/tension_nanonewton/tether_{i + 1}"]
         assert logged["step"] == list(range(6))  # the reset state, then one row per step
-        np.testing.assert_array_equal([v[0] for v in logged["Scalars:scalars"]],
-                                      [inf["tension_newton"][i] for inf in infos])
-        lengths = series[f"/series/tether_length_m/{i}"]["Scalars:scalars"]
+        np.testing.assert_allclose([v[0] for v in logged["Scalars:scalars"]],
+                                   [1e9 * inf["tension_newton"][i] for inf in infos],
+                                   rtol=1e-15)  # displayed in nN
+        lengths = series[f"/series/tether_length_m/tether_{i + 1}"]["Scalars:scalars"]
         np.testing.assert_array_equal([v[0] for v in lengths],
                                       [inf["tether_length_m"][i] for inf in infos])
     halo = series["/series/halo_deviation_km"]
     assert halo["step"] == list(range(6))
     np.testing.assert_array_equal([v[0] for v in halo["Scalars:scalars"]],
                                   [inf["halo_deviation_km"] for inf in infos])
-    for key, name in (("tether_rate_m_s", "reel_rate_m_s"),
-                      ("tether_spin_nmean", "tether_spin_nmean"),
-                      ("spacing_error_deg", "spacing_error_deg")):
+    for key, name, factor in (("tether_rate_m_s", "reel_rate_m_per_day", 86_400.0),
+                              ("tether_spin_nmean", "tether_spin_nmean", 1.0),
+                              ("spacing_error_deg", "spacing_error_deg", 1.0)):
         for i in range(N_TETHERS):
-            logged = series[f"/series/{name}/{i}"]["Scalars:scalars"]
-            np.testing.assert_array_equal([v[0] for v in logged], [inf[key][i] for inf in infos])
-    thrust_series = series["/series/thrust_newton"]["Scalars:scalars"]
-    np.testing.assert_array_equal([v[0] for v in thrust_series],
-                                  [inf["thrust_newton"] for inf in infos])
-    spin = series["/series/reward/spin"]
+            logged = series[f"/series/{name}/tether_{i + 1}"]["Scalars:scalars"]
+            np.testing.assert_allclose([v[0] for v in logged],
+                                       [factor * inf[key][i] for inf in infos], rtol=1e-15)
+    thrust_series = series["/series/thrust_nanonewton"]["Scalars:scalars"]
+    np.testing.assert_allclose([v[0] for v in thrust_series],
+                               [1e9 * inf["thrust_newton"] for inf in infos], rtol=1e-15)
+    ret = series["/series/return"]
+    np.testing.assert_allclose([v[0] for v in ret["Scalars:scalars"]],
+                               np.cumsum([sum(inf[k] for k in core.REWARD_KEYS)
+                                          for inf in infos[1:]]), rtol=1e-12, atol=1e-15)
+    spin = series["/series/reward/shaping/spin"]
     assert spin["step"] == list(range(1, 6))
     np.testing.assert_array_equal([v[0] for v in spin["Scalars:scalars"]],
                                   [inf["reward_spin"] for inf in infos[1:]])
     # mission time in seconds on a duration timeline, 1 day per step
-    days = np.array(series["/series/spin_nmean"]["mission_time"], dtype="timedelta64[ns]")
+    days = np.array(series["/series/tether_spin_nmean/mean"]["mission_time"],
+                    dtype="timedelta64[ns]")
     np.testing.assert_allclose(days / np.timedelta64(86_400, "s"), np.arange(6.0))
     text = series["/events/termination"]["TextLog:text"]
     assert len(text) == 1 and "truncated" in str(text[0])
@@ -129,7 +145,7 @@ def test_orbit(recording):
         parent.append(env.unwrapped.parent_position_km.copy())
     strips = series["/orbit/reference"]["LineStrips3D:strips"]
     track = np.asarray(strips[-1][0], dtype=float)
-    np.testing.assert_allclose(track, env.unwrapped._batch.reference.track_km() / 1000.0,
+    np.testing.assert_allclose(track, env.unwrapped.reference_halo.track_km() / 1000.0,
                                rtol=1e-6)  # float32 in the file
     logged = np.array([p[0] for p in series["/orbit/parent"]["Points3D:positions"]])
     np.testing.assert_allclose(logged, np.array(parent) / 1000.0, rtol=1e-6)
@@ -148,7 +164,7 @@ def test_formation(recording):
     for k in range(6):
         if k:
             env.step(np.zeros(N_TETHERS + 3))
-        y = env.unwrapped._batch.y[0]
+        y = env.unwrapped.state
         u = np.array([y[6 + 6 * i:9 + 6 * i] for i in range(N_TETHERS)])
         expected.append(u * env.unwrapped.tether_length_m[:, None])
     sub = series["/formation/subsatellites"]
@@ -173,6 +189,73 @@ def test_blueprint(recording):
     assert len(blueprints) == 1 and blueprints[0].application_id == "tether_gym"
     entities = {chunk.entity_path for chunk in reader.stream(store=blueprints[0])}
     assert sum(e.startswith("/view/") for e in entities) >= 4  # 2 spatial, series, text
+
+
+def _blueprint_columns(path) -> dict[str, dict]:
+    """{blueprint entity: {column name: pyarrow array}} of the recording's default blueprint."""
+    reader = RrdReader(path)
+    (bp,) = reader.blueprints()
+    out: dict[str, dict] = {}
+    for chunk in reader.stream(store=bp):
+        batch = chunk.to_record_batch()
+        for name, column in zip(batch.schema.names, batch.columns, strict=True):
+            out.setdefault(chunk.entity_path, {})[name] = column
+    return out
+
+
+def test_blueprint_opens_on_mission_time_over_the_whole_episode(recording):
+    """Issue 13: the default timeline is mission time, and every time-series view's x range
+    is the whole episode (both boundaries the ``Infinite`` variant), not a sliver at the
+    cursor."""
+    path, _ = recording
+    bp = _blueprint_columns(path)
+    assert bp["/time_panel"]["TimePanelBlueprint:timeline"].to_pylist() == [["mission_time"]]
+    views = [e for e, cols in bp.items() if "ViewBlueprint:class_identifier" in cols
+             and cols["ViewBlueprint:class_identifier"].to_pylist() == [["TimeSeries"]]]
+    assert len(views) >= 10  # one quantity per plot
+    for view in views:
+        ranges = bp[f"{view}/TimeAxis"]["TimeAxis:view_range"].values
+        for side in ("start", "end"):
+            union = ranges.field(side)
+            names = [union.type.field(k).name for k in range(union.type.num_fields)]
+            infinite = union.type.type_codes[names.index("Infinite")]
+            assert union.type_codes.to_pylist() == [infinite], (view, side)
+
+
+def test_series_carry_units_and_tethers_one_name_and_colour(recording):
+    """Every series has its unit in its entity name (or is a reward term, unitless); each
+    tether is "tether k" with one colour in every plot, and its subsatellite and tether
+    segment in the formation view have the same colour."""
+    from tether_gym.replay import TETHER_COLORS
+
+    path, _ = recording
+    series = read_series(path)
+    units = ("_m", "_m_per_day", "_nanonewton", "_nmean", "_deg", "_km", "_mm_per_s")
+    colours: dict[str, set] = {}
+    for entity, cols in series.items():
+        if not entity.startswith("/series/"):
+            continue
+        parts = entity.split("/")
+        if parts[2] in ("reward", "return"):
+            continue
+        assert parts[2].endswith(units), entity
+        static = cols["static"]
+        names = static["SeriesLines:names"][0]
+        if parts[-1].startswith("tether_"):
+            k = int(parts[-1].removeprefix("tether_"))
+            assert names == [f"tether {k}"], (entity, names)
+            colours.setdefault(names[0], set()).add(int(static["SeriesLines:colors"][0][0]))
+    assert sorted(colours) == [f"tether {k + 1}" for k in range(N_TETHERS)]
+    assert all(len(c) == 1 for c in colours.values()), colours  # one colour per tether
+    assert len({next(iter(c)) for c in colours.values()}) == N_TETHERS  # distinct
+    packed = [int.from_bytes(bytes((*TETHER_COLORS[k], 255)), "big") for k in range(N_TETHERS)]
+    assert [next(iter(colours[f"tether {k + 1}"])) for k in range(N_TETHERS)] == packed
+    sub = series["/formation/subsatellites"]["static"]
+    tethers = series["/formation/tethers"]["static"]
+    assert [int(c) for c in sub["Points3D:colors"][0]] == packed
+    assert [int(c) for c in tethers["LineStrips3D:colors"][0]] == packed
+    assert [str(x) for x in sub["Points3D:labels"][0]] == [f"sub {k + 1}"
+                                                          for k in range(N_TETHERS)]
 
 
 def run_wrapped(folder, trigger, episodes=3, horizon=2.0, **kwargs):
@@ -200,8 +283,8 @@ def test_wrapper_trigger(tmp_path):
     series = read_series(tmp_path / "run-episode-2.rrd")
     for i in range(N_TETHERS):
         np.testing.assert_array_equal(
-            [v[0] for v in series[f"/series/tension_newton/{i}"]["Scalars:scalars"]],
-            [inf["tension_newton"][i] for inf in infos[2]])
+            [v[0] for v in series[f"/series/tether_length_m/tether_{i + 1}"]["Scalars:scalars"]],
+            [inf["tether_length_m"][i] for inf in infos[2]])
 
 
 def test_wrapper_default_and_off(tmp_path):

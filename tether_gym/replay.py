@@ -16,41 +16,47 @@ written to a temporary name beside the target and renamed over it only when comp
 (:func:`tether_gym.io.atomic_path`), and carries a blueprint, so ``rerun episode.rrd`` opens
 with the orbit, the formation, the events and a grid of the time series laid out.
 
-Timelines: ``step`` (a sequence: 0 for the state after ``reset``, k after the k-th action) and
-``mission_time`` (a rerun *duration* timeline, stored in seconds from ``info["time_days"]``; the
-viewer shows it as days and hours).  Units are SI except where named.
+Timelines: ``mission_time`` (the default in the viewer: a rerun *duration* timeline, stored in
+seconds from ``info["time_days"]``, shown in days) and ``step`` (a sequence: 0 for the state
+after ``reset``, k after the k-th action).  Every time series spans the whole episode; each
+tether is named "tether k" (1-based) and has one colour (:data:`TETHER_COLORS`) in every plot
+and both 3D views.  Series are in units that read as plain numbers; the unit is in the entity
+name and the plot title:
 
 ===========================================  ===============================================
 entity path                                  what
 ===========================================  ===============================================
-``/orbit/reference``                         the reference halo [1000 km] (static strip)
-``/orbit/parent_trail``                      the parent's path over the episode (static strip)
+``/orbit/reference``                         the reference halo [1000 km] (static, dim)
+``/orbit/parent_trail``                      the parent's path up to the time cursor
 ``/orbit/parent``                            the parent's position at each step [1000 km]
-``/orbit/L2``                                L2, the origin of S_L (static point)
-``/orbit/earth_direction``                   an arrow along -x, toward the Earth (static)
+``/orbit/L2``, ``/orbit/earth_direction``    L2 (dark point) and an arrow along -x, to Earth
+``/orbit/scale``                             a labelled scale bar [km]
 ``/formation/parent``                        the parent, the origin of the frame [m] (static)
-``/formation/subsatellites``                 l_i u_i of every subsatellite at each step [m]
-``/formation/tethers``                       parent -> subsatellite segments at each step [m]
-``/formation/spin_plane``                    circle of the largest length, x-y plane (static)
-``/series/tether_length_m/<i>``              length of tether i [m]
-``/series/reel_rate_m_s/<i>``                reel rate of tether i [m/s]
-``/series/tension_newton/<i>``                    tension of tether i [N]
-``/series/tether_spin_nmean/<i>``                in-plane spin theta'_i of tether i [n]
-``/series/spin_nmean``                           mean in-plane spin [n]
-``/series/phi_deviation_deg/<i>``            out-of-plane angle of tether i, phi_i - 90 [deg]
-``/series/spacing_error_deg/<i>``            in-plane spacing error of tether i [deg]
+``/formation/subsatellites``                 l_i u_i of every subsatellite ("sub k") [m]
+``/formation/tethers``                       parent -> subsatellite segments [m]
+``/formation/spin_plane``                    circle of the longest length, x-y plane, labelled
+``/formation/scale``, ``/formation/axes``    a labelled scale bar [m]; the x, y, z axes
+``/series/tether_length_m/tether_k``         length of tether k [m]
+``/series/reel_rate_m_per_day/tether_k``     reel rate of tether k [m/day]
+``/series/tension_nanonewton/tether_k``      tension of tether k [nN]
+``/series/tether_spin_nmean/tether_k``       in-plane spin theta'_k [n]; ``.../mean``
+``/series/phi_deviation_deg/tether_k``       out-of-plane angle phi_k - 90 [deg]
+``/series/spacing_error_deg/tether_k``       in-plane spacing error [deg]
 ``/series/halo_deviation_km``                parent's distance from the reference halo [km]
-``/series/thrust_newton``                         parent thrust magnitude [N]
-``/series/delta_v_m_s``                      Delta-v spent so far [m/s]
-``/series/reward/<term>``                    each ``info["reward_<term>"]`` (steps 1...T only)
+``/series/thrust_nanonewton``                parent thrust magnitude [nN]
+``/series/delta_v_mm_per_s``                 Delta-v spent so far [mm/s]
+``/series/reward/shaping/<term>``            the per-step shaping terms (steps 1...T)
+``/series/reward/events/<term>``             alive, success and termination (steps 1...T)
+``/series/return``                           the return so far (steps 1...T)
 ``/events/termination``                      a text log: why and when the episode ended
 ===========================================  ===============================================
 
-All series are float64, exactly the ``info`` values.  The geometry comes from the env's state
-(``env.unwrapped._batch.y[0]``: parent position ``y[:3]`` in units of
-:data:`tether_gym.physics.units.LENGTH_UNIT_M`, tether unit vectors ``y[6+6i:9+6i]``) and the
-lengths ``info["tether_length_m"]``; the formation is drawn in the parent frame (S_L axes,
-origin at the parent).
+Series are float64: the ``info`` values times the display factor (:data:`TETHER_SERIES`,
+:data:`SCALAR_SERIES`).  The geometry comes from the env's state (``env.unwrapped.state``:
+parent position ``y[:3]`` in units of :data:`tether_gym.physics.units.LENGTH_UNIT_M`, tether
+unit vectors ``y[6+6i:9+6i]``) and the lengths ``info["tether_length_m"]``; the formation is
+drawn in the parent frame (S_L axes, origin at the parent).
+:mod:`tether_gym.screenshot` renders a recording in the web viewer to a PNG.
 """
 
 from __future__ import annotations
@@ -80,13 +86,41 @@ ORBIT_UNIT_KM = 1000.0
 EARTH_DISTANCE_KM = units.LENGTH_UNIT_M / 1000.0
 _SECONDS_PER_DAY = 86_400.0
 
-#: per-tether info keys -> series name (``/series/<name>/<i>``)
-TETHER_SERIES = {"tether_length_m": "tether_length_m", "tether_rate_m_s": "reel_rate_m_s",
-                 "tension_newton": "tension_newton", "tether_spin_nmean": "tether_spin_nmean",
-                 "phi_deviation_deg": "phi_deviation_deg",
-                 "spacing_error_deg": "spacing_error_deg"}
-#: scalar info keys logged as ``/series/<key>``
-SCALAR_SERIES = ("spin_nmean", "halo_deviation_km", "thrust_newton", "delta_v_m_s")
+#: one colour per tether, the same in every plot and both 3D views (matplotlib's tab10)
+TETHER_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40),
+                 (148, 103, 189), (140, 86, 75), (227, 119, 194), (127, 127, 127))
+#: colours of the parent and of the formation-wide series (mean spin, thrust, ...)
+PARENT_COLOR = (20, 20, 20)
+MEAN_COLOR = (90, 90, 90)
+
+#: per-tether series: info key -> (entity name with its display unit, factor from the info's
+#: SI value, plot title).  Units are chosen so the values read as plain numbers: reel rates of
+#: 1e-4 m/s are 8.64 m/day, tensions of 1e-7 N are 100 nN.
+TETHER_SERIES = {
+    "tether_length_m": ("tether_length_m", 1.0, "tether length [m]"),
+    "tether_rate_m_s": ("reel_rate_m_per_day", _SECONDS_PER_DAY, "reel rate [m/day]"),
+    "tension_newton": ("tension_nanonewton", 1e9, "tension [nN]"),
+    "tether_spin_nmean": ("tether_spin_nmean", 1.0, "in-plane spin θ' [n]"),
+    "phi_deviation_deg": ("phi_deviation_deg", 1.0, "out of plane φ − 90° [deg]"),
+    "spacing_error_deg": ("spacing_error_deg", 1.0, "spacing error [deg]"),
+}
+#: formation-wide series: info key -> (entity name, factor, plot title)
+SCALAR_SERIES = {
+    "halo_deviation_km": ("halo_deviation_km", 1.0, "distance from the halo [km]", "distance"),
+    "thrust_newton": ("thrust_nanonewton", 1e9, "parent thrust [nN]", "thrust"),
+    "delta_v_m_s": ("delta_v_mm_per_s", 1e3, "Δv spent [mm/s]", "Δv"),
+}
+#: reward terms plotted apart from the shaping terms (they are 10-1000 times larger)
+REWARD_EVENTS = ("alive", "termination", "success")
+
+
+def tether_name(i: int) -> str:
+    """``"tether 1"``, ``"tether 2"``, ... (1-based, as a person counts)."""
+    return f"tether {i + 1}"
+
+
+def tether_color(i: int) -> tuple[int, int, int]:
+    return TETHER_COLORS[i % len(TETHER_COLORS)]
 
 
 class Predictor(Protocol):
@@ -108,34 +142,90 @@ def _termination_text(status: str, reason: str, steps: int, time_days: float) ->
     return status, f"recording stopped ({status}) before the episode ended: {when}"
 
 
-def blueprint():
-    """The layout sent with every recording: orbit, formation and events on the left, a grid
-    of time series (one plot per quantity or group of one unit) on the right."""
+def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0):
+    """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
+    formation (3D, with scale bars) on the left, a 3 x 3 grid of time series on the right (one
+    quantity per plot, over the whole episode), the time panel on mission time.  The 3D
+    cameras look at L2 and at the parent from above the x-z plane, at ``orbit_extent`` [1000
+    km] and ``formation_radius`` [m] (the halo's and the formation's sizes)."""
     import rerun.blueprint as rrb
 
-    def plot(name: str, *paths: str):
-        return rrb.TimeSeriesView(name=name, origin="/series",
-                                  contents=[f"+ {p}/**" for p in paths])
+    whole_episode = rrb.TimeAxis(view_range=rrb.TimeRange(
+        start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
 
-    series = rrb.Grid(plot("tether length [m]", "/series/tether_length_m"),
-                      plot("reel rate [m/s]", "/series/reel_rate_m_s"),
-                      plot("tension [N]", "/series/tension_newton"),
-                      plot("spin theta' [n]", "/series/tether_spin_nmean", "/series/spin_nmean"),
-                      plot("phi - 90, spacing error [deg]", "/series/phi_deviation_deg",
-                           "/series/spacing_error_deg"),
-                      plot("halo deviation [km]", "/series/halo_deviation_km"),
-                      plot("thrust [N], delta-v [m/s]", "/series/thrust_newton",
-                           "/series/delta_v_m_s"),
-                      plot("reward terms", "/series/reward"))
+    def plot(title: str, *paths: str, corner="RightBottom"):
+        return rrb.TimeSeriesView(name=title, origin="/series",
+                                  contents=[f"+ {p}/**" for p in paths], axis_x=whole_episode,
+                                  plot_legend=rrb.PlotLegend(corner=corner))
+
+    t = {key: f"/series/{name}" for key, (name, _, _) in TETHER_SERIES.items()}
+    titles = {key: title for key, (_, _, title) in TETHER_SERIES.items()}
+    g = {key: (title, f"/series/{name}") for key, (name, _, title, _) in SCALAR_SERIES.items()}
+    plots = [
+        plot(titles["tether_length_m"], t["tether_length_m"], corner="RightTop"),
+        plot(titles["tether_rate_m_s"], t["tether_rate_m_s"]),
+        plot(titles["tension_newton"], t["tension_newton"], corner="RightTop"),
+        plot(titles["tether_spin_nmean"], t["tether_spin_nmean"], corner="LeftTop"),
+        plot(titles["phi_deviation_deg"], t["phi_deviation_deg"]),
+    ]
+    if n_tethers > 1:
+        plots.append(plot(titles["spacing_error_deg"], t["spacing_error_deg"]))
+    plots += [
+        plot(*g["halo_deviation_km"], corner="LeftTop"),
+        plot(*g["thrust_newton"]),
+        plot(*g["delta_v_m_s"], corner="LeftTop"),
+        plot("reward: shaping terms per step", "/series/reward/shaping", corner="LeftBottom"),
+        plot("return so far; alive, success, end", "/series/return",
+             "/series/reward/events", corner="LeftTop"),
+    ]
+    series = rrb.Grid(*plots, grid_columns=3)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(rrb.Spatial3DView(name="orbit [1000 km]", origin="/orbit"),
-                         rrb.Spatial3DView(name="formation [m], parent frame",
-                                           origin="/formation"),
+            rrb.Vertical(rrb.Spatial3DView(
+                name="orbit [1000 km], rotating frame about L2 (x away from the Sun)",
+                origin="/orbit", background=[250, 250, 250],
+                eye_controls=rrb.EyeControls3D(
+                    position=[-2.2 * orbit_extent, -1.1 * orbit_extent, 0.9 * orbit_extent],
+                    look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 0.0, 1.0])),
+                rrb.Spatial3DView(
+                    name="formation [m], parent at the origin, same axes",
+                    origin="/formation", background=[250, 250, 250],
+                    eye_controls=rrb.EyeControls3D(
+                        position=[0.5 * formation_radius, -2.2 * formation_radius,
+                                  1.6 * formation_radius],
+                        look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 0.0, 1.0])),
                          rrb.TextLogView(name="events", origin="/events"),
-                         row_shares=[4, 4, 1]),
+                         row_shares=[5, 5, 1.5]),
             series, column_shares=[2, 3]),
-        collapse_panels=True)
+        rrb.TimePanel(timeline="mission_time", state="collapsed"),
+        rrb.BlueprintPanel(state="hidden"), rrb.SelectionPanel(state="hidden"))
+
+
+def _nice_length(x: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above x (a scale bar's length)."""
+    if not np.isfinite(x) or x <= 0.0:
+        return 1.0
+    k = np.floor(np.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * 10.0**k <= x:
+            return float(m * 10.0**k)
+    return float(10.0**k)
+
+
+def _scale_bar(rec, path: str, origin, length: float, label: str) -> None:
+    """A labelled bar of ``length`` along x from ``origin``, with end ticks."""
+    import rerun as rr
+
+    o = np.asarray(origin, dtype=float)
+    tick = 0.08 * length
+    strips = [[o, o + [length, 0.0, 0.0]],
+              [o + [0.0, -tick, 0.0], o + [0.0, tick, 0.0]],
+              [o + [length, -tick, 0.0], o + [length, tick, 0.0]]]
+    rec.log(path, rr.LineStrips3D(strips, colors=[PARENT_COLOR] * 3,
+                                  radii=rr.Radius.ui_points(1.5)), static=True)
+    rec.log(f"{path}/label", rr.Points3D([o + [0.5 * length, 2.5 * tick, 0.0]],
+                                         labels=[label], radii=rr.Radius.ui_points(0.1),
+                                         colors=[PARENT_COLOR]), static=True)
 
 
 class EpisodeRecorder:
@@ -155,12 +245,12 @@ class EpisodeRecorder:
 
     def begin(self, info: dict) -> None:
         self.infos = [info]
-        self.states = [self.base._batch.y[0].copy()]
+        self.states = [self.base.state]
         self.rewards = []
 
     def add(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None:
         self.infos.append(info)
-        self.states.append(self.base._batch.y[0].copy())
+        self.states.append(self.base.state)
         self.rewards.append(float(reward))
         if terminated:
             self.status = "terminated"
@@ -179,7 +269,7 @@ class EpisodeRecorder:
 
         status = status or self.status
         infos, steps = self.infos, self.steps
-        n = self.base.n_tethers
+        n = self.base.config.n_tethers
         time_days = np.array([i["time_days"] for i in infos], dtype=float)
         reason, text = _termination_text(status, infos[-1]["termination_reason"], steps,
                                          float(time_days[-1]))
@@ -195,65 +285,116 @@ class EpisodeRecorder:
         u = y[:, 6:6 + 6 * n].reshape(-1, n, 6)[:, :, :3]             # (T+1, N, 3)
         lengths = np.stack([i["tether_length_m"] for i in infos])     # (T+1, N)
         subsats = u * lengths[:, :, None]
-        track_km = self.base._batch.reference.track_km()
+        track_km = self.base.reference_halo.track_km()
+        colors = [tether_color(i) for i in range(n)]
+        names = [tether_name(i) for i in range(n)]
 
+        def scalars(path: str, values, index, name: str, color) -> None:
+            rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[1.5]),
+                    static=True)
+            rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(
+                scalars=np.asarray(values, dtype=float)))
+
+        track = track_km / ORBIT_UNIT_KM
+        extent = float(np.max(np.abs(track))) if track.size else 1.0
+        radius = float(np.max(lengths)) if lengths.size else 1.0
         target = Path(path)
         with atomic_path(target) as tmp:
             rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
-            rec.save(tmp, default_blueprint=blueprint())
-            # --- time series
-            for key, name in TETHER_SERIES.items():
-                values = np.stack([i[key] for i in infos]).astype(float, copy=False)
+            rec.save(tmp, default_blueprint=blueprint(n, extent, radius))
+            # --- time series: /series/<quantity_unit>/tether_<k>, in display units
+            for key, (name, factor, _) in TETHER_SERIES.items():
+                values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
                 for k in range(n):
-                    rec.send_columns(f"/series/{name}/{k}", indexes=index_all,
-                                     columns=rr.Scalars.columns(scalars=values[:, k]))
-            for key in SCALAR_SERIES:
-                rec.send_columns(f"/series/{key}", indexes=index_all,
-                                 columns=rr.Scalars.columns(
-                                     scalars=np.array([i[key] for i in infos], dtype=float)))
+                    scalars(f"/series/{name}/tether_{k + 1}", values[:, k], index_all,
+                            names[k], colors[k])
+            scalars("/series/tether_spin_nmean/mean", [i["spin_nmean"] for i in infos],
+                    index_all, "mean", MEAN_COLOR)
+            for key, (name, factor, _, label) in SCALAR_SERIES.items():
+                scalars(f"/series/{name}", np.array([i[key] for i in infos], float) * factor,
+                        index_all, label, MEAN_COLOR)
             if steps:
-                for key in core.REWARD_KEYS:
-                    rec.send_columns(f"/series/reward/{key.removeprefix('reward_')}",
-                                     indexes=index_steps,
-                                     columns=rr.Scalars.columns(scalars=np.array(
-                                         [i[key] for i in infos[1:]], dtype=float)))
+                palette = TETHER_COLORS[::-1]
+                shaping = [k for k in core.REWARD_KEYS
+                           if k.removeprefix("reward_") not in REWARD_EVENTS]
+                for j, key in enumerate(shaping):
+                    term = key.removeprefix("reward_")
+                    scalars(f"/series/reward/shaping/{term}",
+                            [i[key] for i in infos[1:]], index_steps, term,
+                            palette[j % len(palette)])
+                for j, term in enumerate(REWARD_EVENTS):
+                    scalars(f"/series/reward/events/{term}",
+                            [i[f"reward_{term}"] for i in infos[1:]], index_steps, term,
+                            ((44, 160, 44), (214, 39, 40), (31, 119, 180))[j])
+                scalars("/series/return", np.cumsum(self.rewards), index_steps,
+                        "return so far", PARENT_COLOR)
             # --- orbit view [1000 km]
-            rec.log("/orbit/reference", rr.LineStrips3D([track_km / ORBIT_UNIT_KM],
-                                                        colors=[120, 160, 255],
-                                                        labels=["reference halo"]),
+            parent = parent_km / ORBIT_UNIT_KM
+            rec.log("/orbit/reference", rr.LineStrips3D([track], colors=[[150, 170, 210]],
+                                                        radii=rr.Radius.ui_points(1.0)),
                     static=True)
-            rec.log("/orbit/parent_trail", rr.LineStrips3D([parent_km / ORBIT_UNIT_KM],
-                                                           colors=[255, 170, 60]), static=True)
+            top = int(np.argmax(track[:, 2])) if len(track) > 1 else 0
+            rec.log("/orbit/reference/label", rr.Points3D(
+                [track[top]], labels=["reference halo"], colors=[[110, 130, 180]],
+                radii=rr.Radius.ui_points(2.0)), static=True)
+            # the trail grows with the cursor: row k holds the path up to step k
+            rec.send_columns("/orbit/parent_trail", indexes=index_all,
+                             columns=rr.LineStrips3D.columns(
+                                 strips=[parent[:k + 1] for k in range(steps + 1)]))
+            rec.log("/orbit/parent_trail", rr.LineStrips3D.from_fields(
+                colors=[[230, 120, 20]], radii=rr.Radius.ui_points(1.5)), static=True)
+            rec.log("/orbit/parent", rr.Points3D.from_fields(
+                colors=[[200, 40, 40]], radii=rr.Radius.ui_points(6.0), labels=["parent"],
+                show_labels=True), static=True)
             rec.send_columns("/orbit/parent", indexes=index_all,
-                             columns=rr.Points3D.columns(positions=parent_km / ORBIT_UNIT_KM))
+                             columns=rr.Points3D.columns(positions=parent))
             rec.log("/orbit/L2", rr.Points3D([[0.0, 0.0, 0.0]], labels=["L2"],
-                                             colors=[255, 255, 255]), static=True)
-            extent = float(np.max(np.abs(track_km))) / ORBIT_UNIT_KM
+                                             colors=[[30, 30, 30]],
+                                             radii=rr.Radius.ui_points(4.0)), static=True)
             arrow = max(0.5 * extent, 1.0)
             rec.log("/orbit/earth_direction",
-                    rr.Arrows3D(vectors=[[-arrow, 0.0, 0.0]], colors=[80, 200, 120],
-                                labels=[f"to the Earth ({EARTH_DISTANCE_KM:,.0f} km)"]),
-                    static=True)
-            # --- formation view [m], parent frame
+                    rr.Arrows3D(vectors=[[-arrow, 0.0, 0.0]], colors=[[40, 150, 80]],
+                                labels=[f"to the Earth ({EARTH_DISTANCE_KM:,.0f} km)"],
+                                radii=rr.Radius.ui_points(1.5)), static=True)
+            bar = _nice_length(0.4 * max(extent, 1e-3))
+            _scale_bar(rec, "/orbit/scale", [-extent, -1.15 * extent, 0.0], bar,
+                       f"{bar * ORBIT_UNIT_KM:,.0f} km")
+            # --- formation view [m], parent frame (S_L axes, origin at the parent)
             rec.log("/formation/parent", rr.Points3D([[0.0, 0.0, 0.0]], labels=["parent"],
-                                                     radii=[-4.0]), static=True)
+                                                     colors=[PARENT_COLOR],
+                                                     radii=rr.Radius.ui_points(6.0)),
+                    static=True)
             partition = np.full(steps + 1, n)
+            rec.log("/formation/subsatellites", rr.Points3D.from_fields(
+                radii=rr.Radius.ui_points(6.0), colors=colors,
+                labels=[f"sub {k + 1}" for k in range(n)], show_labels=True), static=True)
             rec.send_columns("/formation/subsatellites", indexes=index_all,
                              columns=rr.Points3D.columns(
-                                 positions=subsats.reshape(-1, 3),
-                                 class_ids=np.tile(np.arange(n), steps + 1)).partition(
-                                     partition))
+                                 positions=subsats.reshape(-1, 3)).partition(partition))
+            rec.log("/formation/tethers", rr.LineStrips3D.from_fields(
+                colors=colors, radii=rr.Radius.ui_points(2.0)), static=True)
             segments = np.stack([np.zeros_like(subsats), subsats], axis=2)  # (T+1, N, 2, 3)
             rec.send_columns("/formation/tethers", indexes=index_all,
                              columns=rr.LineStrips3D.columns(
                                  strips=segments.reshape(-1, 2, 3)).partition(partition))
-            radius = float(np.max(lengths)) if lengths.size else 1.0
             angle = np.linspace(0.0, 2 * np.pi, 97)
             circle = np.stack([radius * np.cos(angle), radius * np.sin(angle),
                                np.zeros_like(angle)], axis=1)
-            rec.log("/formation/spin_plane", rr.LineStrips3D([circle],
-                                                             colors=[[160, 160, 160, 90]]),
-                    static=True)
+            rec.log("/formation/spin_plane", rr.LineStrips3D(
+                [circle], colors=[[150, 150, 150]], radii=rr.Radius.ui_points(1.0)),
+                static=True)
+            rec.log("/formation/spin_plane/label", rr.Points3D(
+                [[radius * np.cos(-0.5), radius * np.sin(-0.5), 0.0]],
+                labels=[f"x-y plane, r = {radius:,.0f} m (longest length)"],
+                colors=[[120, 120, 120]], radii=rr.Radius.ui_points(2.0)), static=True)
+            bar = _nice_length(0.5 * radius)
+            _scale_bar(rec, "/formation/scale", [-radius, -1.2 * radius, 0.0], bar,
+                       f"{bar:,.0f} m")
+            axis = 0.45 * radius
+            rec.log("/formation/axes", rr.Arrows3D(
+                vectors=[[axis, 0, 0], [0, axis, 0], [0, 0, axis]],
+                labels=["+x", "+y", "+z"], colors=[[120, 120, 120]] * 3,
+                radii=rr.Radius.ui_points(1.0)), static=True)
             # --- events
             level = rr.TextLogLevel.WARN if status == "terminated" else rr.TextLogLevel.INFO
             rec.send_columns("/events/termination",

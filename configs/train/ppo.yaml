@@ -46,10 +46,16 @@ HaloRetrieval:
   # `python train.py` with no arguments (the task where learning from scratch is most
   # convincing: the paper's law and the controller both succeed, so success is reachable, and
   # the agent must learn the orbit, the schedule and the 1 m final tolerance at once).
-  # Retrieval steps are the dearest (the spin reaches ~3000 n): 1,700-2,500 env-steps/s here
-  # with another training on the other core, so 4e6 steps is ~30-40 minutes.
-  total_timesteps: !!float 4e6
-
+  # Retrieval steps are the dearest (the spin reaches ~3000 n): 1,300-2,500 env-steps/s here
+  # with another training on the other core, so 3e6 steps is ~25-40 minutes.
+  total_timesteps: !!float 3e6
+  ent_coef: 0.005           # here: with 0 (SB3, zoo) the reel std collapsed to 0.05-0.08 by
+                            # 2e6 steps and one tether stayed at the 45 m floor, 5 m short of
+                            # the 50 m target, in every validation episode (0 % success in 3.2e6
+                            # steps, and 0 % with gamma 0.999 in 2.6e6): at the floor any reel-in
+                            # command does the same, so nothing told the policy to reel out.  A
+                            # small entropy bonus keeps the std up: first validation successes at
+                            # 1.25e6 steps (results/scouting/s6/).
 HaloStationkeeping:
   total_timesteps: !!float 1e7
 

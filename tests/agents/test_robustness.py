@@ -25,7 +25,7 @@ def test_each_shift_is_applied_at_reset(scenario):
             assert lo <= np.mean(info["tether_spin_nmean"]) <= hi + 1.0  # plus theta_rate noise
             assert hi == pytest.approx(0.8 * cfg.randomization.spin_range_nmean[1])
         if name == "mass ratio 0.25":
-            mu = env.unwrapped._batch.state.mu[0]
+            mu = env.unwrapped.mass_ratios
             assert np.allclose(mu, 0.25)
         if name == "injection x2":
             assert options["injection_position_km"] == pytest.approx(

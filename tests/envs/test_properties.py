@@ -37,7 +37,7 @@ def test_random_action_programs_stay_finite(env_id, seed, action_seed, amplitude
     rng = np.random.default_rng(action_seed)
     bias = np.asarray(bias)
     action = bias
-    for k in range(env._batch.horizon_steps + 1):
+    for k in range(env.horizon_steps + 1):
         if k % hold == 0:  # piecewise-constant programs: long reel-outs, bang-bang thrust
             action = np.clip(bias + amplitude * rng.uniform(-1, 1, 5), -2.0, 2.0)
         obs, reward, term, trunc, info = env.step(action.astype(np.float32))
@@ -51,7 +51,7 @@ def test_random_action_programs_stay_finite(env_id, seed, action_seed, amplitude
             break
         assert info["termination_reason"] == ""
         if trunc:
-            assert k + 1 == env._batch.horizon_steps
+            assert k + 1 == env.horizon_steps
             break
     else:
         raise AssertionError("the episode neither terminated nor truncated at its horizon")

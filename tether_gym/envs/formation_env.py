@@ -395,6 +395,22 @@ class TetherFormationEnv(gym.Env):
         return self._batch.y[0].copy()
 
     @property
+    def reference_halo(self):
+        """The reference orbit the parent flies (a :class:`~tether_gym.physics.halo.
+        ReferenceHalo`; ``track_km()`` samples it in km); the L2 point for a static task."""
+        return self._batch.reference
+
+    @property
+    def mass_ratios(self) -> np.ndarray:
+        """(N,) this episode's subsatellite mass ratios mu_i = m_i / total mass."""
+        return self._batch.state.mu[0].copy()
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps since the last reset."""
+        return int(self._batch.steps[0])
+
+    @property
     def tether_length_m(self) -> np.ndarray:
         return units.nd_to_m(self._batch.l[0])
 

@@ -270,6 +270,21 @@ class TetherFormationVectorEnv(VectorEnv):
         return self._batch.y.copy()
 
     @property
+    def reference_halo(self):
+        """The reference orbit the parents fly (shared by every sub-env)."""
+        return self._batch.reference
+
+    @property
+    def mass_ratios(self) -> np.ndarray:
+        """(B, N) each sub-env's subsatellite mass ratios mu_i = m_i / total mass."""
+        return self._batch.state.mu.copy()
+
+    @property
+    def elapsed_steps(self) -> np.ndarray:
+        """(B,) control steps since each sub-env's reset."""
+        return self._batch.steps.copy()
+
+    @property
     def tether_length_m(self) -> np.ndarray:
         from tether_gym.physics import units
 
