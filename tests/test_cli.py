@@ -32,7 +32,7 @@ def test_replay_end_to_end(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"wrote {out}: 5 steps" in proc.stdout and "rerun " in proc.stdout
     paths = {str(chunk.entity_path) for chunk in RrdReader(str(out)).stream()}
-    assert "/series/tension_newton/0" in paths and "/events/termination" in paths
+    assert "/series/tension_nanonewton/tether_1" in paths and "/events/termination" in paths
 
 
 def test_bad_policy_and_benchmark_names():

@@ -70,3 +70,35 @@ def test_statics_bad_input():
         statics.normal_modes([1e-3], [0.0])
     with pytest.raises(ValueError, match="form"):
         statics.x_e_closed_form([1e-3], [0.2], "nope")
+
+
+@pytest.mark.parametrize("mu", ["1/3", "1/1000"])
+@pytest.mark.parametrize("length_m", [10e3, 100e3])
+def test_equilibrium_matches_a_40_digit_solution(mu, length_m):
+    """x_e of the symmetric N = 2 formation against an independent 40-digit root (mpmath) of
+    the same equations: the x equation of the expanded potential (Eq. 8) with the tethers on
+    the x axis, dV/dX = 0 for the whole formation,
+
+        3 X - K/X^2 + sum_i mu_i [3 s_i l_i + K (2 s_i l_i / X^3 - 3 l_i^2 / X^4)] = 0,
+
+    X = 1 + x_e, K = 1/eps^3 = 3, s_i = +-1.  Issue 14: the model used K = 1/EPS**3 =
+    3 + 8.9e-16 and the direct form 3 X - K/X^2, which lose ~1e-16 absolute against an x_e of
+    3e-11 (4e-6 relative at mu = 1/3, 8e-4 at 1/1000); the bound here is 1e-9."""
+    import mpmath as mp  # the test extra: the 40-digit reference
+
+    mp.mp.dps = 40
+    m = mp.mpf(1) / (3 if mu == "1/3" else 1000)
+    l_nd = mp.mpf(length_m) / mp.mpf(units.LENGTH_UNIT_M)
+
+    def f(x):
+        big_x = 1 + x
+        out = 3 * big_x - 3 / big_x**2
+        for s in (1, -1):
+            out += m * (3 * s * l_nd + 3 * (2 * s * l_nd / big_x**3 - 3 * l_nd**2 / big_x**4))
+        return out
+
+    reference = mp.findroot(f, 2 * m * l_nd**2)  # Eq. 23 to first order: x_e ~ 2 mu l^2
+    got = statics.equilibrium(np.full(2, units.m_to_nd(length_m)), np.full(2, float(m)))
+    assert abs(got - reference) / abs(reference) < 1e-9, (got, reference)
+    if mu == "1/3" and length_m == 10e3:
+        assert float(reference) == pytest.approx(2.97661842185e-11, rel=1e-11)  # the issue's

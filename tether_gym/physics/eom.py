@@ -66,8 +66,23 @@ from numba import njit
 
 from .units import EPS, force_nd_to_newton
 
-#: 1/eps^3 = 3 (Hill's problem in S_L units), computed as the paper does.
-K_GRAV: float = 1.0 / EPS**3
+#: 1/eps^3 = 3 (Hill's problem in S_L units) exactly, since eps = 3^(-1/3).  Computed as
+#: 1/EPS**3 it is 3 + 8.9e-16, which moves L2 off x = 0 and biased the static x_e by 4e-6
+#: relative (8e-4 at mu = 1/1000); see :func:`_hill_x`.
+K_GRAV: float = 3.0
+
+
+@njit(cache=True)
+def _hill_x(x, y, z):
+    """3 X - 3 X / R^3, X = 1 + x, R^2 = X^2 + y^2 + z^2: the Sun's tidal and the Earth's
+    monopole acceleration along x in S_L units (K = 1/eps^3 = 3), without the cancellation of
+    its two O(1) terms near L2.  Written as 3 X (R - 1)(R^2 + R + 1)/R^3 with
+    R - 1 = (2x + x^2 + y^2 + z^2)/(R + 1), it keeps full relative precision as x -> 0, where
+    the direct form loses ~1e-16 absolute (the static formation's x_e is only ~3e-11)."""
+    d = x * (2.0 + x) + y * y + z * z
+    big_r = math.sqrt(1.0 + d)
+    return 3.0 * (1.0 + x) * (d / (big_r + 1.0)) * (big_r * big_r + big_r + 1.0) / (
+        big_r * big_r * big_r)
 
 MODEL_CORRECTED = 0
 MODEL_PAPER = 1
@@ -260,7 +275,7 @@ def _rhs_corrected(y, l, ld, ldd, mu, fp, fsub, dy, tens):
     dy[0] = y[3]
     dy[1] = y[4]
     dy[2] = y[5]
-    dy[3] = 2.0 * y[4] + 3.0 * X - K_GRAV * X * iR3 + rest0
+    dy[3] = 2.0 * y[4] + _hill_x(y[0], Y, Z) + rest0  # 3 X - K X / R^3
     dy[4] = -2.0 * y[3] - K_GRAV * Y * iR3 + rest1
     dy[5] = -Z - K_GRAV * Z * iR3 + rest2
     return STATUS_OK
@@ -299,7 +314,7 @@ def _paper_system(q, qd, l, ld, ldd, mu, fp, qth, qph, ql, printed, acc, tens):
     A[0, 0] = 1.0
     A[1, 1] = 1.0
     A[2, 2] = 1.0
-    rhs[0] = 2.0 * yd + (3.0 - ir3) * X + fp[0]
+    rhs[0] = 2.0 * yd + _hill_x(x, yy, z) + fp[0]  # (3 - 1/r^3) X, r = eps R
     rhs[1] = -2.0 * xd - yy * ir3 + fp[1]
     rhs[2] = -(1.0 + ir3) * z + fp[2]
     for i in range(n_sub):
