@@ -45,6 +45,13 @@ HaloStationkeeping:
   # further: SAC has no row in the README's benchmark yet.
   total_timesteps: !!float 5e5
 
+HaloRetrieval:
+  # One run from scratch, seed 0 (results/benchmark/runs/): 4e5 steps in 39 min (172
+  # env-steps/s, with one or two PPO trainings on the machine), 0 % held-out: like PPO with
+  # ent_coef 0 it parks one tether at the 45 m floor (final length error 5.0 m, 1 m
+  # tolerance); the orbit is held (validation return 0.42-0.44 from 3.5e5 steps).
+  total_timesteps: !!float 4e5
+
 HaloDeployment:
   # Measured here (2 cores, load average ~2.8 from other work, torch with one thread): these
   # settings trained 12,000 steps (2,000 of them warm-up) in 43.3 s, 277 env-steps/s, so
