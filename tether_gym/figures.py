@@ -42,8 +42,11 @@ from tether_gym.physics import eom, halo, integrate, laws, statics, units
 
 #: Equation-set label used in titles.
 EQUATION_LABELS = {"corrected": "corrected equations", "paper": "equations as printed"}
-#: Resolution of the PNGs (keeps each file well under 200 KB).
-DPI = 90
+#: Resolution of the PNGs (issue 13: at least 150 dpi, so the README's ~830 px display keeps
+#: the legend and panel text legible; a 256-colour palette keeps each file small).
+DPI = 150
+#: Font sizes [pt]: tick labels, legends and panel titles, axis labels, figure title.
+FONT = {"tick": 8, "legend": 8, "title": 9.5, "label": 9, "suptitle": 11.5}
 #: Window of the static stationkeeping runs of Figs. 2-3 [tau] (~349 days; the paper gives
 #: no window; the L2 saddle e-folds every 1/2.508 tau, so the parent's departure is plain).
 STATIC_WINDOW = 6.0
@@ -71,6 +74,10 @@ def _pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    plt.rcParams.update({"xtick.labelsize": FONT["tick"], "ytick.labelsize": FONT["tick"],
+                         "axes.labelsize": FONT["label"], "axes.titlesize": FONT["title"],
+                         "legend.fontsize": FONT["legend"], "mathtext.fontset": "dejavusans",
+                         "figure.constrained_layout.h_pad": 0.06})
     return plt
 
 
@@ -206,15 +213,25 @@ class _Runs:
 # plotting helpers
 # ----------------------------------------------------------------------------------------------
 def _title(fig, text: str, equations: str) -> None:
-    fig.suptitle(f"{text}\n({EQUATION_LABELS[equations]})", fontsize=11)
+    fig.suptitle(f"{text}\n({EQUATION_LABELS[equations]})", fontsize=FONT["suptitle"])
+
+
+def _legend(ax, ncol: int = 2, **kw) -> None:
+    """The legend below the axes, outside the data (issue 13)."""
+    if not ax.get_legend_handles_labels()[0]:
+        return
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol, frameon=False,
+              fontsize=FONT["legend"], **kw)
 
 
 def _mark_law(ax, s: _Series) -> None:
     """Dashed line at the end of the length law, dotted red at the first sampled slack."""
     if s.t_switch is not None:
         ax.axvline(units.tau_to_days(s.t_switch), color="0.5", ls="--", lw=0.8)
-    if s.t_slack is not None:
+    if s.t_slack is not None:  # beyond it the taut-tether model no longer holds
         ax.axvline(units.tau_to_days(s.t_slack), color="tab:red", ls=":", lw=1.0)
+        ax.axvspan(units.tau_to_days(s.t_slack), ax.get_xlim()[1], color="tab:red",
+                   alpha=0.06, lw=0)
 
 
 def _orbit3d(fig, pos, runs: Iterable[tuple[str, _Series]], title: str):
@@ -222,14 +239,22 @@ def _orbit3d(fig, pos, runs: Iterable[tuple[str, _Series]], title: str):
     for label, s in runs:
         ax.plot(s.r_km[:, 0] / 1e3, s.r_km[:, 1] / 1e3, s.r_km[:, 2] / 1e3, lw=0.8,
                 label=label)
-    ax.scatter([0.0], [0.0], [0.0], color="k", s=8)
-    ax.set_xlabel("x [1e3 km]", fontsize=8)
-    ax.set_ylabel("y [1e3 km]", fontsize=8)
-    ax.set_zlabel("z [1e3 km]", fontsize=8)
-    ax.tick_params(labelsize=7)
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.scatter([0.0], [0.0], [0.0], color="k", s=12, label="L2")
+    ax.set_xlabel(r"x [$10^3$ km]", labelpad=6)
+    ax.set_ylabel(r"y [$10^3$ km]", labelpad=6)
+    ax.set_zlabel(r"z [$10^3$ km]", labelpad=6)
+    ax.tick_params(labelsize=7, pad=1)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(_max_n_locator(4))
+    ax.set_title(title)
+    _legend(ax, ncol=1)
     return ax
+
+
+def _max_n_locator(n: int):
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(n)
 
 
 def _join(label: str, part: str) -> str:
@@ -240,13 +265,14 @@ def _spin_panel(ax, runs, title="b) in-plane tether angular velocities"):
     for k, (label, s) in enumerate(runs):
         color = f"C{k}"
         ax.plot(s.days, s.theta_rate[:, 0], color=color, lw=0.9, label=_join(label, "tether 1"))
+        same = _coincide(s.theta_rate[:, 1], s.theta_rate[:, 0])
         ax.plot(s.days, s.theta_rate[:, 1], color=color, lw=0.9, ls="--",
-                label=_join(label, "tether 2"))
+                label=_join(label, "tether 2" + (" (under tether 1)" if same else "")))
         _mark_law(ax, s)
     ax.set_xlabel("time [days]")
     ax.set_ylabel(r"$\theta_i'$ [n]")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6)
+    ax.set_title(title)
+    _legend(ax)
 
 
 def _dtheta_panel(ax, runs, title=r"c) in-plane relative angle ($\Delta\theta=\theta_2-\theta_1$)"):
@@ -255,8 +281,8 @@ def _dtheta_panel(ax, runs, title=r"c) in-plane relative angle ($\Delta\theta=\t
         _mark_law(ax, s)
     ax.set_xlabel("time [days]")
     ax.set_ylabel(r"$\Delta\theta - 180°$ [deg]")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title(title)
+    _legend(ax)
 
 
 def _phi_portrait(ax, runs, title="d) phase portrait of out-of-plane tether librations",
@@ -272,20 +298,29 @@ def _phi_portrait(ax, runs, title="d) phase portrait of out-of-plane tether libr
                 ax.plot(s.phi_deg[:, i], s.phi_rate[:, i], ls=ls, lw=0.7, **kw)
     ax.set_xlabel(r"$\phi_i$ [deg]")
     ax.set_ylabel(r"$\phi_i'$ [n]")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, markerscale=15)
+    ax.set_title(title)
+    _legend(ax, markerscale=15)
+
+
+def _coincide(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two curves are the same at plotting resolution (0.2 % of their range)."""
+    span = max(float(np.ptp(a)), float(np.ptp(b)), 1e-300)
+    return bool(np.max(np.abs(a - b)) < 2e-3 * span)
 
 
 def _theta_portrait(ax, runs, title="phase portrait of in-plane tether librations"):
     for k, (label, s) in enumerate(runs):
         ax.plot(s.theta_deg[:, 0], s.theta_rate[:, 0], color=f"C{k}", lw=0.8,
                 label=_join(label, r"$\theta_1$"))
+        same = (_coincide(s.theta_deg[:, 1] - 180.0, s.theta_deg[:, 0])
+                and _coincide(s.theta_rate[:, 1], s.theta_rate[:, 0]))
         ax.plot(s.theta_deg[:, 1] - 180.0, s.theta_rate[:, 1], color=f"C{k}", lw=0.8, ls="--",
-                label=_join(label, r"$\theta_2 - 180°$"))
+                label=_join(label, r"$\theta_2 - 180°$" + (r" (under $\theta_1$)" if same
+                                                             else "")))
     ax.set_xlabel(r"$\theta_1$, $\theta_2 - 180°$ [deg]")
     ax.set_ylabel(r"$\theta_i'$ [n]")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6)
+    ax.set_title(title)
+    _legend(ax)
 
 
 def _deviation_panel(ax, runs, title, periods_tau=None):
@@ -298,51 +333,49 @@ def _deviation_panel(ax, runs, title, periods_tau=None):
             ax.axvline(units.tau_to_days(m), color="0.85", lw=0.6, zorder=0)
     ax.set_xlabel("time [days]")
     ax.set_ylabel("distance from reference halo [km]")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title)
     if any(label for label, _ in runs):
-        ax.legend(fontsize=7)
+        _legend(ax)
 
 
 # ----------------------------------------------------------------------------------------------
 # the figures
 # ----------------------------------------------------------------------------------------------
 def _fig02(plt, runs: _Runs):
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
-    cases = ((axes[0], "a) displacement under different tether lengths (mu = 1/3)",
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0), layout="constrained")
+    cases = ((axes[0], r"a) displacement under different tether lengths ($\mu = 1/3$)",
               ((100.0, 1 / 3, "L = 100 km"), (10.0, 1 / 3, "L = 10 km"))),
              (axes[1], "b) displacement under different mass ratios (L = 10 km)",
-              ((10.0, 1 / 3, "mu = 1/3"), (10.0, 1e-3, "mu = 1/1000"))))
+              ((10.0, 1 / 3, r"$\mu = 1/3$"), (10.0, 1e-3, r"$\mu = 1/1000$"))))
     for ax, title, spec in cases:
         for l_km, mu_v, label in spec:
             s = runs.static(l_km, mu_v)
             ax.semilogy(s.days, np.where(s.r_km[:, 0] > 0, s.r_km[:, 0], np.nan), lw=1.0,
-                        label=f"{label}: x (x_e = {s.x_e_km * 1e5:.3g} cm)")
+                        label=f"{label}: x ($x_e$ = {s.x_e_km * 1e5:.3g} cm)")
             ax.axhline(s.x_e_km, color=ax.lines[-1].get_color(), lw=0.6, ls=":")
         ax.set_xlabel("time [days]")
         ax.set_ylabel("parent x from L2 [km] (log)")
-        ax.set_title(title, fontsize=9)
-        ax.legend(fontsize=7)
-    _title(fig, "Fig. 2  Parent satellite stability of static formations (start at x_e, "
-           "theta 5/185, phi 85/95 deg; dotted: x_e)", runs.equations)
-    fig.tight_layout(rect=(0, 0, 1, 0.92))
+        ax.set_title(title)
+        _legend(ax)
+    _title(fig, r"Fig. 2  Parent satellite stability of static formations (start at $x_e$, "
+           r"$\theta$ = 5°/185°, $\phi$ = 85°/95°; dotted: $x_e$)", runs.equations)
     return fig
 
 
 def _fig03(plt, runs: _Runs):
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
-    spec = ((100.0, 1 / 3, "L=100 km, mu=1/3"), (10.0, 1 / 3, "L=10 km, mu=1/3"),
-            (10.0, 1e-3, "L=10 km, mu=1/1000"))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0), layout="constrained")
+    spec = ((100.0, 1 / 3, r"L = 100 km, $\mu = 1/3$"), (10.0, 1 / 3, r"L = 10 km, $\mu = 1/3$"),
+            (10.0, 1e-3, r"L = 10 km, $\mu = 1/1000$"))
     series = [(label, runs.static(l, m)) for l, m, label in spec]
     _theta_portrait(axes[0], series, "a) phase portrait of in-plane tether librations")
     _phi_portrait(axes[1], series, "b) phase portrait of out-of-plane tether librations")
     _title(fig, "Fig. 3  Attitude stability of static formations (the runs of Fig. 2)",
            runs.equations)
-    fig.tight_layout(rect=(0, 0, 1, 0.92))
     return fig
 
 
 def _law_figure(plt, runs: _Runs, linear: bool):
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(8, 5.2), layout="constrained")
     if linear:
         cases = ((10.0, 50.0, 3e-5), (50.0, 10.0, -3e-5))
         to_nd, from_nd, unit = units.km_to_nd, units.nd_to_km, "km"
@@ -360,18 +393,18 @@ def _law_figure(plt, runs: _Runs, linear: bool):
         name = "deployment" if lam > 0 else "retrieval"
         sym = r"\lambda_C" if linear else r"\lambda_e"
         ax.plot(units.tau_to_days(t), from_nd(lengths), lw=1.2,
-                label=fr"{name}, ${sym} = {lam:+g}$: {l0:g} -> {l1:g} {unit} in "
-                f"{t_sw:.4f} tau ({units.tau_to_days(t_sw):.1f} d)")
+                label=fr"{name}, ${sym} = {lam:+g}$: {l0:g} → {l1:g} {unit} in "
+                fr"{t_sw:.4f} $\tau$ ({units.tau_to_days(t_sw):.1f} d)")
         ax.axvline(units.tau_to_days(t_sw), color="0.6", ls="--", lw=0.7)
     ax.set_xlabel("time [days]")
     ax.set_ylabel(f"tether length [{unit}]")
-    ax.legend(fontsize=7)
+    _legend(ax)
     if linear:
         text = r"Fig. 4  Linear tether law, Eq. (26), $\lambda_C = \pm 3\times10^{-5}$"
     else:
         text = r"Fig. 10  Exponential tether law, Eq. (27), $\lambda_e = \pm 0.3$"
-    fig.suptitle(text + "\n(kinematic law; the same for both equation sets)", fontsize=11)
-    fig.tight_layout()
+    fig.suptitle(text + "\n(kinematic law; the same for both equation sets)",
+                 fontsize=FONT["suptitle"])
     return fig
 
 
@@ -385,23 +418,22 @@ def _fig10(plt, runs):
 
 def _linear_figure(plt, runs: _Runs, deploy: bool):
     s = runs.linear(deploy)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5), layout="constrained")
     ax = axes[0, 0]
     for k, c in enumerate("xyz"):
-        ax.plot(s.days, s.r_km[:, k] - s.r_km[0, k], lw=1.0, label=f"{c} - {c}(0)")
+        ax.plot(s.days, s.r_km[:, k] - s.r_km[0, k], lw=1.0, label=f"${c} - {c}(0)$")
     _mark_law(ax, s)
     ax.set_xlabel("time [days]")
     ax.set_ylabel("parent displacement [km]")
-    ax.set_title("a) displacement of parent satellite", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title("a) displacement of parent satellite")
+    _legend(ax)
     _theta_portrait(axes[0, 1], [("", s)], "b) phase portrait of in-plane tether librations")
     _dtheta_panel(axes[1, 0], [(f"max |Δθ-180°| = {np.abs(s.dtheta_deg).max():.3g}°", s)])
     _phi_portrait(axes[1, 1], [("", s)])
-    name = "deployment 10 -> 50 km" if deploy else "retrieval 50 -> 10 km"
+    name = "deployment 10 → 50 km" if deploy else "retrieval 50 → 10 km"
     lam = "3" if deploy else "-3"
     _title(fig, f"Fig. {5 if deploy else 6}  Static {name} at L2 under the linear law "
            fr"($\lambda_C = {lam}\times10^{{-5}}$; dashed: end of law)", runs.equations)
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
     return fig
 
 
@@ -414,7 +446,7 @@ def _fig06(plt, runs):
 
 
 def _stationkeeping_figure(plt, runs: _Runs, series, orbit_title: str, periods_tau, text):
-    fig = plt.figure(figsize=(14, 7.5))
+    fig = plt.figure(figsize=(15, 10), layout="constrained")
     _orbit3d(fig, 231, series, orbit_title)
     _spin_panel(fig.add_subplot(232), series)
     _dtheta_panel(fig.add_subplot(233), series)
@@ -427,24 +459,23 @@ def _stationkeeping_figure(plt, runs: _Runs, series, orbit_title: str, periods_t
         ax.plot(s.days, s.phi_deg[:, 0] - 90.0, lw=0.6, label=f"{label}, tether 1")
     ax.set_xlabel("time [days]")
     ax.set_ylabel(r"$\phi_1 - 90°$ [deg]")
-    ax.set_title("(added) out-of-plane angle vs time", fontsize=9)
-    ax.legend(fontsize=6)
+    ax.set_title("(added) out-of-plane angle vs time")
+    _legend(ax)
     _title(fig, text, runs.equations)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
 
 
 def _fig07(plt, runs: _Runs):
     series = []
     for printed in halo.TABLE1:
-        label = f"A_z = {printed.az_km_nominal / 1e3:.0f}e3 km"
+        label = f"$A_z$ = {printed.az_km_nominal:,.0f} km"
         series.append((label, runs.stationkeeping(printed.name, 1 / 3, SK_PERIODS)))
     t_per = halo.paper_orbit(halo.TABLE1[0].name).period
     return _stationkeeping_figure(
         plt, runs, series, "a) three halo orbits about Sun-Earth L2",
         t_per * np.arange(1, SK_PERIODS + 1),
-        f"Fig. 7  Stationkeeping on the Table 1 halos ({SK_LENGTH_M:g} m, mu = 1/3, "
-        f"theta'(0) = {SK_SPIN:g} n, phi 85/95 deg)")
+        f"Fig. 7  Stationkeeping on the Table 1 halos ({SK_LENGTH_M:g} m, $\\mu = 1/3$, "
+        f"$\\theta'(0)$ = {SK_SPIN:g} n, $\\phi$ = 85°/95°; grey lines: whole halo periods)")
 
 
 def _fig08(plt, runs: _Runs):
@@ -455,26 +486,29 @@ def _fig08(plt, runs: _Runs):
         plt, runs, series, "a) northern and southern Genesis halo orbits",
         t_per * np.arange(1, SK_PERIODS + 1),
         f"Fig. 8  Stationkeeping on the northern/southern Genesis halos ({SK_LENGTH_M:g} m, "
-        f"mu = 1/3, theta'(0) = {SK_SPIN:g} n)")
+        f"$\\mu = 1/3$, $\\theta'(0)$ = {SK_SPIN:g} n; grey lines: whole halo periods)")
 
 
 def _fig09(plt, runs: _Runs):
-    series = [("mu = 1/3", runs.stationkeeping("genesis_south", 1 / 3, SK_PERIODS_MASS)),
-              ("mu = 1/1000", runs.stationkeeping("genesis_south", 1e-3, SK_PERIODS_MASS))]
+    series = [(r"$\mu = 1/3$", runs.stationkeeping("genesis_south", 1 / 3, SK_PERIODS_MASS)),
+              (r"$\mu = 1/1000$",
+               runs.stationkeeping("genesis_south", 1e-3, SK_PERIODS_MASS))]
     t_per = halo.paper_orbit("genesis_south").period
     return _stationkeeping_figure(
         plt, runs, series, f"a) southern Genesis halo, {SK_PERIODS_MASS} periods",
         t_per * np.arange(1, SK_PERIODS_MASS + 1),
         f"Fig. 9  Stationkeeping at different mass ratios on the southern Genesis halo "
-        f"({SK_LENGTH_M:g} m, theta'(0) = {SK_SPIN:g} n)")
+        f"({SK_LENGTH_M:g} m, $\\theta'(0)$ = {SK_SPIN:g} n; grey lines: whole halo periods;\n"
+        r"where only the $\mu = 1/1000$ curve shows, the $\mu = 1/3$ one lies under it)")
 
 
 def _exponential_figure(plt, runs: _Runs, deploy: bool):
     s = runs.exponential(deploy)
     t_per = halo.paper_orbit("genesis_south").period
-    fig = plt.figure(figsize=(14, 7.5))
+    fig = plt.figure(figsize=(15, 10), layout="constrained")
     name = "deployment" if deploy else "retrieval"
-    _orbit3d(fig, 231, [(f"parent, {name}", s)], "a) southern Genesis halo, parent orbit")
+    _orbit3d(fig, 231, [(f"parent, {name}", s)],
+             f"a) southern Genesis halo, parent orbit over {rep.HALO_PERIODS}T")
     ax = fig.add_subplot(232)
     _spin_panel(ax, [("", s)])
     _dtheta_panel(fig.add_subplot(233), [(f"max |Δθ-180°| = {np.abs(s.dtheta_deg).max():.3g}°",
@@ -493,17 +527,16 @@ def _exponential_figure(plt, runs: _Runs, deploy: bool):
     else:
         ax.set_yscale("log")
     ax.set_xlabel("time [days]")
-    ax.set_ylabel(f"tension [N] (m_i = {rep.SUB_MASS_KG:g} kg assumed)")
-    slack = (f"; first slack at {units.tau_to_days(s.t_slack):.0f} d (red)"
-             if s.t_slack is not None else "; never slack")
-    ax.set_title("(added) tether tension" + slack, fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_ylabel(f"tension [N] ($m_i$ = {rep.SUB_MASS_KG:g} kg assumed)")
+    slack = (f";\nfirst slack at {units.tau_to_days(s.t_slack):.0f} d (red dotted: the taut "
+             "model ends there)" if s.t_slack is not None else "; never slack")
+    ax.set_title("(added) tether tension" + slack)
+    _legend(ax)
     lam = "+0.3" if deploy else "-0.3"
     l0, l1 = ("50", "500") if deploy else ("500", "50")
-    _title(fig, f"Fig. {11 if deploy else 12}  Exponential {name} {l0} -> {l1} m "
+    _title(fig, f"Fig. {11 if deploy else 12}  Exponential {name} {l0} → {l1} m "
            fr"($\lambda_e = {lam}$) at 30 n on the southern Genesis halo (dashed: end of law)",
            runs.equations)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
 
 

@@ -47,3 +47,41 @@ def test_deployment_acceptance():
     assert np.mean(law.values("final_spin_nmean") < 1.0) >= 0.9
     assert agent.success_rate >= 0.9
 
+
+
+#: the agents trained from scratch (no controller underneath), shipped by
+#: ``python -m tether_gym.training.benchmark ship RUN`` (the README's "Benchmark")
+SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo"}
+
+
+@pytest.mark.parametrize("short, stem", SCRATCH.items())
+def test_from_scratch_agent_is_shipped_with_its_metadata(short, stem):
+    """The zip, its VecNormalize statistics and a sidecar naming the run it came from, the
+    committed config that rebuilds it and its held-out success rate."""
+    meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
+    assert meta["scenario"] == f"TetherGym/{short}-v1" and meta["residual"] is None
+    assert meta["algo"] == stem.rsplit("_", 1)[1]
+    assert (PRETRAINED / meta["vecnormalize"]).is_file()
+    assert (REPO / meta["run"] / "config.yaml").is_file()
+    assert meta["train_config"]["config_file"] == f"configs/train/{meta['algo']}.yaml"
+    assert 0.0 <= meta["held_out_success_rate"] <= 1.0
+    policy = SB3Policy.load(PRETRAINED / f"{stem}.zip")
+    env = gym.make(f"TetherGym/{short}-v1")
+    obs, _ = env.reset(seed=10_000)
+    action, _ = policy.predict(obs, deterministic=True)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("short, stem", SCRATCH.items())
+def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
+    """``tether-gym evaluate`` on the shipped agent: 100 held-out episodes (seeds 10000-10099)
+    give the success rate its run recorded (and the README's benchmark row shows), and the
+    episodes it wins pass every success condition, the 1 m final tolerance included."""
+    meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
+    result = evaluate([f"{PRETRAINED / stem}.zip"], short, n_episodes=100, seed=10_000)
+    (agent,) = result.policies.values()
+    assert agent.success_rate == pytest.approx(meta["held_out_success_rate"], abs=1e-12)
+    assert agent.success_rate > 0.0
+    won = agent.values("success") > 0.5
+    assert np.all(agent.values("final_length_error_m")[won] <= 1.0)
