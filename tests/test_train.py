@@ -270,3 +270,19 @@ def test_committed_configs_are_valid():
         assert set(kwargs) <= set(train.sb3_defaults(algo))
     ppo = train.resolve_train_config(train.Args(), "TetherGym/HaloDeployment-v1")
     assert ppo["norm_obs"] and ppo["norm_reward"] and ppo["n_envs"] == 16
+
+
+def test_linear_schedule_as_in_the_zoo(tmp_path):
+    """``learning_rate: lin_3e-4`` (rl-baselines3-zoo's notation) decays linearly to 0 over
+    the run; a malformed one names the key."""
+    cfg = train.resolve_train_config(train.parse_args(["--set", "learning_rate=lin_3e-4"]),
+                                     "TetherGym/HaloRetrieval-v1")
+    assert cfg["learning_rate"] == "lin_0.0003"  # stays readable in config.yaml
+    schedule = train.sb3_kwargs(cfg, 5)["learning_rate"]
+    assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.25) == pytest.approx(7.5e-5)
+    with pytest.raises(train.TrainConfigError, match="learning_rate"):
+        train.resolve_train_config(train.parse_args(["--set", "learning_rate=lin_fast"]),
+                                   "TetherGym/HaloRetrieval-v1")
+    with pytest.raises(train.TrainConfigError, match="start > 0"):
+        train.resolve_train_config(train.parse_args(["--set", "learning_rate=lin_0"]),
+                                   "TetherGym/HaloRetrieval-v1")

@@ -21,6 +21,7 @@ import yaml
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.utils import LinearSchedule
 
 from tether_gym.overrides import parse_assignment
 from tether_gym.replay import short_name
@@ -108,8 +109,18 @@ def _coerce_number(where: str, value: Any, integer: bool) -> int | float:
     return float(value)
 
 
+#: SB3 arguments that also take a schedule, written as in rl-baselines3-zoo: ``lin_3e-4`` is a
+#: linear decay from 3e-4 at the start of training to 0 at the end
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+
+
 def _check_value(where: str, key: str, value: Any, default: Any) -> Any:
     """Type-check one value against the type of its default."""
+    if key in SCHEDULE_KEYS and isinstance(value, str) and value.startswith("lin_"):
+        start = _coerce_number(where, value.removeprefix("lin_"), False)
+        if not start > 0:
+            raise TrainConfigError(f"{where} = {value!r}: lin_<start> needs a start > 0")
+        return f"lin_{start!r}"
     if key == "train_freq" and isinstance(value, list | tuple):  # [n, "step" | "episode"]
         if len(value) != 2 or value[1] not in ("step", "episode"):
             raise TrainConfigError(f"{where} = {value!r}: expected an integer or "
@@ -336,6 +347,9 @@ def sb3_kwargs(cfg: Mapping[str, Any], n_actions: int) -> dict[str, Any]:
     if "activation_fn" in pk:
         pk["activation_fn"] = ACTIVATIONS[pk["activation_fn"]]
     kwargs["policy_kwargs"] = pk or None
+    for key in SCHEDULE_KEYS:  # "lin_<start>": start -> 0 over the run (SB3's progress)
+        if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
+            kwargs[key] = LinearSchedule(float(kwargs[key].removeprefix("lin_")), 0.0, 1.0)
     if isinstance(kwargs.get("train_freq"), list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
     noise = kwargs.get("action_noise")
