@@ -355,3 +355,65 @@ def test_bad_shapes(name, value, expected):
     args[name] = value
     with pytest.raises(ValueError, match=rf"{name}.*{expected}"):
         render_frame(**args)
+
+
+# --------------------------------------------------------------------------
+# scale bar and text (issue 13: a deployment visibly grows, and the day is shown)
+# --------------------------------------------------------------------------
+
+
+def _bar_columns(img):
+    """Columns of the scale bar: the TEXT_COLOUR pixels of its 2 px row, bottom right."""
+    from tether_gym.envs.render import TEXT_COLOUR
+
+    rows, cols = pixels_of(img, TEXT_COLOUR, slice(SIZE // 2, SIZE), slice(SIZE // 2, SIZE))
+    counts = np.bincount(rows)
+    bar_row = int(np.argmax(counts))  # the bar is the longest run of one row
+    return cols[rows == bar_row] + SIZE // 2
+
+
+@pytest.mark.parametrize("length_m, bar_m", [(500.0, 200.0), (50.0, 20.0), (1200.0, 500.0),
+                                             (40e3, 20e3)])
+def test_scale_bar_has_a_round_length_in_the_panel_scale(length_m, bar_m):
+    """The bar is the largest 1/2/5 x 10^k m within half the longest tether, drawn at the
+    main panel's scale (the longest projected tether spans MAIN_FILL of the half-width)."""
+    img = frame([[length_m, 0.0, 0.0], [-length_m / 2, 0.0, 0.0]])
+    cols = _bar_columns(img)
+    expected_px = bar_m * LOCUS_PX / length_m
+    assert cols.max() - cols.min() == pytest.approx(expected_px, abs=1.5)
+
+
+def test_scale_bar_label_tells_the_size():
+    """A 100 m and a 400 m formation fill the same locus (the panel auto-scales); only the
+    bar's label (50 m, 200 m) tells them apart, so a deployment visibly grows."""
+    short = frame([[100.0, 0.0, 0.0]])
+    long = frame([[400.0, 0.0, 0.0]])
+    label = (slice(SIZE - SIZE // 16, SIZE), slice(SIZE // 2, SIZE))
+    assert not np.array_equal(short[label], long[label])
+    np.testing.assert_array_equal(short[: SIZE - SIZE // 8], long[: SIZE - SIZE // 8])
+
+
+def test_text_lines_are_written_bottom_left():
+    from tether_gym.envs.render import TEXT_COLOUR
+
+    args = ([[100.0, 0.0, 0.0]], [True], halo(), np.zeros(3), None)
+    blank = render_frame(*args)
+    day = render_frame(*args, text_lines=("day 120",))
+    other = render_frame(*args, text_lines=("day 121",))
+    bottom_left = (slice(SIZE - SIZE // 8, SIZE), slice(0, SIZE // 2))
+    assert pixels_of(blank, TEXT_COLOUR, *bottom_left)[0].size == 0
+    assert pixels_of(day, TEXT_COLOUR, *bottom_left)[0].size > 40
+    assert not np.array_equal(day, other)  # the digits differ
+    np.testing.assert_array_equal(day[: SIZE // 2], blank[: SIZE // 2])  # nothing else moved
+
+
+def test_env_frames_show_the_day():
+    import gymnasium as gym
+
+    env = gym.make("TetherGym/HaloDeployment-v1", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    env.step(np.zeros(5, dtype=np.float32))
+    second = env.render()
+    bottom_left = (slice(SIZE - SIZE // 8, SIZE), slice(0, SIZE // 3))
+    assert not np.array_equal(first[bottom_left], second[bottom_left])  # day 0 -> day 1

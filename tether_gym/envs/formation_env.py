@@ -447,4 +447,5 @@ class TetherFormationEnv(gym.Env):
         vectors = u * self.tether_length_m[:, None]
         taut = self._batch.tens[0] > 0.0
         return render_frame(vectors, taut, self._batch.reference.track_km(256),
-                            self.parent_position_km, np.array(self._trail))
+                            self.parent_position_km, np.array(self._trail),
+                            text_lines=(f"day {self.time_days:.0f}",))

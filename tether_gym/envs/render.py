@@ -21,6 +21,12 @@ Layout
   a dim blue and the parent as a small bright disc.  The view is scaled to the
   bounding box of orbit, trail and parent with a margin.
 
+* **Scale bar** (bottom right): a bar of a round length (1, 2 or 5 x 10^k m, at most half the
+  longest projected tether) with its length written under it, so a deployment visibly grows.
+* **Text** (bottom left): ``text_lines`` (the env writes the mission day), in a built-in 5 x 7
+  pixel font with the digits, ``a d k m n y`` and ``. , : -`` (what the frames write; other
+  characters are left blank).
+
 Everything is vectorised: each primitive computes all of its sample pixels,
 clips them to a box and assigns them by fancy indexing.
 """
@@ -42,6 +48,7 @@ __all__ = [
     "SLACK_COLOUR",
     "SUBSAT_PALETTE",
     "TAUT_COLOUR",
+    "TEXT_COLOUR",
     "TRAIL_COLOUR",
     "render_frame",
 ]
@@ -73,6 +80,9 @@ INSET_BORDER: tuple[int, int, int] = (110, 115, 135)
 #: Reference orbit and parent trail in the inset.
 ORBIT_COLOUR: tuple[int, int, int] = (130, 134, 150)
 TRAIL_COLOUR: tuple[int, int, int] = (60, 120, 180)
+
+#: Scale bar and text.
+TEXT_COLOUR: tuple[int, int, int] = (225, 228, 238)
 
 #: Longest projected tether as a fraction of the main panel's half-width.
 MAIN_FILL: float = 0.4
@@ -378,6 +388,110 @@ def _draw_inset(
     _draw_disc(canvas, px[-1], max(1, size // 128), PARENT_COLOUR, inner)
 
 
+
+# --------------------------------------------------------------------------
+# text and scale bar
+# --------------------------------------------------------------------------
+
+# 5 x 7 glyphs, 7 rows of 5 pixels each ('#' = ink): what the frames write (the day, lengths)
+_GLYPHS: dict[str, tuple[str, ...]] = {
+    '0': ('.###.', '#...#', '#..##', '#.#.#', '##..#', '#...#', '.###.'),
+    '1': ('..#..', '.##..', '..#..', '..#..', '..#..', '..#..', '.###.'),
+    '2': ('.###.', '#...#', '....#', '...#.', '..#..', '.#...', '#####'),
+    '3': ('####.', '....#', '....#', '.###.', '....#', '....#', '####.'),
+    '4': ('...#.', '..##.', '.#.#.', '#..#.', '#####', '...#.', '...#.'),
+    '5': ('#####', '#....', '####.', '....#', '....#', '#...#', '.###.'),
+    '6': ('..##.', '.#...', '#....', '####.', '#...#', '#...#', '.###.'),
+    '7': ('#####', '....#', '...#.', '..#..', '.#...', '.#...', '.#...'),
+    '8': ('.###.', '#...#', '#...#', '.###.', '#...#', '#...#', '.###.'),
+    '9': ('.###.', '#...#', '#...#', '.####', '....#', '...#.', '.##..'),
+    'a': ('.....', '.....', '.###.', '....#', '.####', '#...#', '.####'),
+    'd': ('....#', '....#', '.####', '#...#', '#...#', '#...#', '.####'),
+    'y': ('.....', '.....', '#...#', '#...#', '.####', '....#', '.###.'),
+    'k': ('#....', '#....', '#..#.', '#.#..', '##...', '#.#..', '#..#.'),
+    'm': ('.....', '.....', '##.#.', '#.#.#', '#.#.#', '#.#.#', '#.#.#'),
+    'n': ('.....', '.....', '#.##.', '##..#', '#...#', '#...#', '#...#'),
+    '.': ('.....', '.....', '.....', '.....', '.....', '.##..', '.##..'),
+    ',': ('.....', '.....', '.....', '.....', '.##..', '..#..', '.#...'),
+    ':': ('.....', '.##..', '.##..', '.....', '.##..', '.##..', '.....'),
+    '-': ('.....', '.....', '.....', '#####', '.....', '.....', '.....'),
+    ' ': ('.....', '.....', '.....', '.....', '.....', '.....', '.....'),
+}
+
+
+@lru_cache(maxsize=256)
+def _glyph(ch: str) -> np.ndarray:
+    """The 7 x 5 ink mask of ``ch`` (blank for a character the font lacks)."""
+    rows = _GLYPHS.get(ch, _GLYPHS.get(ch.lower(), _GLYPHS[" "]))
+    return np.array([[c == "#" for c in row] for row in rows], dtype=bool)
+
+
+def _draw_text(canvas: np.ndarray, text: str, row: int, col: int, scale: int,
+               colour: tuple[int, int, int]) -> None:
+    """``text`` with its top-left corner at (row, col), each font pixel ``scale`` px wide;
+    clipped to the canvas."""
+    h, w = canvas.shape[:2]
+    for k, ch in enumerate(text):
+        ink = np.kron(_glyph(ch), np.ones((scale, scale), dtype=bool))
+        r, c = np.nonzero(ink)
+        r = r + row
+        c = c + col + k * 6 * scale
+        keep = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        canvas[r[keep], c[keep]] = colour
+
+
+def _nice_length(x: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above x."""
+    if not np.isfinite(x) or x <= 0.0:
+        return 0.0
+    k = np.floor(np.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * 10.0**k <= x:
+            return float(m * 10.0**k)
+    return float(10.0**k)
+
+
+def _length_label(metres: float) -> str:
+    if metres >= 1000.0:
+        return f"{metres / 1000.0:g} km"
+    return f"{metres:g} m"
+
+
+def _draw_scale_bar(canvas: np.ndarray, tethers: np.ndarray, size: int) -> None:
+    """A bar of a round length in the main panel's scale, with its length under it."""
+    length_xy = np.hypot(tethers[:, 0], tethers[:, 1]) if len(tethers) else np.zeros(0)
+    longest = float(length_xy.max()) if length_xy.size else 0.0
+    if not (np.isfinite(longest) and longest > 0.0):
+        return
+    px_per_m = MAIN_FILL * size / 2.0 / longest
+    bar_m = _nice_length(0.5 * longest)
+    bar_px = bar_m * px_per_m
+    if not (np.isfinite(bar_px) and bar_px >= 2.0):
+        return
+    scale = max(1, size // 256)
+    margin = max(2, size // 32)
+    row = size - margin - 9 * scale - 6
+    c1 = size - margin
+    c0 = int(round(c1 - bar_px))
+    box: _Box = (0, size, 0, size)
+    _draw_segments(canvas, np.array([[row, c0]], float), np.array([[row, c1]], float),
+                   TEXT_COLOUR, box, thickness=2)
+    for c in (c0, c1):
+        _draw_segments(canvas, np.array([[row - 3, c]], float), np.array([[row + 3, c]], float),
+                       TEXT_COLOUR, box, thickness=1)
+    label = _length_label(bar_m)
+    width = len(label) * 6 * scale
+    _draw_text(canvas, label, row + 5, max(0, c1 - width), scale, TEXT_COLOUR)
+
+
+def _draw_lines(canvas: np.ndarray, lines: Sequence[str], size: int) -> None:
+    scale = max(1, size // 256)
+    margin = max(2, size // 32)
+    for k, line in enumerate(reversed(list(lines))):
+        row = size - margin - 7 * scale - k * 9 * scale
+        _draw_text(canvas, str(line), row, margin, scale, TEXT_COLOUR)
+
+
 # --------------------------------------------------------------------------
 # public API
 # --------------------------------------------------------------------------
@@ -410,7 +524,8 @@ def render_frame(
     trail_km
         ``(K, 3)`` recent parent positions [km], or None / empty.
     text_lines
-        Accepted for API compatibility and not drawn (no font dependency).
+        Short lines written at the bottom left in the built-in 5 x 7 font (the env
+        passes the mission day).
     size
         Side of the square frame in pixels, an int in ``[64, 2048]``.
 
@@ -425,11 +540,12 @@ def render_frame(
         On a bad shape, a non-finite value or a bad ``size``; the message names
         the offending argument.
     """
-    del text_lines  # no text rendering without a font dependency
     tethers, taut, orbit, parent, trail, size = _validate(
         tether_vectors_m, tensions_positive, orbit_track_km, parent_position_km, trail_km, size
     )
     canvas = _blank(size).copy()
     _draw_main(canvas, tethers, taut, size)
     _draw_inset(canvas, orbit, parent, trail, size)
+    _draw_scale_bar(canvas, tethers, size)
+    _draw_lines(canvas, [str(t)[:40] for t in text_lines], size)
     return canvas
