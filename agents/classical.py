@@ -26,9 +26,10 @@ returns the env's action: N reel-rate commands and the parent thrust.
    The thrust is fired **only along the tether line** (N = 2, ``line_thrust``), because the
    formation is extremely soft to a parent acceleration a across it:
    theta_i'' = -a.e_theta,i / l_i. For a collinear pair e_theta,2 = -e_theta,1, so a thrust
-   across the line turns the two tethers oppositely. At 1e-7 N on 300 kg and 200 m this
-   turns each tether by about 0.7 n per day (the pair's spacing by twice that), and a z
-   thrust tilts both tethers out of plane.
+   across the line turns the two tethers oppositely. At 1e-7 N and 200 m, with a = F/m_P on
+   the 100 kg parent (the tension, along the line, does not resist it), this turns each
+   tether by about 2.2 n per day (the pair's spacing by twice that;
+   ``tests/physics/test_eom.py``), and a z thrust tilts both tethers out of plane.
    Along the line the thrust only changes the tensions, by mu_i F. The line turns with the
    spin, so the thrust averages to about half the commanded one.
    Every thrust is capped so that no tension falls by more than ``tension_share``.

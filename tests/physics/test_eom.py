@@ -254,3 +254,32 @@ def test_pack_unpack_roundtrip_and_internal_rhs_has_no_pole():
     # and the printed equations there report the singularity instead of NaN
     with pytest.raises(FloatingPointError, match="status 1"):
         eom.internal_rhs(y, l, ld, ldd, mu, fp, equations="paper")
+
+
+def test_thrust_across_the_line_scissors_the_pair_at_the_parents_acceleration():
+    """Issue 14: a parent thrust F across the line of a collinear pair turns the two tethers
+    oppositely, theta_i'' = -a . e_theta,i / l_i with a = F / m_P, the *parent's* mass (the
+    tension, along the line, does not resist it).  At 1e-7 N on a 100 kg parent (300 kg in
+    all) and 200 m that is 2.17 n per day per tether, not the 0.72 n/day that a = F / m (the
+    total mass) would give.  Checked on the full corrected equations as the difference of the
+    angular accelerations with and without the thrust, at rest on the x axis (e_theta = +-y)."""
+    from tether_gym.physics import units
+
+    force_n, m_parent, m_sub, length_m = 1e-7, 100.0, 100.0, 200.0
+    total = m_parent + 2 * m_sub
+    mu = np.array([m_sub, m_sub]) / total
+    l_nd = np.full(2, units.m_to_nd(length_m))
+    q = np.array([0.0, 0.0, 0.0, 0.0, np.pi, np.pi / 2, np.pi / 2])
+    qd = np.zeros(7)
+    qd[3:5] = 10.0  # spinning at 10 n; the thrust's effect is additive
+    z = np.zeros(2)
+    fp = np.array([0.0, units.force_newton_to_nd(force_n, total), 0.0])  # along +y
+    base = eom.accelerations(q, qd, l_nd, z, z, mu)
+    pushed = eom.accelerations(q, qd, l_nd, z, z, mu, parent_force=fp)
+    dtheta_dd = pushed[3:5] - base[3:5]  # rad / tau^2
+    per_day = dtheta_dd * units.days_to_tau(1.0)  # change of theta' [n] per day
+    a_parent = force_n / m_parent  # m/s^2
+    closed_form = a_parent / length_m / units.N_RAD_S * 86_400.0  # [n per day]
+    assert closed_form == pytest.approx(2.17, abs=0.01)
+    # e_theta of tether 1 (theta = 0) is +y, of tether 2 (theta = pi) is -y
+    np.testing.assert_allclose(per_day, [-closed_form, closed_form], rtol=1e-6)
