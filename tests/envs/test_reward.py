@@ -12,18 +12,37 @@ from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.physics import units
 
 
+def documented_scales(cfg) -> tuple[np.ndarray, float]:
+    """The reward's scales from their documented definitions (the env docstring), from the
+    scenario config alone: L_i, tether i's largest leg between waypoints (at least a tenth of
+    its longest waypoint) [m]; and the tension scale per unit mass, the nominal tension of a
+    tether along x, l_ref ((spin_hi + 1)^2 + 8) n^2 (U_xx = 9), at the longest length l_ref and
+    the largest spin spin_hi of the scenario [m/s^2]."""
+    f, task, rz = cfg.formation, cfg.task, cfg.randomization
+    wl = np.array([lengths for _, lengths in task.length_schedule], dtype=float)  # (K, N) m
+    wl = np.broadcast_to(wl.reshape(len(wl), -1), (len(wl), cfg.n_tethers))
+    jumps = np.abs(np.diff(wl, axis=0)).max(axis=0) if len(wl) > 1 else np.zeros(cfg.n_tethers)
+    leg_m = np.maximum(jumps, 0.1 * wl.max(axis=0))
+    spins = [abs(f.spin_nmean), task.target_spin_nmean]
+    if rz.spin_range_nmean is not None:
+        spins += [abs(v) for v in rz.spin_range_nmean]
+    spin_hi = max(spins)
+    l_ref_m = max(float(np.max(f.tether_length_m)), float(wl.max()))
+    n = units.N_RAD_S
+    return leg_m, l_ref_m * ((spin_hi + 1.0) ** 2 + 8.0) * n * n
+
+
 def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end: bool,
                    phi_prev: float) -> tuple[dict, float]:
     """The documented terms of one step, and the potential Phi of its state."""
     cfg = env.config
     rw, task = cfg.reward, cfg.task
-    batch = env._batch
     n = cfg.n_tethers
+    leg_m, t_ref = documented_scales(cfg)
     length_err = np.abs(info["tether_length_m"] - info["scheduled_length_m"])
     d = info["halo_deviation_km"]
     mode = abs(info["halo_unstable_mode_km"])
     halo_bad = 0.5 * d / (d + rw.halo_scale_km) + 0.5 * mode / (mode + rw.halo_mode_scale_km)
-    leg_m = units.nd_to_m(np.asarray(batch.obs_scales.lscale))  # L_i, the largest leg
 
     def badness(e):  # g(e) = min(1, e/L_i)/2 + e/(e + length_scale_m)/2
         return 0.5 * np.minimum(1.0, e / leg_m) + 0.5 * e / (e + rw.length_scale_m)
@@ -37,7 +56,7 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
     else:
         weights = (rw.spin_weight, rw.spin_floor_weight, rw.plane_weight, rw.config_weight,
                    rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight)
-        unit = rw.quality_budget / batch.horizon_steps
+        unit = rw.quality_budget / env.horizon_steps
         c = unit / sum(weights)
         spin = info["tether_spin_nmean"]
         shortfall = np.clip((task.target_spin_nmean - spin.mean()) / task.target_spin_nmean,
@@ -52,7 +71,6 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         out["length"] = -c * rw.length_weight * length_bad.mean()
         # reel power |T_i l_i'| against the observation's tension scale x the maximum rate
         m_i = np.asarray(cfg.formation.sub_masses_kg)
-        t_ref = batch.obs_scales.tension_ref * units.ACCELERATION_UNIT_M_S2  # per unit mass
         reel = np.minimum(1.0, np.abs(info["tension_newton"] / m_i * info["tether_rate_m_s"])
                           / (t_ref * cfg.actuators.max_reel_rate_m_s))
         thrust_frac = info["thrust_newton"] / cfg.actuators.max_thrust_newton
@@ -107,3 +125,15 @@ def test_terms_follow_their_formulas_under_random_actions():
     rw = env.config.reward
     assert not info["is_success"]
     assert ret <= rw.quality_budget + rw.potential_budget + rw.final_length_budget
+
+
+@pytest.mark.parametrize("scenario", ["halo_retrieval", "halo_deployment", "halo_stationkeeping",
+                                      "l2_static_reconfiguration", "formation"])
+def test_reward_scales_follow_their_definitions(scenario):
+    """The scales the formula test uses, from the documented definitions, are the env's own
+    (read here, once, from the observation scales the kernel is given)."""
+    env = TetherFormationEnv(scenario)
+    leg_m, t_ref = documented_scales(env.config)
+    scales = env.unwrapped._batch.obs_scales
+    np.testing.assert_allclose(leg_m, units.nd_to_m(np.asarray(scales.lscale)), rtol=1e-12)
+    assert t_ref == pytest.approx(scales.tension_ref * units.ACCELERATION_UNIT_M_S2, rel=1e-12)
