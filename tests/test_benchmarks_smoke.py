@@ -1,17 +1,11 @@
-"""Smoke test of benchmarks/bench_physics.py: its plain-numpy RHS equals the compiled kernel.
-
-The numpy transcription of the corrected equations is written independently
-of the numba kernel (vectorised over a batch, different summation order), so
-agreement to ~1e-15 on random states is a check of both.  Nothing is timed.
-"""
+"""Smoke tests of the benchmark scripts (subprocesses, ``slow``): they run and print their
+tables and ratio lines.  Nothing is timed.  The plain-numpy reference the physics benchmark
+compares against is tested in ``tests/physics/test_numpy_reference.py``."""
 
 import importlib.util
 from pathlib import Path
 
-import numpy as np
 import pytest
-
-from tether_gym.physics import eom
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_physics.py"
 
@@ -23,30 +17,7 @@ def _load_bench():
     return module
 
 
-@pytest.mark.parametrize("n_sub", [1, 2, 3, 4])
-def test_numpy_rhs_equals_compiled_kernel(n_sub):
-    bench = _load_bench()
-    rng = np.random.default_rng(100 + n_sub)
-    ys, ls, lds, ldds, mus, fps, fsubs = bench.random_formations(rng, 200, n_sub)
-    dy_np, tens_np = bench.rhs_numpy(ys, ls, lds, ldds, mus, fps, fsubs)
-    # the compiled kernel, one formation at a time through the public entry point
-    dy_k = np.empty_like(ys)
-    tens_k = np.empty_like(ls)
-    for b in range(ys.shape[0]):
-        status = eom.formation_rhs(ys[b], ls[b], lds[b], ldds[b], mus[b], fps[b], fsubs[b],
-                                   eom.MODEL_CORRECTED, dy_k[b], tens_k[b])
-        assert status == eom.STATUS_OK
-    assert np.all(np.isfinite(dy_np)) and np.all(np.isfinite(tens_np))
-    err = bench.match_errors(dy_np, tens_np, dy_k, tens_k)
-    assert err["rel_dy"] <= 1e-12, err
-    assert err["rel_tension"] <= 1e-12, err
-    # the batched kernel agrees with the single one exactly
-    dy_b, tens_b, status_b = bench.kernel_batch(ys, ls, lds, ldds, mus, fps, fsubs)
-    assert np.all(status_b == eom.STATUS_OK)
-    np.testing.assert_array_equal(dy_b, dy_k)
-    np.testing.assert_array_equal(tens_b, tens_k)
-
-
+@pytest.mark.slow
 def test_bench_envs_quick_runs(tmp_path):
     """benchmarks/bench_envs.py --quick with tiny step counts: table, ratio lines, JSON."""
     import json
@@ -78,6 +49,7 @@ def test_bench_envs_quick_runs(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["envs.json"]  # no temp file left over
 
 
+@pytest.mark.slow
 def test_bench_step_cost_quick_runs(tmp_path):
     """benchmarks/bench_step_cost.py --quick with tiny episodes: table, goal lines, JSON."""
     import json
