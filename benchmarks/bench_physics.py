@@ -48,6 +48,7 @@ from tether_gym.physics import eom, integrate, laws, units
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir))
 from tests.physics.numpy_reference import (  # noqa: E402
     GENESIS_SOUTH,
+    kernel_batch,
     match_errors,
     random_formations,
     rhs_numpy,
@@ -81,15 +82,6 @@ def retrieval_case():
     l0 = np.full(2, units.m_to_nd(500.0))
     law = laws.ExponentialLaw(l0, -0.3, l0 / 10)
     return formation_state(spin=30.0), law, float(law.switch_times()[-1])
-
-
-def kernel_batch(ys, ls, lds, ldds, mus, fps, fsubs):
-    """(dy, tension, status) of the compiled kernel for a batch (corrected equations)."""
-    dys = np.empty_like(ys)
-    tens = np.empty_like(ls)
-    status = eom.formation_rhs_batch(ys, ls, lds, ldds, mus, fps, fsubs, eom.MODEL_CORRECTED,
-                                     dys, tens)
-    return dys, tens, status
 
 
 def compare_numpy_to_kernel(ys, ls, lds, ldds, mus, fps, fsubs):

@@ -71,6 +71,7 @@ import gymnasium as gym
 import numpy as np
 
 from tether_gym.envs import core
+from tether_gym.envs.render import nice_length
 from tether_gym.io import atomic_path
 from tether_gym.physics import units
 from tether_gym.registration import resolve_env_id, short_name
@@ -201,15 +202,8 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
         rrb.BlueprintPanel(state="hidden"), rrb.SelectionPanel(state="hidden"))
 
 
-def _nice_length(x: float) -> float:
-    """The largest 1, 2 or 5 x 10^k not above x (a scale bar's length)."""
-    if not np.isfinite(x) or x <= 0.0:
-        return 1.0
-    k = np.floor(np.log10(x))
-    for m in (5.0, 2.0, 1.0):
-        if m * 10.0**k <= x:
-            return float(m * 10.0**k)
-    return float(10.0**k)
+def _nice_bar(x: float) -> float:
+    return nice_length(x) or 1.0
 
 
 def _scale_bar(rec, path: str, origin, length: float, label: str) -> None:
@@ -356,7 +350,7 @@ class EpisodeRecorder:
                     rr.Arrows3D(vectors=[[-arrow, 0.0, 0.0]], colors=[[40, 150, 80]],
                                 labels=[f"to the Earth ({EARTH_DISTANCE_KM:,.0f} km)"],
                                 radii=rr.Radius.ui_points(1.5)), static=True)
-            bar = _nice_length(0.4 * max(extent, 1e-3))
+            bar = _nice_bar(0.4 * max(extent, 1e-3))
             _scale_bar(rec, "/orbit/scale", [-extent, -1.15 * extent, 0.0], bar,
                        f"{bar * ORBIT_UNIT_KM:,.0f} km")
             # --- formation view [m], parent frame (S_L axes, origin at the parent)
@@ -387,7 +381,7 @@ class EpisodeRecorder:
                 [[radius * np.cos(-0.5), radius * np.sin(-0.5), 0.0]],
                 labels=[f"x-y plane, r = {radius:,.0f} m (longest length)"],
                 colors=[[120, 120, 120]], radii=rr.Radius.ui_points(2.0)), static=True)
-            bar = _nice_length(0.5 * radius)
+            bar = _nice_bar(0.5 * radius)
             _scale_bar(rec, "/formation/scale", [-radius, -1.2 * radius, 0.0], bar,
                        f"{bar:,.0f} m")
             axis = 0.45 * radius

@@ -172,3 +172,12 @@ def match_errors(dy, tens, dy_ref, tens_ref) -> dict:
         "rel_tension": float(np.max(dt.max(1) / np.abs(tens_ref).max(1))),
         "rel_tension_elementwise": float(np.max(dt / np.abs(tens_ref))),
     }
+
+
+def kernel_batch(ys, ls, lds, ldds, mus, fps, fsubs):
+    """(dy, tension, status) of the compiled kernel for a batch (corrected equations)."""
+    dys = np.empty_like(ys)
+    tens = np.empty_like(ls)
+    status = eom.formation_rhs_batch(ys, ls, lds, ldds, mus, fps, fsubs, eom.MODEL_CORRECTED,
+                                     dys, tens)
+    return dys, tens, status

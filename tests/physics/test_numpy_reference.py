@@ -5,15 +5,7 @@ import pytest
 
 from tether_gym.physics import eom
 
-from .numpy_reference import match_errors, random_formations, rhs_numpy
-
-
-def kernel_batch(ys, ls, lds, ldds, mus, fps, fsubs):
-    dys = np.empty_like(ys)
-    tens = np.empty_like(ls)
-    status = eom.formation_rhs_batch(ys, ls, lds, ldds, mus, fps, fsubs, eom.MODEL_CORRECTED,
-                                     dys, tens)
-    return dys, tens, status
+from .numpy_reference import kernel_batch, match_errors, random_formations, rhs_numpy
 
 
 @pytest.mark.parametrize("n_sub", [1, 2, 3, 4])

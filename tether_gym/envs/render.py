@@ -50,6 +50,7 @@ __all__ = [
     "TAUT_COLOUR",
     "TEXT_COLOUR",
     "TRAIL_COLOUR",
+    "nice_length",
     "render_frame",
 ]
 
@@ -440,8 +441,9 @@ def _draw_text(canvas: np.ndarray, text: str, row: int, col: int, scale: int,
         canvas[r[keep], c[keep]] = colour
 
 
-def _nice_length(x: float) -> float:
-    """The largest 1, 2 or 5 x 10^k not above x."""
+def nice_length(x: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above x (0 for x <= 0 or not finite): a scale bar's
+    length (also the replay's)."""
     if not np.isfinite(x) or x <= 0.0:
         return 0.0
     k = np.floor(np.log10(x))
@@ -464,7 +466,7 @@ def _draw_scale_bar(canvas: np.ndarray, tethers: np.ndarray, size: int) -> None:
     if not (np.isfinite(longest) and longest > 0.0):
         return
     px_per_m = MAIN_FILL * size / 2.0 / longest
-    bar_m = _nice_length(0.5 * longest)
+    bar_m = nice_length(0.5 * longest)
     bar_px = bar_m * px_per_m
     if not (np.isfinite(bar_px) and bar_px >= 2.0):
         return
