@@ -102,7 +102,7 @@ def build_parser(description: str = "Train a Stable-Baselines3 agent on a tether
             help_text += f" (default {default})"
         if kind.startswith("list"):
             kw.update(action="append", type=_key_value(flag))
-        elif kind.startswith("int |") or kind == "int | None":
+        elif kind.startswith("int |"):  # optional counts: positive when given
             kw["type"] = _positive_int(flag)
         elif kind == "int":
             kw["type"] = int
