@@ -51,6 +51,8 @@ actuators:
   reel_governor: true
   # the tension margin the governor keeps at every integrator step of an interval [N]
   governor_min_tension_newton: 1.0e-11
+  # with reel_governor: the longest tether may be at most this many times the shortest (no payout beyond it, no reel-in of a tether already this much shorter than the longest); unequal lengths swing the parent about the centre of mass, which can slacken the short tether whatever its reel does; null: no limit
+  governor_max_length_ratio: null
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0
   # the reel stops paying out at this length [m]

@@ -28,6 +28,7 @@ actuators:
   max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
   reel_governor: true
   governor_min_tension_newton: 1.0e-11   # the governor keeps every tension above this
+  governor_max_length_ratio: 1.5   # and the lengths within 1.5x of each other: unequal tethers swing the parent and slacken the short one (docs/environments.md)
   min_tether_length_m: 150.0
   max_tether_length_m: 250.0
   max_thrust_newton: 1.0e-7

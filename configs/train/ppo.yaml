@@ -57,7 +57,8 @@ HaloRetrieval:
                             # small entropy bonus keeps the std up: first validation successes at
                             # 1.25e6 steps (results/scouting/s6/).
 HaloStationkeeping:
-  total_timesteps: !!float 1e7
+  total_timesteps: !!float 7e6  # here: ~3,900 env-steps/s with another run on the other
+                                # core, so ~30 minutes (the issue's training budget)
 
 L2StaticReconfiguration:
   total_timesteps: !!float 6e6

@@ -56,6 +56,8 @@ def test_paper_parameters_of_the_scenarios():
         (dict(equations="printed"), ["physics.equations", "'paper'"]),
         (dict(reward={"succes_bonus": 1.0}), ["reward.succes_bonus", "success_bonus"]),
         (dict(reel_governor="yes"), ["actuators.reel_governor", "'yes'", "true or false"]),
+        (dict(governor_max_length_ratio=0.5),
+         ["actuators.governor_max_length_ratio", "0.5", "[1, 1e+06]"]),
         (dict(alive_reward=1.0), ["alive_reward", "unknown setting"]),
         (dict(spin_range_nmean=[5.0, 1.0]), ["randomization.spin_range_nmean", "lo <= hi"]),
     ],

@@ -1,16 +1,15 @@
 """The tension governor (issue 10, part 4): random and bang-bang reel actions with zero thrust,
 100 episodes per task, must not end in ``slack_tether``.
 
-Measured (docs/environments.md, "The tension governor"): uniform random reels never slacken a
-tether on the halo tasks; bang-bang reels still do on 8-9 % of the deployment and retrieval
-episodes, and the static round trip slackens in 43-44 % of its random and bang-bang episodes
-(tethers at the length floor with no angular momentum left; on the halo tasks the same 8-10
-bang-bang episodes slacken with the governor off, so the governor does not cause them, nor
-cure them). That the governor does keep a tether taut is shown where it binds: the paper's
-exponential deployment slackens at ~424 d without it and never with it
-(tests/agents/test_laws.py). Those cases are the issue's goal,
-not met: they are marked ``xfail(strict=True)``, so the test fails if they start passing
-unnoticed, and the goal is not lowered.
+Measured (docs/environments.md, "The tension governor"): on the halo tasks neither uniform
+random nor bang-bang reels slacken a tether. Bang-bang reels did on 8-10 % of the deployment
+and retrieval episodes with the tension margin alone (one tether at its floor, the other 3-12x
+longer); the governor's length-spread limit (``governor_max_length_ratio: 1.5``) removed
+them (``test_length_spread_limit_cures_the_bang_bang_slack`` keeps the comparison). The
+static round trip still slackens in 43-44 % of its random and bang-bang episodes (tethers
+tumbling at the 1 km floor after fast reel-ins; the spread limit does not help there): the
+issue's goal, not met. Those cases are marked ``xfail(strict=True)``, so the test fails if
+they start passing unnoticed, and the goal is not lowered.
 """
 
 from __future__ import annotations
@@ -59,11 +58,41 @@ def end_reasons(scenario: str, mode: str, seed: int = 0, **overrides) -> collect
     ("halo_deployment", "random"),
     ("halo_retrieval", "random"),
     ("halo_stationkeeping", "bang"),
-    pytest.param("halo_deployment", "bang", marks=NOT_MET),
-    pytest.param("halo_retrieval", "bang", marks=NOT_MET),
+    ("halo_deployment", "bang"),
+    ("halo_retrieval", "bang"),
     pytest.param("l2_static_reconfiguration", "random", marks=NOT_MET),
     pytest.param("l2_static_reconfiguration", "bang", marks=NOT_MET),
 ])
 def test_no_slack_under_random_reels(scenario, mode):
     reasons = end_reasons(scenario, mode)
     assert reasons["slack_tether"] == 0, reasons
+
+
+@pytest.mark.slow
+def test_length_spread_limit_cures_the_bang_bang_slack():
+    """Without the spread limit the tension margin alone leaves bang-bang slack on the
+    deployment (8 of 100 episodes measured); with it, none (the test above)."""
+    reasons = end_reasons("halo_deployment", "bang", governor_max_length_ratio=None)
+    assert reasons["slack_tether"] >= 3, reasons
+
+
+def test_length_spread_limit_holds_the_reels():
+    """A formation at the 1.5 ratio: the long tether's payout and the short one's reel-in are
+    refused (each reel brakes to rest, within the inward limit), the reverse is allowed."""
+    from tether_gym.envs.formation_env import TetherFormationEnv
+
+    def rates(lengths, action):
+        env = TetherFormationEnv(scenario="halo_deployment", tether_length_m=lengths,
+                                 length_schedule=[[0.0, lengths]])
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.array([*action, 0.0, 0.0, 0.0], np.float32))
+        return info["tether_rate_m_s"], info["tether_length_m"]
+
+    vmax = 1e-4  # halo_deployment's max_reel_rate_m_s
+    rate, length = rates([90.0, 60.0], [1.0, -1.0])  # 90/60 = 1.5: both refused
+    assert rate[0] <= 0.0 and rate[1] >= 0.0, rate
+    assert length[0] <= 90.0 + 1e-9 and length[1] >= 60.0 - 1e-9, length
+    rate, length = rates([90.0, 60.0], [-1.0, 1.0])  # toward each other: allowed
+    assert rate[0] == pytest.approx(-vmax) and rate[1] > 0.0, rate
+    rate, _ = rates([80.0, 60.0], [1.0, -1.0])  # 80/60 < 1.5: allowed
+    assert rate[0] > 0.0 and rate[1] == pytest.approx(-vmax), rate

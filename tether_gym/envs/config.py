@@ -162,6 +162,13 @@ class ActuatorConfig:
     governor_min_tension_newton: float = _spec(1e-11, "float", 0.0, 1e3, unit="N",
                                           doc="the tension margin the governor keeps at every "
                                               "integrator step of an interval")
+    governor_max_length_ratio: float | None = _spec(
+        None, "float", 1.0, 1e6, optional=True,
+        doc="with reel_governor: the longest tether may be at most this many times the "
+            "shortest (no payout beyond it, no reel-in of a tether already this much "
+            "shorter than the longest); unequal lengths swing the parent about the centre "
+            "of mass, which can slacken the short tether whatever its reel does; null: no "
+            "limit")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",

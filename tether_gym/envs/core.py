@@ -64,6 +64,7 @@ class Params(NamedTuple):
     lmax: float
     governor: bool
     governor_min_tension_newton: float
+    governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
     t_ref0: float  # time at which the reference is at phase 0 [tau]
@@ -542,8 +543,21 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
     #    the speed toward the limit; braking an inward motion is an outward acceleration)
     acc = np.empty(n)
+    l_short = s.l[b, 0]
+    l_long = s.l[b, 0]
+    for i in range(1, n):
+        l_short = min(l_short, s.l[b, i])
+        l_long = max(l_long, s.l[b, i])
     for i in range(n):
         c = min(1.0, max(-1.0, a[i])) * p.vmax
+        # the governor's length-spread limit: no payout on a tether already ratio x the
+        # shortest, no reel-in on one already 1/ratio x the longest (a formation of unequal
+        # lengths swings its parent about the centre of mass and can slacken the short one)
+        if p.governor_max_ratio > 0.0:
+            if s.l[b, i] >= p.governor_max_ratio * l_short:
+                c = min(c, 0.0)
+            if s.l[b, i] * p.governor_max_ratio <= l_long:
+                c = max(c, 0.0)
         li = s.l[b, i]
         ldi = s.ld[b, i]
         room_in = max(li - p.lmin + 0.5 * ldi * dt, 0.0)
@@ -841,6 +855,9 @@ class FormationBatch:
             lmax=units.m_to_nd(act.max_tether_length_m),
             governor=bool(act.reel_governor),
             governor_min_tension_newton=act.governor_min_tension_newton,
+            governor_max_ratio=(float(act.governor_max_length_ratio)
+                                if act.reel_governor and act.governor_max_length_ratio
+                                else 0.0),
             period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
             t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
             target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,

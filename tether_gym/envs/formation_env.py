@@ -154,7 +154,10 @@ class TetherFormationEnv(gym.Env):
     curves; a reel-in is braked within the tension).  With ``reel_governor`` (on in every v1
     task) an interval whose tension fell below ``governor_min_tension_newton`` at any integrator
     step is flown again with less outward acceleration on that tether, down to the inward
-    limit (docs/environments.md); ``info["reel_accel_m_s2"]`` is what was flown.  The thrust
+    limit (docs/environments.md); with ``governor_max_length_ratio`` (1.5 in the halo tasks)
+    it also refuses a payout on a tether already that many times longer than the shortest and
+    a reel-in on one that many times shorter than the longest; ``info["reel_accel_m_s2"]`` is
+    what was flown.  The thrust
     is held constant over the interval (in the rotating frame).
 
     ## Observation Space
@@ -300,8 +303,11 @@ class TetherFormationEnv(gym.Env):
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
       the last info, from the ``success`` section); an asymmetric reel bound (outward by the
       tension, ``max_reel_inward_accel_m_s2`` inward) and a tension governor
-      (``reel_governor``, ``governor_min_tension_newton``); max/min metrics, collision and slack
-      checks over every integrator step; a 45 m floor on HaloRetrieval (bounded step cost);
+      (``reel_governor``, ``governor_min_tension_newton``, and a length-spread limit
+      ``governor_max_length_ratio``, added in v1's last revision: it removed the bang-bang
+      slack of the halo tasks; the controllers' and residuals' panel rows are unchanged, the
+      from-scratch retrieval agent went from 22 to 28 %); max/min metrics, collision and
+      slack checks over every integrator step; a 45 m floor on HaloRetrieval (bounded step cost);
       HaloStationkeeping's injection box within the recoverable set (+-0.3 km, +-3e-5 m/s);
       a tension-governed payout on L2StaticReconfiguration (its round trip becomes
       feasible); ``max_episode_steps`` sets the horizon; info adds ``reel_accel_m_s2``,
