@@ -85,3 +85,39 @@ def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
     assert meta["vecnormalize"] == "halo_retrieval_ppo.vecnormalize.pkl"
     assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == b"stats"
     assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
+
+
+def test_reevaluate_rewrites_the_evaluation_on_the_current_env(tmp_path):
+    """A run dir holding the shipped from-scratch agent, with a short evaluation in its
+    config: ``reevaluate`` writes the same numbers as evaluating that model directly."""
+    import shutil
+
+    import pytest
+
+    from tether_gym.agents.evaluate import evaluate
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import ConfigError
+    from tether_gym.resources import pretrained_dir
+    from tether_gym.training.run import reevaluate
+
+    src = pretrained_dir()
+    meta = json.loads((src / "halo_retrieval_ppo.json").read_text())
+    d = tmp_path / "HaloRetrieval__ppo__0__20260101-000000"
+    d.mkdir()
+    shutil.copyfile(src / "halo_retrieval_ppo.zip", d / "model.zip")
+    shutil.copyfile(src / "halo_retrieval_ppo.vecnormalize.pkl", d / "model.vecnormalize.pkl")
+    (d / "model.json").write_text(json.dumps({**meta, "vecnormalize": "model.vecnormalize.pkl"}))
+    train = {**meta["train_config"], "n_eval_episodes": 2,
+             "env_overrides": {"horizon_days": 12.0}}
+    (d / "config.yaml").write_text(yaml.safe_dump({"train": train}))
+    reevaluate(d)
+    assert "reevaluated" in json.loads((d / "model.json").read_text())
+    assert (d / "episode.rrd").stat().st_size > 0
+    direct = evaluate({"ppo": SB3Policy.load(d / "model.zip")}, "HaloRetrieval", n_episodes=2,
+                      seed=train["eval_seed"], horizon_days=12.0)
+    got = benchmark._read_evaluation(d / "evaluation.csv", "ppo")
+    (tmp_path / "direct.csv").write_text(direct.to_csv())
+    want = benchmark._read_evaluation(tmp_path / "direct.csv", "ppo")
+    assert got == want and got[2] == 2
+    with pytest.raises(ConfigError, match="not a finished train.py run"):
+        reevaluate(tmp_path)

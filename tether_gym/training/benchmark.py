@@ -7,6 +7,7 @@ Two commands (the README's "Benchmark" section):
     python -m tether_gym.training.benchmark train --tasks HaloStationkeeping ... \\
         --algos ppo sac --seeds 0 1 2 [--jobs 2]
     python -m tether_gym.training.benchmark ship results/benchmark/runs/<run>  # -> pretrained/
+    python -m tether_gym.training.benchmark reevaluate results/benchmark/runs/*/  # env revised
 
 run from the repository root (the default paths are relative to the working directory).
 
@@ -361,11 +362,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     tr.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
     tr.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     tr.add_argument("--jobs", type=int, default=2)
+    ev = sub.add_parser("reevaluate", help="evaluate finished runs again on the env as it is "
+                        "now (after an env revision); then run report")
+    ev.add_argument("runs", type=Path, nargs="+")
     sh = sub.add_parser("ship", help="copy a finished run into agents/pretrained/")
     sh.add_argument("run", type=Path)
     args = parser.parse_args(argv)
     if args.command == "ship":
         print(ship(args.run))
+        return 0
+    if args.command == "reevaluate":
+        from tether_gym.training.run import reevaluate
+
+        for run in args.runs:
+            reevaluate(run)
         return 0
     if args.command == "report":
         print(report(args.runs, args.out, args.figures, args.readme, args.tasks))

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import datetime as dt
 import importlib.util
+import json
 import signal
 import sys
 import time
@@ -97,6 +98,35 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
     atomic_write_text(run_dir / "evaluation.md", markdown.rstrip("\n") + "\n")
     atomic_write_text(run_dir / "evaluation.csv", result.to_csv())
     print(markdown)
+
+
+def reevaluate(run_dir: Path) -> None:
+    """Evaluate a finished run's model again on the env as it is now (after an env revision):
+    rewrite evaluation.md/.csv and episode.rrd, and record when in model.json
+    (``"reevaluated"``).  The training config comes from the run's config.yaml; the scenario
+    is the registered one with the run's ``env_overrides``, not the copy saved at training
+    time."""
+    from tether_gym.envs import load_scenario
+    from tether_gym.registration import resolve_scenario
+
+    run_dir = Path(run_dir)
+    meta_path = run_dir / "model.json"
+    config_path = run_dir / "config.yaml"
+    if not (meta_path.is_file() and config_path.is_file()):
+        raise ConfigError(f"{run_dir}: not a finished train.py run (it needs model.json and "
+                          "config.yaml)")
+    cfg = yaml.safe_load(config_path.read_text())["train"]
+    scenario_config = load_scenario(resolve_scenario(cfg["scenario"])[1],
+                                   **cfg["env_overrides"])
+    policy = load_trained_policy(run_dir)
+    evaluate_run(run_dir, cfg, scenario_config, policy)
+    summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
+                             seed=cfg["eval_seed"], **cfg["env_overrides"])
+    print(f"episode.rrd: {summary['steps']} steps, return {summary['return']:.2f}, "
+          f"end: {summary['termination_reason']}")
+    meta = json.loads(meta_path.read_text())
+    meta["reevaluated"] = dt.datetime.now().isoformat(timespec="seconds")
+    atomic_write_json(meta_path, meta)
 
 
 # ------------------------------------------------------------------------------------------
