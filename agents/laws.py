@@ -25,6 +25,10 @@ interpolant of the commands.  The laws command the law's rate at t + ``lead_frac
   from rest loses l'_law(0) dt/2 of length for good (1.29 m at 500 m on HaloRetrieval: the
   formation ends at 51.2 m and 2917 n instead of 3068 n).
 
+The law itself (l and l' of Eqs. 26/27 on a leg) is :func:`tether_gym.physics.laws.ramp`,
+the one implementation the physics, the env's schedule and these policies share; this module
+only converts metres and days at its boundary.
+
 After the last waypoint the commanded rate is 0.  ``length_feedback_gain`` (default 0: pure
 open loop) adds gain (l_law(t) - l)/dt, l decoded from the observation.
 """
@@ -39,6 +43,7 @@ import numpy as np
 from tether_gym.agents.base import Policy, observation_decoder
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.physics import units
+from tether_gym.physics.laws import SEG_EXP, SEG_POLY, ramp
 
 __all__ = ["LAWS", "ConstantLengthPolicy", "ExponentialLawPolicy", "LengthLawPolicy",
            "LinearLawPolicy"]
@@ -188,8 +193,9 @@ class LinearLawPolicy(LengthLawPolicy):
         return np.abs(dl) / self.rate_override_m_s / SECONDS_PER_DAY, rate
 
     def _profile(self, k, s_days):
-        rate = np.broadcast_to(self.param[k], s_days.shape)
-        return self.l_start[k] + rate * s_days * SECONDS_PER_DAY, rate
+        length, rate, _ = ramp(SEG_POLY, self.l_start[k], self.param[k], 0.0,
+                               s_days * SECONDS_PER_DAY)
+        return length, rate
 
 
 class ExponentialLawPolicy(LengthLawPolicy):
@@ -224,9 +230,9 @@ class ExponentialLawPolicy(LengthLawPolicy):
         return self.param.copy()
 
     def _profile(self, k, s_days):
-        lam = self.param[k]
-        length = self.l_start[k] * np.exp(lam * units.days_to_tau(s_days))
-        return length, lam * length * units.N_RAD_S
+        length, rate_per_tau, _ = ramp(SEG_EXP, self.l_start[k], self.param[k], 0.0,
+                                       units.days_to_tau(s_days))
+        return length, rate_per_tau * units.N_RAD_S
 
 
 #: The open-loop laws by name (``agents.evaluate`` accepts these names).

@@ -41,7 +41,7 @@ from numba import njit, prange
 
 from tether_gym.physics import eom, halo, statics, units
 from tether_gym.physics.integrate import dop853_interval, init_geometry
-from tether_gym.physics.laws import SEG_POLY, eval_segments
+from tether_gym.physics.laws import SEG_POLY, eval_segments, waypoint_lengths
 
 from . import observation as ob
 from .config import RandomizationConfig, ScenarioConfig, _check_value
@@ -225,30 +225,6 @@ def _wrap(a):
 
 
 @njit(cache=True)
-def schedule_at(wt, wl, interp, t, sched, target):
-    """Scheduled lengths at t and the target (the next waypoint's lengths)."""
-    k_last = wt.shape[0] - 1
-    n = wl.shape[1]
-    if t >= wt[k_last]:
-        for i in range(n):
-            sched[i] = wl[k_last, i]
-            target[i] = wl[k_last, i]
-        return
-    k = 0
-    while wt[k + 1] <= t:
-        k += 1
-    s = (t - wt[k]) / (wt[k + 1] - wt[k])
-    for i in range(n):
-        a = wl[k, i]
-        b = wl[k + 1, i]
-        if interp == 1:
-            sched[i] = a * math.exp(s * math.log(b / a))  # Eq. 27 between waypoints
-        else:
-            sched[i] = a + s * (b - a)  # Eq. 26
-        target[i] = b
-
-
-@njit(cache=True)
 def _mode_coordinate(w, period, tau, yb, l, ld, mu, ref):
     """c = w(phase) . (centre of mass - reference) [nondimensional], w linear between the
     samples (halo.UnstableMode.at_phase).  The formation's centre of mass, parent + sum_i
@@ -300,7 +276,7 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
                                s.mu[b], ref) * len_m / 1000.0
     sched = np.empty(n)
     target = np.empty(n)
-    schedule_at(task.wt, task.wl, p.interp, t, sched, target)
+    waypoint_lengths(task.wt, task.wl, p.interp, t, sched, target)
     u = np.empty((n, 3))
     ud = np.empty((n, 3))
     theta = np.empty(n)
@@ -971,7 +947,7 @@ class FormationBatch:
         sched = np.empty((flat.size, n))
         target = np.empty((flat.size, n))
         for j, k in enumerate(flat.tolist()):
-            schedule_at(self.task.wt, self.task.wl, self.params.interp, k * self.dt, sched[j],
+            waypoint_lengths(self.task.wt, self.task.wl, self.params.interp, k * self.dt, sched[j],
                         target[j])
         shape = (*steps.shape, n)
         return (units.nd_to_m(sched).reshape(shape), units.nd_to_m(target).reshape(shape))

@@ -16,6 +16,15 @@ numbers ``(kind, t_ref, l_ref, p1, p2)``:
 A law returns, for a time span, the list of (t_start, t_end, segments[N, 5])
 pieces; :func:`eval_segments` evaluates them inside compiled code.  The environment's reel
 actuator (:mod:`tether_gym.envs.core`) builds one such segment per control interval.
+
+The one implementation of Eqs. 26 and 27
+----------------------------------------
+:func:`ramp` is the law itself, l(s) and l'(s) a time s after the start of a leg, in a plain
+Python form (numpy arrays or floats) and a compiled form (:func:`ramp_nb`, the same source
+compiled by numba) side by side.  Everything that evaluates a law goes through it: the
+segments (:func:`eval_segments`), the env's schedule between waypoints
+(:func:`waypoint_lengths`, which the reward and the success criterion read) and the SI
+policies of :mod:`tether_gym.agents.laws` (which convert metres and days at their boundary).
 """
 
 from __future__ import annotations
@@ -30,23 +39,59 @@ SEG_POLY = 0
 SEG_EXP = 1
 
 
+def ramp(kind, l0, p1, p2, s):
+    """(l, l', l'') a time s after the start of a leg that starts at length l0.
+
+    ``kind`` :data:`SEG_EXP`: Eq. 27, l = l0 exp(p1 s) (p1 = lambda_e; p2 unused).
+    ``kind`` :data:`SEG_POLY`: l = l0 + s (p1 + p2 s / 2); with p2 = 0 this is Eq. 26,
+    l = l0 + lambda_C s (p1 = lambda_C), and p2 is the reel actuator's constant l''.
+
+    Units are the caller's (the physics uses eps*ell and tau); floats or numpy arrays that
+    broadcast (``kind`` a scalar).  :func:`ramp_nb` is the same function compiled.
+    """
+    if kind == SEG_EXP:
+        v = l0 * np.exp(p1 * s)
+        return v, p1 * v, p1 * p1 * v
+    return l0 + s * (p1 + 0.5 * p2 * s), p1 + p2 * s, p2 + 0.0 * s
+
+
+#: :func:`ramp` compiled (scalars; numpy's exp is math.exp there).
+ramp_nb = njit(cache=True)(ramp)
+
+
 @njit(cache=True)
 def eval_segments(seg, t, l, ld, ldd):
     """Evaluate segments (N, 5) at time t into l, ld, ldd (N,)."""
     for i in range(seg.shape[0]):
-        dt = t - seg[i, 1]
-        if seg[i, 0] == SEG_EXP:
-            lam = seg[i, 3]
-            v = seg[i, 2] * math.exp(lam * dt)
-            l[i] = v
-            ld[i] = lam * v
-            ldd[i] = lam * lam * v
+        l[i], ld[i], ldd[i] = ramp_nb(seg[i, 0], seg[i, 2], seg[i, 3], seg[i, 4],
+                                      t - seg[i, 1])
+
+
+@njit(cache=True)
+def waypoint_lengths(wt, wl, interp, t, sched, target):
+    """The schedule's lengths at t into ``sched`` (N,) and the next waypoint's into
+    ``target``: between waypoints (wt (K,) [tau], wl (K, N)) Eq. 26 (interp 0) or Eq. 27
+    (interp 1) over the leg, parametrised by the leg's fraction (so each waypoint is hit
+    exactly); held at the last waypoint after it."""
+    k_last = wt.shape[0] - 1
+    n = wl.shape[1]
+    if t >= wt[k_last]:
+        for i in range(n):
+            sched[i] = wl[k_last, i]
+            target[i] = wl[k_last, i]
+        return
+    k = 0
+    while wt[k + 1] <= t:
+        k += 1
+    frac = (t - wt[k]) / (wt[k + 1] - wt[k])
+    for i in range(n):
+        a = wl[k, i]
+        b = wl[k + 1, i]
+        if interp == 1:
+            sched[i] = ramp_nb(SEG_EXP, a, math.log(b / a), 0.0, frac)[0]
         else:
-            p1 = seg[i, 3]
-            p2 = seg[i, 4]
-            l[i] = seg[i, 2] + dt * (p1 + 0.5 * p2 * dt)
-            ld[i] = p1 + p2 * dt
-            ldd[i] = p2
+            sched[i] = ramp_nb(SEG_POLY, a, b - a, 0.0, frac)[0]
+        target[i] = b
 
 
 def _positive_lengths(value, name: str) -> np.ndarray:
