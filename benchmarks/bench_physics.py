@@ -22,8 +22,8 @@ here asserts on a time.  The goals are printed next to the measurements.
    switch time, :func:`propagate_fast` at its defaults against
    :func:`propagate_reference` at rtol 1e-10 / atol 1e-12 and at
    rtol 1e-13 / atol 1e-15.
-3. :func:`advance_batch` over one 0.25-day interval for 1, 16, 256
-   formations (200 m tethers, spin 10 n), the environment's step.
+3. the batch layer, ``envs.core.FormationBatch.step``, over one 0.25-day interval for 1, 16,
+   256 formations (200 m tethers, spin 10 n): the environment's step.
 
 Only ``--json PATH`` writes to disk.
 """
@@ -337,69 +337,47 @@ def print_retrieval(r: dict) -> None:
 
 
 # ----------------------------------------------------------------------------
-# 3. advance_batch
+# 3. the batch layer (envs.core.FormationBatch)
 # ----------------------------------------------------------------------------
 
 
-def _advance_states(rng, nb):
-    """B formations at 200 m, spin 10 n, with random spin phases (theta_2 = theta_1 + pi)."""
-    y0 = formation_state(spin=10.0)
-    ys = np.empty((nb, y0.size))
-    for b in range(nb):
-        a = rng.uniform(0, 2 * np.pi)
-        q = np.array([*y0[:3], a, a + np.pi, np.radians(85.0), np.radians(95.0)])
-        qd = np.array([*y0[3:6], 10.0, 10.0, 0.0, 0.0])
-        ys[b] = eom.pack_state(q, qd)
-    return ys
-
-
 def bench_advance(quick: bool) -> dict:
-    """advance_batch over 0.25 day with all numba threads and with one thread."""
-    dt = units.days_to_tau(0.25)
-    l0 = np.full(2, units.m_to_nd(200.0))
-    seg = laws.ConstantLength(l0).segments_at(0.0)
+    """The one batch layer, ``envs.core.FormationBatch.step``, over 0.25-day intervals with
+    zero actions (HaloStationkeeping: 200 m tethers, spin 10 n), with all numba threads and
+    with one thread."""
+    from tether_gym.envs import core, load_scenario
+
+    cfg = load_scenario("halo_stationkeeping", control_interval_days=0.25)
     n_int = 10 if quick else 40
     threads_all = numba.get_num_threads()
-    out = {"interval_tau": dt, "interval_days": 0.25, "threads": threads_all,
-           "load_avg_1min": _load()}
+    out = {"interval_days": 0.25, "threads": threads_all, "load_avg_1min": _load()}
     rows = []
     try:
         for threads in dict.fromkeys((threads_all, 1)):
             numba.set_num_threads(threads)
-            rng = np.random.default_rng(7)
             for nb in (1, 16, 256):
-                ys = _advance_states(rng, nb)
-                segs = np.repeat(seg[None], nb, 0)
-                mus = np.repeat(MU[None], nb, 0)
-                fps = np.zeros((nb, 3))
-                # warm-up (and a realistic step estimate, as in a running environment)
-                hs = -np.ones(nb)
-                integrate.advance_batch(ys.copy(), 0.0, dt, segs, mus, fps, hs)
+                batch = core.FormationBatch(cfg, nb)  # threads from B >= 64, as the env
+                rng = np.random.default_rng(7)
+                for b in range(nb):
+                    batch.reset_member(b, rng)
+                actions = np.zeros((nb, cfg.n_tethers + 3))
+                batch.step(actions)  # warm-up (and a realistic step estimate)
                 times = []
-                steps = 0
-                t = 0.0
                 for _ in range(n_int):
                     c0 = time.perf_counter()
-                    _, _, ns, st = integrate.advance_batch(ys, t, t + dt, segs, mus, fps, hs)
+                    batch.step(actions)
                     times.append(time.perf_counter() - c0)
-                    if np.any(st != 0):
-                        raise FloatingPointError(f"advance_batch failed: status {st}")
-                    steps += int(ns.sum())
-                    t += dt
+                    if np.any(batch.reason == core.REASON_NUMERICAL):
+                        raise FloatingPointError("FormationBatch.step: a numerical failure")
                 wall = float(np.median(times))
-                steps_per_form = steps / (n_int * nb)
                 rows.append({
                     "threads": threads,
                     "n_formations": nb,
                     "wall_ms_per_call": wall * 1e3,
                     "wall_ms_per_call_min": float(np.min(times)) * 1e3,
                     "wall_ms_per_call_max": float(np.max(times)) * 1e3,
-                    "steps_per_formation_per_interval": steps_per_form,
                     "intervals_per_s_per_formation": 1.0 / wall,
                     "formation_intervals_per_s": nb / wall,
-                    "integrator_steps_per_s_per_formation": steps_per_form / wall,
-                    "integrator_steps_per_s_total": steps_per_form * nb / wall,
-                    "us_per_formation_step": wall / (steps_per_form * nb) * 1e6,
                 })
     finally:
         numba.set_num_threads(threads_all)
@@ -409,22 +387,17 @@ def bench_advance(quick: bool) -> dict:
 
 
 def print_advance(r: dict) -> None:
-    print(f"\n3. advance_batch over {r['interval_days']} day ({r['interval_tau']:.5f} tau), "
-          f"200 m tethers, spin 10 n, rtol 1e-12; median wall per call over successive "
-          f"intervals (load average {r['load_avg_1min']:.2f} before, "
-          f"{r['load_avg_1min_after']:.2f} after)")
-    print(f"   {'thr':>3}{'B':>5}{'ms/call':>9}{'min ms':>8}{'max ms':>8}{'steps/int':>10}"
-          f"{'int/s/form':>11}{'B*int/s':>9}{'steps/s/form':>13}{'steps/s tot':>12}"
-          f"{'us/f-step':>10}")
+    print(f"\n3. envs.core.FormationBatch.step over {r['interval_days']} day, 200 m tethers, "
+          f"spin 10 n, zero actions; median wall per call over successive intervals (load "
+          f"average {r['load_avg_1min']:.2f} before, {r['load_avg_1min_after']:.2f} after)")
+    print(f"   {'thr':>3}{'B':>5}{'ms/call':>9}{'min ms':>8}{'max ms':>8}"
+          f"{'int/s/form':>11}{'B*int/s':>9}")
     for w in r["rows"]:
         print(f"   {w['threads']:>3}{w['n_formations']:>5}{w['wall_ms_per_call']:>9.3f}"
               f"{w['wall_ms_per_call_min']:>8.3f}{w['wall_ms_per_call_max']:>8.3f}"
-              f"{w['steps_per_formation_per_interval']:>10.2f}"
-              f"{w['intervals_per_s_per_formation']:>11.0f}{w['formation_intervals_per_s']:>9.0f}"
-              f"{w['integrator_steps_per_s_per_formation']:>13.0f}"
-              f"{w['integrator_steps_per_s_total']:>12.0f}{w['us_per_formation_step']:>10.2f}")
-    print("   (int = one 0.25-day interval, i.e. one environment step of every formation; "
-          "steps = DOP853 steps)")
+              f"{w['intervals_per_s_per_formation']:>11.0f}{w['formation_intervals_per_s']:>9.0f}")
+    print("   (int = one 0.25-day interval, i.e. one environment step of every formation, "
+          "with the observation, reward and metrics)")
     serial = {w["n_formations"]: w["wall_ms_per_call"] for w in r["rows"] if w["threads"] == 1}
     slow = [w["n_formations"] for w in r["rows"]
             if w["threads"] > 1 and w["wall_ms_per_call"] > 3 * serial[w["n_formations"]]]
@@ -493,7 +466,7 @@ def summary(res: dict) -> list[tuple[str, str, str, str]]:
             ("phi err vs ref 1e-13 [deg]", f"{max(h['fast_error']['phi_deg']):.1e}", "-", "-"),
         ]
     for w in res["advance"]["rows"]:
-        rows.append((f"advance_batch {w['threads']} thr B={w['n_formations']} [int/s/formation]",
+        rows.append((f"FormationBatch {w['threads']} thr B={w['n_formations']} [int/s/formation]",
                      f"{w['intervals_per_s_per_formation']:.0f}", "-", "-"))
     return rows
 

@@ -114,29 +114,6 @@ def test_fast_matches_reference_and_stops_at_switch():
     assert ratio == pytest.approx(0.25, rel=0.02)
 
 
-def test_batch_equals_single():
-    l0 = np.full(2, units.m_to_nd(200.0))
-    law = laws.ConstantLength(l0)
-    rng = np.random.default_rng(0)
-    ys = np.array([formation_state(spin=s) for s in rng.uniform(10, 40, 5)])
-    seg = law.segments_at(0.0)
-    segs = np.repeat(seg[None], 5, axis=0)
-    mus = np.repeat(MU[None], 5, axis=0)
-    fps = rng.normal(0, 1e-7, (5, 3))  # small against the tension (~1e-5)
-    singles = []
-    for b in range(5):
-        tr = integrate.propagate_fast(ys[b], (0.0, 0.05), law, MU, parent_force=fps[b])
-        singles.append(tr.y[-1])
-    for parallel in (False, True):
-        batch = ys.copy()
-        hs = -np.ones(5)
-        tmin, tend, nsteps, status = integrate.advance_batch(batch, 0.0, 0.05, segs, mus, fps, hs,
-                                                             parallel=parallel)
-        assert np.all(status == 0) and np.all(nsteps > 0)
-        np.testing.assert_array_equal(batch, np.array(singles))
-        assert np.all(tmin > 0) and np.all(tend >= tmin)
-
-
 def test_exponential_retrieval_spin_up_fast_propagator():
     """Sec. IV.C, Fig. 12: 500 m -> 50 m, lambda_e = -0.3 on the southern Genesis halo.
 

@@ -8,15 +8,16 @@ of l'' when a tether reaches its final length is never stepped across.
 
 * :func:`propagate_reference`: scipy's DOP853 (``solve_ivp``), tolerances down
   to rtol 1e-13, optional slack events; for reproductions and tests.
-* :func:`propagate_fast` / :func:`advance_batch`: an explicit Dormand–Prince
-  8(5,3) pair (the same tableau as scipy's DOP853) written in numba, with
+* :func:`propagate_fast` (and :func:`dop853_interval`, its compiled core): an
+  explicit Dormand–Prince 8(5,3) pair (the same tableau as scipy's DOP853) written
+  in numba, with
   scipy's error norm and step-size controller, run entirely in compiled code.
   The step adapts to the spin: at 3000 n a step is ~100x shorter than at 30 n.
   After every accepted step the tether unit vectors are projected back onto
   |u| = 1, u.u' = 0 (the exact flow preserves both; projection removes
-  round-off drift over millions of steps).  :func:`advance_batch` advances B
-  independent formations over the same time interval in one call (threads via
-  numba ``prange``), which is what the vector environment uses.
+  round-off drift over millions of steps).  The one batch layer over it is the
+  environment's, :class:`tether_gym.envs.core.FormationBatch`: B formations, one
+  :func:`dop853_interval` call each per control interval, threads via numba ``prange``.
 
 Accuracy of the fast propagator at its defaults (rtol 1e-12, atol 1e-14) is
 measured against the reference one by ``benchmarks/bench_physics.py``; see the
@@ -31,7 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
@@ -364,42 +365,6 @@ def dop853_interval(
     return h, n_steps, n_rej, 0
 
 
-@njit(cache=True)
-def _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
-                    project, tens_min, tens_end, n_steps, status):
-    """Formation b of a batch: one :func:`dop853_interval` call, results stored at b."""
-    h, ns, _, st = dop853_interval(
-        ys[b], t0, t1, segs[b], mus[b], fps[b], fsubs[b], model, rtol, atol, hs[b],
-        max_steps, project, tens_min[b], tens_end[b], np.empty(0),
-    )
-    hs[b] = h
-    n_steps[b] = ns
-    status[b] = st
-
-
-@njit(cache=True)
-def dop853_batch_serial(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
-                        project, tens_min, tens_end, n_steps, status):
-    """:func:`dop853_batch` on the calling thread only (no parallel region)."""
-    for b in range(ys.shape[0]):
-        _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
-                        project, tens_min, tens_end, n_steps, status)
-
-
-@njit(cache=True, parallel=True)
-def dop853_batch(ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps, project,
-                 tens_min, tens_end, n_steps, status):
-    """:func:`dop853_interval` for B formations at once (threads over formations).
-
-    ys (B, 6+6N), segs (B, N, 5), mus (B, N), fps (B, 3), fsubs (B, N, 3),
-    hs (B,) step estimates (updated), tens_min/tens_end (B, N),
-    n_steps/status (B,) int64 outputs.
-    """
-    for b in prange(ys.shape[0]):
-        _advance_member(b, ys, t0, t1, segs, mus, fps, fsubs, model, rtol, atol, hs, max_steps,
-                        project, tens_min, tens_end, n_steps, status)
-
-
 # ----------------------------------------------------------------------------
 # Python-level API
 # ----------------------------------------------------------------------------
@@ -570,43 +535,6 @@ def propagate_fast(
         cpu_s=time.process_time() - cpu0,
         equations=equations,
     )
-
-
-#: Below this batch size advance_batch runs on one thread: a parallel region costs
-#: ~10 us per call on a quiet machine and a scheduler time slice (~10 ms) when
-#: another process holds a core (benchmarks/bench_physics.py, part 3).
-PARALLEL_MIN_BATCH = 64
-
-
-def advance_batch(ys, t0, t1, segs, mass_ratios, parent_forces, hs, equations="corrected",
-                  rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, max_steps=5_000_000,
-                  parallel: bool | None = None):
-    """Advance B formations in place from t0 to t1 (one smooth law piece each).
-
-    ``parallel``: True uses numba threads over formations, False the calling
-    thread only, None (default) threads only when B >= PARALLEL_MIN_BATCH.
-    Results are identical either way.
-
-    ys (B, 6+6N) float64 C-contiguous, segs (B, N, 5), mass_ratios (B, N),
-    parent_forces (B, 3), hs (B,) step estimates (updated in place; start
-    with -1).  Returns (tension_min (B, N), tension_end (B, N), n_steps (B,),
-    status (B,)); status != 0 marks a formation whose step failed (its state
-    is then undefined and the caller must reset it).  No validation here: the
-    environment validates once at reset and this sits in the step loop.
-    """
-    nb, n_sub = mass_ratios.shape
-    tmin = np.empty((nb, n_sub))
-    tend = np.empty((nb, n_sub))
-    nsteps = np.zeros(nb, dtype=np.int64)
-    status = np.zeros(nb, dtype=np.int64)
-    fsubs = np.zeros((nb, n_sub, 3))
-    if parallel is None:
-        parallel = nb >= PARALLEL_MIN_BATCH
-    kernel = dop853_batch if parallel else dop853_batch_serial
-    kernel(ys, float(t0), float(t1), segs, mass_ratios, parent_forces, fsubs,
-           eom._equation_model(equations), rtol, atol, hs, max_steps, True,
-           tmin, tend, nsteps, status)
-    return tmin, tend, nsteps, status
 
 
 def propagate_reference(
