@@ -100,6 +100,17 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
     print(markdown)
 
 
+def evaluate_and_record(run_dir: Path, cfg: Mapping[str, Any], scenario_config) -> None:
+    """The run's model.zip: evaluation.md/.csv against the baselines, and episode.rrd (the
+    first held-out seed)."""
+    policy = load_trained_policy(run_dir)
+    evaluate_run(run_dir, cfg, scenario_config, policy)
+    summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
+                             seed=cfg["eval_seed"], **cfg["env_overrides"])
+    print(f"episode.rrd: {summary['steps']} steps, return {summary['return']:.2f}, "
+          f"end: {summary['termination_reason']}")
+
+
 def reevaluate(run_dir: Path) -> None:
     """Evaluate a finished run's model again on the env as it is now (after an env revision):
     rewrite evaluation.md/.csv and episode.rrd, and record when in model.json
@@ -118,12 +129,7 @@ def reevaluate(run_dir: Path) -> None:
     cfg = yaml.safe_load(config_path.read_text())["train"]
     scenario_config = load_scenario(resolve_scenario(cfg["scenario"])[1],
                                    **cfg["env_overrides"])
-    policy = load_trained_policy(run_dir)
-    evaluate_run(run_dir, cfg, scenario_config, policy)
-    summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
-                             seed=cfg["eval_seed"], **cfg["env_overrides"])
-    print(f"episode.rrd: {summary['steps']} steps, return {summary['return']:.2f}, "
-          f"end: {summary['termination_reason']}")
+    evaluate_and_record(run_dir, cfg, scenario_config)
     meta = json.loads(meta_path.read_text())
     meta["reevaluated"] = dt.datetime.now().isoformat(timespec="seconds")
     atomic_write_json(meta_path, meta)
@@ -311,12 +317,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
     venv.close()
 
     # 6. evaluation against the baselines, and a recording of one evaluation episode
-    policy = load_trained_policy(run_dir)
-    evaluate_run(run_dir, cfg, scenario_config, policy)
-    summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
-                             seed=cfg["eval_seed"], **cfg["env_overrides"])
-    print(f"episode.rrd: {summary['steps']} steps, return {summary['return']:.2f}, "
-          f"end: {summary['termination_reason']}")
+    evaluate_and_record(run_dir, cfg, scenario_config)
     print(f"done: {run_dir}")
     return run_dir
 
