@@ -19,14 +19,31 @@ def _check_png(path):
 
 def test_quick_figures_written_as_png(tmp_path):
     paths = figures.write_figures(tmp_path / "out", figures=["fig04", 8], quick=True)
-    assert paths == [tmp_path / "out" / "fig04.png", tmp_path / "out" / "fig08.png"]
+    out = tmp_path / "out"
+    assert paths == [out / "fig04.png", out / "fig08.png", out / "fig08_d.png"]
     for path in paths:
         _check_png(path)
 
 
 def test_quick_figure_with_printed_equations(tmp_path):
-    (path,) = figures.write_figures(tmp_path, equations="paper", figures=["fig12"], quick=True)
-    _check_png(path)
+    paths = figures.write_figures(tmp_path, equations="paper", figures=["fig12"], quick=True)
+    assert [p.name for p in paths] == ["fig12.png", "fig12_b.png", "fig12_d.png"]
+    _check_png(paths[0])
+
+
+def test_readme_panels_are_shown_at_their_own_size_with_readme_sized_text(tmp_path):
+    """Issue 13: in the README (~830 px wide, 16 px text) a panel is shown unscaled when it is
+    at most 830 px wide, and its smallest text (8 pt at 150 dpi) is then 16.7 px high."""
+    from PIL import Image
+
+    paths = figures.write_figures(tmp_path, figures=["fig11"], quick=True)
+    assert [p.name for p in paths] == ["fig11.png", "fig11_b.png", "fig11_d.png", "fig11_f.png"]
+    for panel in paths[1:]:
+        _check_png(panel)
+        width, height = Image.open(panel).size
+        assert 500 < width <= 830 and 400 < height < 900, (panel.name, width, height)
+    assert min(figures.FONT.values()) * figures.DPI / 72.0 >= 16.0
+    assert Image.open(paths[0]).size[0] > 2000  # the whole figure would be shrunk ~3x
 
 
 def test_every_paper_figure_has_a_builder():

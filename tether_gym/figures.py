@@ -568,10 +568,35 @@ def _normalize(name) -> str:
     return text
 
 
-def _save_png(fig, path: Path) -> None:
-    """Save at :data:`DPI`, reduced to a 256-colour palette when Pillow is there (4x smaller)."""
+#: Panels also written on their own, as ``figNN_<letter>.png`` (letters in the order the
+#: panels are added, a = the first), for the README: a 15-inch figure shown at the README's
+#: ~830 px has its 8 pt text at ~6 px, a single panel (~5 inches, <= 830 px at 150 dpi) is
+#: shown at its own size, so its text stays at 8 pt x 150/72 ~ 17 px, above the README's
+#: 16 px.  The panels the README's sentences are about.
+README_PANELS = {"fig06": "c", "fig08": "d", "fig11": "bdf", "fig12": "bd"}
+
+
+def _save_panels(fig, path: Path, letters: str) -> list[Path]:
+    """Each panel in ``letters`` cropped from ``fig`` (its title, labels and legend
+    included) as ``<stem>_<letter>.png`` beside ``path``."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    axes = fig.axes
+    out = []
+    for letter in letters:
+        ax = axes[ord(letter) - ord("a")]
+        box = ax.get_tightbbox(renderer).transformed(fig.dpi_scale_trans.inverted())
+        target = path.with_name(f"{path.stem}_{letter}.png")
+        _save_png(fig, target, bbox=box.padded(0.08))
+        out.append(target)
+    return out
+
+
+def _save_png(fig, path: Path, bbox=None) -> None:
+    """Save at :data:`DPI`, reduced to a 256-colour palette when Pillow is there (4x smaller);
+    ``bbox`` (inches) saves that region only."""
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=DPI, format="png")
+    fig.savefig(buf, dpi=DPI, format="png", bbox_inches=bbox)
     try:
         from PIL import Image
     except ImportError:  # pragma: no cover - Pillow is a matplotlib dependency
@@ -590,7 +615,8 @@ def write_figures(outdir, equations: str = "corrected", figures=None,
     """Compute and write the paper's Figs. 2-12 as PNGs; returns the paths written.
 
     Args:
-        outdir: directory for ``figNN.png`` (created if needed).
+        outdir: directory for ``figNN.png`` (created if needed), and the single panels of
+            :data:`README_PANELS` as ``figNN_<letter>.png``.
         equations: "corrected" (the Lagrangian's equations) or "paper" (as printed).
         figures: names to write ("fig04", "4", 4, ...); default all of :data:`FIGURES`.
         quick: short spans and few samples (for tests; the plots are then not the paper's).
@@ -613,7 +639,8 @@ def write_figures(outdir, equations: str = "corrected", figures=None,
         path = outdir / f"{name}.png"
         try:
             _save_png(fig, path)
+            paths.append(path)
+            paths += _save_panels(fig, path, README_PANELS.get(name, ""))
         finally:
             plt.close(fig)
-        paths.append(path)
     return paths

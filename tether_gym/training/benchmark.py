@@ -220,7 +220,10 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
     if not group:
         return None
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), dpi=150, constrained_layout=True)
+    # one column, 5.5 in at 150 dpi (825 px): shown at its own size in the README, so its
+    # 8 pt text stays ~17 px high
+    fig, axes = plt.subplots(2, 1, figsize=(5.5, 6.4), dpi=150, constrained_layout=True,
+                             sharex=True)
     colors = {"ppo": "tab:blue", "sac": "tab:orange", "td3": "tab:green"}
     for algo in sorted({r.algo for r in group}):
         mine = [r for r in group if r.algo == algo]
@@ -241,11 +244,11 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
     axes[0].set_ylabel("success on validation seeds [%]")
     axes[0].set_ylim(-3, 103)
     axes[1].set_ylabel("mean return")
+    axes[1].set_xlabel("env steps")
     for ax in axes:
-        ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", frameon=False)
-    fig.suptitle(f"{task}-v1: from-scratch agents (line: mean over training seeds; band: "
+    fig.suptitle(f"{task}-v1: from-scratch agents\n(line: mean over training seeds; band: "
                  "min-max)", fontsize=10)
     from tether_gym.io import atomic_path
 
