@@ -64,4 +64,5 @@ L2StaticReconfiguration:
   total_timesteps: !!float 6e6
 
 HaloDeployment:
-  total_timesteps: !!float 1e7
+  total_timesteps: !!float 7e6  # here: the issue's ~30-minute budget (HaloStationkeeping's
+                                # rate, ~3,900 env-steps/s with another run on the machine)
