@@ -36,8 +36,11 @@ returns the env's action: N reel-rate commands and the parent thrust.
 2. **Spin: pumped from the tidal field with the reels.** Per unit mass, a tether's angular
    momentum h = l^2 (theta' + 1) obeys dh/dtau = -6 l^2 sin(2 theta) in Hill's field
    (U_xx - U_yy = 12).
-   - At constant length this averages to zero. With l = l_s (1 - e sin 2 theta) it grows by
-     6 e l_s^2 per tau: a swing pumped at twice its angle.
+   - At constant length this averages to zero. With l = l_s (1 - e sin 2 theta) it grows,
+     averaged over time, by 6 e l_s^2 (2 Omega - 1)/(Omega - 1) per tau (Omega = theta' + 1;
+     the tether lingers in the long half of the cycle), times the halo's tidal factor
+     (U_xx - U_yy)/12 = 0.836 on average: 1.67-1.78 x 6 e l_s^2 for Omega >= 9
+     (``tether_gym.physics.pumping``, docs/physics.md).
    - When the mean spin is below ``target_spin_nmean``, the depth is e = ``pump_depth`` x
      clip(``spin_gain`` (Omega* - Omega)/Omega*, 0, 1). The modulation is predicted over the
      interval at the current spin.
@@ -410,7 +413,7 @@ class ClassicalController:
             cb, sb = np.cos(beta), np.sin(beta)
             force = np.stack([cb * force[:, 0] - sb * force[:, 1],
                               sb * force[:, 0] + cb * force[:, 1], force[:, 2]], axis=1)
-        # 2. spin by tidal pumping: l = l_aim (1 - e sin 2 theta) gains 6 e n per tau
+        # 2. spin by tidal pumping: l = l_aim (1 - e sin 2 theta) gains ~1.7 x 6 e n per tau
         spin = thd.mean(axis=1)
         need = np.zeros(nb)
         if self.target_spin > 0:
