@@ -37,7 +37,8 @@ def test_readme_panels_are_shown_at_their_own_size_with_readme_sized_text(tmp_pa
     from PIL import Image
 
     paths = figures.write_figures(tmp_path, figures=["fig11"], quick=True)
-    assert [p.name for p in paths] == ["fig11.png", "fig11_b.png", "fig11_d.png", "fig11_f.png"]
+    assert [p.name for p in paths] == ["fig11.png", "fig11_b.png", "fig11_c.png", "fig11_d.png",
+                                    "fig11_f.png"]
     for panel in paths[1:]:
         _check_png(panel)
         width, height = Image.open(panel).size

@@ -147,3 +147,22 @@ def test_full_table(capsys, equations):
         # the printed equations reproduce the paper's Fig. 6c swing (+-6 deg read off the plot)
         assert 3.0 < lin["retrieval"]["dtheta_max_deg"] < 8.0
         assert lin["deployment"]["dtheta_max_deg"] < 0.01
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("equations, expected", [
+    # issue 14's independent numbers: max |Delta theta - 180| before the first slack from
+    # a 0.1 and a 1 deg asymmetric start (corrected) and from 0.1 deg (printed)
+    ("corrected", {0.1: 0.46, 1.0: 4.7}),
+    ("paper", {0.1: 8.3}),
+])
+def test_deployment_amplifies_an_asymmetric_start(equations, expected):
+    (dep,) = reproduce.compute_all(equations=equations, sections=["deployment"])
+    asym = dep.values["dtheta_asymmetric"]
+    for delta, peak in expected.items():
+        assert asym[delta]["before_slack_deg"] == pytest.approx(peak, rel=0.03), (delta, asym)
+        assert asym[delta]["before_slack_deg"] > 4.0 * delta  # amplified, not just carried
+    # the symmetric start keeps the pair collinear (corrected: by symmetry; printed: the
+    # amplified round-off, issue 14's 0.2 deg)
+    limit = 1e-3 if equations == "corrected" else 0.3
+    assert dep.values["dtheta_max_deg"] < limit

@@ -190,7 +190,7 @@ class _Runs:
         return self._get(("sk", orbit_name, mu_v, periods), make)
 
     # Figs. 11-12: reproduce._exponential's setup
-    def exponential(self, deploy: bool) -> _Series:
+    def exponential(self, deploy: bool, asymmetry_deg: float = 0.0) -> _Series:
         def make():
             orb = halo.paper_orbit("genesis_south")
             l0_m, l1_m, lam = (50.0, 500.0, 0.3) if deploy else (500.0, 50.0, -0.3)
@@ -199,14 +199,15 @@ class _Runs:
             t_sw = float(law.switch_times()[-1])
             t_end = 1.0 if self.quick else rep.HALO_PERIODS * orb.period
             n_out = 501 if self.quick else rep.N_OUT_EXPONENTIAL
-            y0 = rep._formation_state(orb.initial_state, [0.0, math.pi],
+            y0 = rep._formation_state(orb.initial_state,
+                                      [0.0, math.pi + math.radians(asymmetry_deg)],
                                       np.radians([85.0, 95.0]), [30.0, 30.0])
             t_eval = np.linspace(0.0, t_end, n_out)
             tr = self._propagate(y0, t_eval, law, rep.MU_PAPER)
             return _series(tr, ref=halo.reference_halo(orb),
                            t_switch=t_sw if t_sw <= t_end else None)
 
-        return self._get(("exp", deploy), make)
+        return self._get(("exp", deploy, asymmetry_deg), make)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -278,11 +279,11 @@ def _spin_panel(ax, runs, title="b) in-plane tether angular velocities"):
 def _dtheta_panel(ax, runs, title=r"c) in-plane relative angle ($\Delta\theta=\theta_2-\theta_1$)"):
     for label, s in runs:
         ax.plot(s.days, s.dtheta_deg, lw=0.9, label=label)
-        _mark_law(ax, s)
+    _mark_law(ax, runs[0][1])  # the law's end and the first run's first slack
     ax.set_xlabel("time [days]")
     ax.set_ylabel(r"$\Delta\theta - 180°$ [deg]")
     ax.set_title(title)
-    _legend(ax)
+    _legend(ax, ncol=1 if len(runs) > 2 else 2)
 
 
 def _phi_portrait(ax, runs, title="d) phase portrait of out-of-plane tether librations",
@@ -511,8 +512,15 @@ def _exponential_figure(plt, runs: _Runs, deploy: bool):
              f"a) southern Genesis halo, parent orbit over {rep.HALO_PERIODS}T")
     ax = fig.add_subplot(232)
     _spin_panel(ax, [("", s)])
-    _dtheta_panel(fig.add_subplot(233), [(f"max |Δθ-180°| = {np.abs(s.dtheta_deg).max():.3g}°",
-                                          s)])
+    dtheta_runs = [(f"symmetric start: max |Δθ-180°| = {np.abs(s.dtheta_deg).max():.3g}°", s)]
+    if deploy:  # the asymmetry instability: the symmetric start hides it
+        for delta in rep.ASYMMETRY_DEG:
+            a = runs.exponential(deploy, delta)
+            before = a.t <= (a.t_slack if a.t_slack is not None else a.t[-1])
+            peak = np.abs(a.dtheta_deg[before]).max()
+            dtheta_runs.append((f"Δθ(0) - 180° = {delta:g}°: max {peak:.3g}° before the first "
+                                "slack", a))
+    _dtheta_panel(fig.add_subplot(233), dtheta_runs)
     _phi_portrait(fig.add_subplot(234), [("", s)], dots=not deploy)
     _deviation_panel(fig.add_subplot(235), [("", s)],
                      "(added) parent distance from the periodic reference halo",
@@ -573,7 +581,7 @@ def _normalize(name) -> str:
 #: ~830 px has its 8 pt text at ~6 px, a single panel (~5 inches, <= 830 px at 150 dpi) is
 #: shown at its own size, so its text stays at 8 pt x 150/72 ~ 17 px, above the README's
 #: 16 px.  The panels the README's sentences are about.
-README_PANELS = {"fig06": "c", "fig08": "d", "fig11": "bdf", "fig12": "bd"}
+README_PANELS = {"fig06": "c", "fig08": "d", "fig11": "bcdf", "fig12": "bd"}
 
 
 def _save_panels(fig, path: Path, letters: str) -> list[Path]:

@@ -54,6 +54,8 @@ HALO_PERIODS = 4
 #: Output samples of the exponential runs (phi librates once per tether revolution; at
 #: 3000 n a revolution is 2e-3 tau, so the extremes are sampled many times over the run).
 N_OUT_EXPONENTIAL = 20001
+#: Asymmetric starts of the deployment (theta_2(0) = pi + delta) [deg]: Fig. 11c's instability.
+ASYMMETRY_DEG = (0.1, 1.0)
 N_OUT_LINEAR = 6001
 
 
@@ -498,7 +500,35 @@ def _exponential(cfg: _Config, deploy: bool) -> Section:
             "growth per period " + " ".join(_g(g, 3) for g in growth)
             + f" (monodromy eigenvalue {orb.largest_eigenvalue:.0f})"),
     ]
+    asym = {}
+    if deploy:
+        # Fig. 11c: the collinear pair in the low-spin phase amplifies an asymmetry of the
+        # start (the symmetric start keeps Delta theta at 180 deg by symmetry)
+        for delta in ASYMMETRY_DEG:
+            y_a = _formation_state(orb.initial_state, [0.0, math.pi + math.radians(delta)],
+                                   np.radians([85.0, 95.0]), [spin0, spin0])
+            try:
+                run_a = _propagate(cfg, f"{label}, dtheta0 {delta:g} deg", y_a, t_eval, law,
+                                   MU_PAPER)
+            except FloatingPointError as exc:
+                rows.append(Row(f"max |Delta theta - 180| from a {delta:g} deg asymmetric start",
+                                "-", _failed(exc), ""))
+                continue
+            qa, _ = eom.unpack_state(run_a.y)
+            dth = np.abs(np.degrees(np.mod(qa[:, 4] - qa[:, 3], 2 * math.pi)) - 180.0)
+            t_sl, _, _ = _first_slack(run_a)
+            before = run_a.t <= (t_sl if t_sl is not None else run_a.t[-1])
+            asym[delta] = {"before_slack_deg": float(dth[before].max()),
+                           "whole_run_deg": float(dth.max()), "slack_time": t_sl}
+            rows.append(Row(
+                f"max |Delta theta - 180| from a {delta:g} deg asymmetric start [deg]",
+                "configuration lost (Fig. 11c)",
+                f"{_g(dth[before].max(), 3)} before the first slack",
+                f"x{dth[before].max() / delta:.3g} the start; {_g(dth.max(), 3)} over the "
+                f"whole run; first slack "
+                + (f"at {units.tau_to_days(t_sl):.0f} d" if t_sl is not None else "never")))
     values = {
+        "dtheta_asymmetric": asym,
         "spin_end_of_law": spin_sw.tolist(),
         "spin_end": float(spin_sw.mean()),
         "spin_final": spin_end.tolist(),

@@ -30,7 +30,7 @@ Modulate the length at twice the angle, l = l_s (1 - e sin 2 theta), and to firs
 l = l_s (1 - e sin 2 theta_0(tau)), theta_0 the angle of the same formation at constant length,
 for +e and -e, and returns the growth of the difference of their h per unit time at the
 instants theta_0 = k pi (stroboscopic, so the tidal oscillation of h drops out), in units of
-6 e l_s^2.  At L2 it agrees with :func:`gain_pendulum` within 1.7 % for Omega from 6 to 100
+6 e l_s^2.  At L2 it agrees with :func:`gain_pendulum` within 2 % for Omega from 6 to 100
 (``tests/physics/test_pumping.py``).
 """
 
