@@ -437,6 +437,16 @@ def _check_parent_force(parent_force):
     return fp
 
 
+def _check_sub_force(sub_force, n_sub: int) -> np.ndarray:
+    if sub_force is None:
+        return np.zeros((n_sub, 3))
+    fs = np.asarray(sub_force, dtype=np.float64)
+    if fs.shape != (n_sub, 3) or not np.all(np.isfinite(fs)):
+        raise ValueError(f"sub_force must be ({n_sub}, 3) finite numbers (a force per unit "
+                         f"subsatellite mass on each subsatellite), got {sub_force!r}")
+    return np.ascontiguousarray(fs)
+
+
 def _output_times(t0, t1, t_eval):
     if t_eval is None:
         return np.array([t0, t1])
@@ -458,6 +468,7 @@ def propagate_fast(
     t_eval=None,
     max_steps: int = 50_000_000,
     progress: Callable[[float], None] | None = None,
+    sub_force=None,
 ) -> Trajectory:
     """Integrate the formation with the compiled DOP853 (see module docstring).
 
@@ -471,6 +482,10 @@ def propagate_fast(
         rtol, atol: DOP853 tolerances.
         t_eval: output times (default: t0 and t1).
         progress: optional callback progress(fraction_done).
+        sub_force: constant (N, 3) force per unit subsatellite mass on the subsatellites'
+            tether coordinates (:func:`eom.formation_rhs`; a physical force F_i on
+            subsatellite i is ``sub_force[i] = F_i/m_i`` plus F_i/m in ``parent_force``, as
+            :func:`tether_gym.physics.srp.rhs_forces` builds it).
     """
     mu = eom.validate_mass_ratios(mass_ratios)
     n_sub = mu.size
@@ -490,7 +505,7 @@ def propagate_fast(
     if not (0 < rtol < 1 and 0 < atol < 1):
         raise ValueError(f"rtol and atol must be in (0, 1), got {rtol}, {atol}")
     t_out = _output_times(t0, t1, t_eval)
-    fsub = np.zeros((n_sub, 3))
+    fsub = _check_sub_force(sub_force, n_sub)
     tmin = np.empty(n_sub)
     tend = np.empty(n_sub)
     # break points: law switches and output times
@@ -502,7 +517,7 @@ def propagate_fast(
     cpu0 = time.process_time()
     k = 0
     while k < t_out.size and t_out[k] <= t0:
-        _, tens[k] = eom.internal_rhs(y, *law.evaluate(t0), mu, fp, equations=equations)
+        _, tens[k] = eom.internal_rhs(y, *law.evaluate(t0), mu, fp, fsub, equations=equations)
         ys[k] = y.copy()
         k += 1
     for ta, tb, seg in pieces:
@@ -549,6 +564,7 @@ def propagate_reference(
     t_eval=None,
     detect_slack: bool = True,
     progress: Callable[[float], None] | None = None,
+    sub_force=None,
 ) -> Trajectory:
     """Integrate the formation with scipy's DOP853, stopping at law switches.
 
@@ -564,6 +580,8 @@ def propagate_reference(
         t_eval: output times (default: t0 and t1).
         detect_slack: record times where a tension crosses zero.
         progress: optional callback progress(fraction_done).
+        sub_force: constant (N, 3) force per unit subsatellite mass (see
+            :func:`propagate_fast`).
     """
     mu = eom.validate_mass_ratios(mass_ratios)
     n_sub = mu.size
@@ -575,7 +593,7 @@ def propagate_reference(
     if not (math.isfinite(t0) and math.isfinite(t1) and t1 >= t0):
         raise ValueError(f"t_span must be finite with t1 >= t0, got {t_span}")
     t_out = _output_times(t0, t1, t_eval)
-    fsub = np.zeros((n_sub, 3))
+    fsub = _check_sub_force(sub_force, n_sub)
     l = np.empty(n_sub)
     ld = np.empty(n_sub)
     ldd = np.empty(n_sub)
