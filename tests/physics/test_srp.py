@@ -58,10 +58,11 @@ def test_equilibrium_shift_under_uniform_srp():
     root = brentq(lambda x: eom._hill_x(x, 0.0, 0.0) + a, -0.01, 0.0, xtol=1e-16)
     assert root == pytest.approx(srp.equilibrium_shift(a), rel=2e-3)  # second order: ~ a/U_xx
     assert units.nd_to_m(abs(root)) / 1e3 > 100.0  # the equilibrium moves by ~200 km
-    y, l = pair_at_rest(root, units.m_to_nd(10e3))
+    # a 10 m formation (its own static offset, x_e ~ l^2, is ~1e-17 here)
+    y, l = pair_at_rest(root, units.m_to_nd(10.0))
     fp, fsub = srp.rhs_forces(a, [a, a], MU)
     dy, _ = eom.internal_rhs(y, l, np.zeros(2), np.zeros(2), MU, fp, fsub)
-    assert abs(dy[3]) < 1e-9 * a
+    assert abs(dy[3]) < 1e-12 * a
 
 
 @pytest.mark.parametrize("a_sub", [[2.0, 0.5], [0.2, 0.2], [3.0, 1.0]])
