@@ -166,3 +166,24 @@ def test_deployment_amplifies_an_asymmetric_start(equations, expected):
     # amplified round-off, issue 14's 0.2 deg)
     limit = 1e-3 if equations == "corrected" else 0.3
     assert dep.values["dtheta_max_deg"] < limit
+
+
+def test_srp_section_answers_with_the_closed_form():
+    """Issue 14, part 4: the differential SRP against the spin that carries it
+    (l (theta'+1)^2 n^2 = delta a): the 200 m, 10 n station-keeping formation holds a 1 %
+    area-to-mass difference (7.5 n needed) and not 10 % (26 n); the retrieval, whose spin only
+    grows from 30 n at 500 m (16 n needed for 10 %), holds both; the deployment, whose spin
+    falls through zero, slackens earlier with any."""
+    (sec,) = reproduce.compute_all(sections=["srp"])
+    v = sec.values
+    assert v["a_m_s2"] == pytest.approx(1.3 * 4.45e-6 / 100.0, rel=1e-3)
+    assert v["spin_needed_0.01"][200.0] < 10.0 < v["spin_needed_0.1"][200.0]
+    assert v["spin_needed_0.1"][500.0] < 30.0
+    runs = v["runs"]
+    sk = runs["station-keeping 200 m, 10 n, 2 T (Figs. 7-8)"]
+    assert sk[0.0] is None and sk[0.01] is None and sk[0.1] is not None
+    ret = runs["retrieval 500 -> 50 m, 30 n (Fig. 12)"]
+    assert all(t is None for t in ret.values())
+    dep = runs["deployment 50 -> 500 m, 30 n (Fig. 11)"]
+    assert dep[0.01] < dep[0.0] and dep[0.1] < dep[0.01]
+    assert v["shift_km"] == pytest.approx(-162.0, rel=0.01)  # -a/9 in km (closed form)

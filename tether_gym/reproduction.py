@@ -13,6 +13,7 @@ modes          libration frequencies about the static equilibrium, L2 saddle
 retrieval      exponential retrieval 500 -> 50 m on the southern Genesis halo (Fig. 12)
 deployment     exponential deployment 50 -> 500 m on the same halo (Fig. 11)
 linear         static linear-law deployment / retrieval 10 <-> 50 km at L2 (Figs. 5-6)
+srp            (added) solar radiation pressure: sizes, and the formations' first slack
 =============  ==========================================================================
 
 "paper value" is what the paper prints (or, where it prints nothing, the referee notes'
@@ -35,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether_gym.physics import eom, halo, integrate, laws, statics, units
+from tether_gym.physics import eom, halo, integrate, laws, srp, statics, units
 
 #: Progress callback of :func:`compute_all`: ``progress(label, fraction_done)``.
 ProgressFn = Callable[[str, float], None]
@@ -119,7 +120,7 @@ class _Run:
     cpu_s: float
 
 
-def _propagate(cfg: _Config, label: str, y0, t_eval, law, mu) -> _Run:
+def _propagate(cfg: _Config, label: str, y0, t_eval, law, mu, sub_force=None) -> _Run:
     """Propagate over [t_eval[0], t_eval[-1]] with the configured propagator.
 
     The reference propagator is run in chunks of the output grid so that progress can be
@@ -137,7 +138,7 @@ def _propagate(cfg: _Config, label: str, y0, t_eval, law, mu) -> _Run:
     start = time.perf_counter()
     if not cfg.reference:
         tr = integrate.propagate_fast(y0, (t0, t1), law, mu, equations=cfg.equations,
-                                      t_eval=t_eval, progress=report)
+                                      t_eval=t_eval, progress=report, sub_force=sub_force)
         run = _Run(tr.t, tr.y, tr.tension, None, time.perf_counter() - start)
     else:
         n_chunks = min(100, t_eval.size - 1)
@@ -149,7 +150,7 @@ def _propagate(cfg: _Config, label: str, y0, t_eval, law, mu) -> _Run:
             te = t_eval[a : b + 1]
             tr = integrate.propagate_reference(y, (te[0], te[-1]), law, mu,
                                                equations=cfg.equations, t_eval=te,
-                                               detect_slack=True)
+                                               detect_slack=True, sub_force=sub_force)
             if first:
                 tens.append(tr.tension[:1])
                 first = False
@@ -630,6 +631,84 @@ def section_linear(cfg: _Config) -> Section:
 
 
 # ----------------------------------------------------------------------------------------------
+# 8. solar radiation pressure (not in the paper)
+# ----------------------------------------------------------------------------------------------
+#: The bodies of the SRP section: 1 m^2 per 100 kg, C_r 1.3 (a diffuse, partly absorbing
+#: surface); subsatellite 2 carries this much more area (its area-to-mass difference).
+SRP_AREA_M2 = 1.0
+SRP_REFLECTIVITY = 1.3
+SRP_DIFFERENCES = (0.01, 0.1)
+
+
+def section_srp(cfg: _Config) -> Section:
+    """Solar radiation pressure on the paper's formations: sizes, and the runs of Figs. 7-8
+    (station-keeping), 11 and 12 with a differential SRP."""
+    a_m_s2 = float(srp.accelerations_m_s2(SRP_AREA_M2, SUB_MASS_KG, SRP_REFLECTIVITY))
+    a_nd = float(srp.to_nd(a_m_s2))
+    thrust_m_s2 = 1e-7 / (3 * SUB_MASS_KG)  # the env's 1e-7 N on the 300 kg formation
+    shift_km = units.nd_to_m(srp.equilibrium_shift(a_nd)) / 1e3
+    rows = [
+        Row("radiation pressure at L2 [N/m^2]", "-", _g(srp.PRESSURE_L2_N_M2, 4),
+            "1361 W/m^2 / c at 1.01 AU"),
+        Row(f"SRP acceleration, {SRP_AREA_M2:g} m^2 per {SUB_MASS_KG:g} kg, C_r "
+            f"{SRP_REFLECTIVITY:g} [m/s^2]", "-", _g(a_m_s2, 3),
+            f"{a_m_s2 / thrust_m_s2:.0f}x the env's 1e-7 N thrust on 300 kg"),
+        Row("shift of the static equilibrium (common mode) [km]", "-", _g(shift_km, 4),
+            "-a/U_xx, U_xx = 9: toward the Earth; the formation's mean SRP needs an "
+            "SRP-displaced halo (the env's srp_include_mean)"),
+    ]
+    values: dict = {"a_m_s2": a_m_s2, "shift_km": shift_km, "runs": {}}
+    for diff in SRP_DIFFERENCES:
+        da = diff * a_m_s2
+        need = {length: srp.spin_to_carry(da, length) for length in (50.0, 200.0, 500.0)}
+        rows.append(Row(f"spin that carries a {100 * diff:g} % area-to-mass difference [n]",
+                        "-", " / ".join(f"{v:.3g}" for v in need.values()),
+                        f"at 50 / 200 / 500 m: l (theta'+1)^2 n^2 = {_g(da, 3)} m/s^2 "
+                        "(below it the differential SRP can unload a tether)"))
+        values[f"spin_needed_{diff:g}"] = need
+    orb = halo.paper_orbit("genesis_south")
+    runs = {
+        "station-keeping 200 m, 10 n, 2 T (Figs. 7-8)":
+            (laws.ConstantLength(np.full(2, units.m_to_nd(200.0))), 10.0, 2 * orb.period),
+        "retrieval 500 -> 50 m, 30 n (Fig. 12)":
+            (laws.ExponentialLaw(np.full(2, units.m_to_nd(500.0)), -0.3,
+                                 np.full(2, units.m_to_nd(50.0))), 30.0, None),
+        "deployment 50 -> 500 m, 30 n (Fig. 11)":
+            (laws.ExponentialLaw(np.full(2, units.m_to_nd(50.0)), 0.3,
+                                 np.full(2, units.m_to_nd(500.0))), 30.0, None),
+    }
+    for name, (law, spin, t_end) in runs.items():
+        if t_end is None:
+            t_end = float(law.switch_times()[-1])
+        t_eval = np.linspace(0.0, t_end, 8001)
+        y0 = _formation_state(orb.initial_state, [0.0, math.pi], np.radians([85.0, 95.0]),
+                              [spin, spin])
+        found = []
+        for diff in (0.0, *SRP_DIFFERENCES):
+            a_sub = np.array([a_nd, a_nd * (1.0 + diff)])
+            _, fsub = srp.differential_forces(a_nd, a_sub, MU_PAPER)
+            label = f"SRP {name.split()[0]}, +{100 * diff:g} %"
+            try:
+                run = _propagate(cfg, label, y0, t_eval, law, MU_PAPER, sub_force=fsub)
+            except FloatingPointError as exc:
+                found.append((diff, None, _failed(exc)))
+                continue
+            t_sl, _, _ = _first_slack(run)
+            found.append((diff, t_sl, f"{units.tau_to_days(t_sl):.0f} d" if t_sl is not None
+                          else "never"))
+        values["runs"][name] = {d: t for d, t, _ in found}
+        rows.append(Row(f"{name}: first slack, A/m difference 0 / "
+                        + " / ".join(f"{100 * d:g}" for d in SRP_DIFFERENCES) + " %",
+                        "-", " / ".join(text for _, _, text in found),
+                        f"differential SRP only; to {units.tau_to_days(t_end):.0f} d"))
+    intro = ("Not in the paper. Cannonball SRP per body (tether_gym.physics.srp), the "
+             "formation's mean removed (its common mode moves only the centre of mass; "
+             "tests/physics/test_srp.py), subsatellite 2 with the stated extra area.")
+    return Section("srp", "8. Solar radiation pressure on the paper's formations (added)", rows,
+                   intro=intro, values=values)
+
+
+# ----------------------------------------------------------------------------------------------
 # assembly, rendering, CLI
 # ----------------------------------------------------------------------------------------------
 SECTIONS: dict[str, Callable[[_Config], Section]] = {
@@ -640,6 +719,7 @@ SECTIONS: dict[str, Callable[[_Config], Section]] = {
     "retrieval": section_retrieval,
     "deployment": section_deployment,
     "linear": section_linear,
+    "srp": section_srp,
 }
 
 PROPAGATORS = {

@@ -133,8 +133,25 @@ randomization:
   phi_rate_noise_nmean: 0.0
   # initial spin drawn from [lo, hi] (null: spin_nmean) [n]
   spin_range_nmean: null
+  # with srp_enabled: each body's sunward area is scaled by 1 + U(-spread, spread) per episode (an area-to-mass spread between the bodies)
+  srp_area_spread: 0.0
   # every subsatellite's mu_i = m_i/m drawn (one value) from [lo, hi], total mass kept; null: from the masses
   mass_ratio_range: null
+srp:
+  # apply solar radiation pressure to every body
+  srp_enabled: false
+  # also apply the formation's mean SRP acceleration, which moves the whole formation off the SRP-free reference halo (L2's equilibrium moves ~200 km for 1 m^2 per 100 kg, far beyond what 1e-7 N holds); false: only each body's difference from the mean, as on an SRP-displaced reference orbit
+  srp_include_mean: false
+  # radiation pressure at the formation: 1361 W/m^2 / c at 1.01 AU (Sun-Earth L2) [N/m^2]
+  solar_pressure_n_m2: 4.4536e-06
+  # the parent's cross-section facing the Sun [m^2]
+  parent_area_m2: 1.0
+  # each subsatellite's cross-section facing the Sun [m^2]
+  sub_areas_m2: 1.0
+  # the parent's C_r (1: absorbing, 2: a flat mirror)
+  parent_reflectivity: 1.3
+  # each subsatellite's C_r
+  sub_reflectivity: 1.3
 physics:
   # 'corrected' (default), or Eq. 12 with Appendix A exactly as printed ('paper'); see docs/physics.md
   equations: corrected

@@ -1,6 +1,6 @@
 """Scenario configuration: the typed, validated description of one environment.
 
-A scenario is seven sections of SI-unit settings, each a frozen dataclass whose fields carry
+A scenario is ten sections of SI-unit settings, each a frozen dataclass whose fields carry
 their type, unit, allowed range and meaning.  YAML files in ``configs/scenarios/`` set any
 subset of them; missing keys keep the defaults below.  Keyword overrides (``gymnasium.make(id,
 horizon_days=30, spin_weight=2.0)``) name a leaf key directly (every leaf name is unique across
@@ -24,7 +24,9 @@ section            sets
 ``success``        the mission's success criterion (``info["is_success"]``)
 ``termination``    slack tension [N], minimum subsatellite separation [m], halo limit [km]
 ``randomization``  reset-time injection errors [km, m/s], angle and rate perturbations,
-                   initial-spin and mass-ratio ranges
+                   initial-spin, mass-ratio and SRP-area ranges
+``srp``            solar radiation pressure (off by default): areas [m^2], reflectivities,
+                   the pressure [N/m^2]
 ``physics``        equations (``corrected`` or as printed), integrator tolerances
 =================  ==========================================================================
 """
@@ -337,11 +339,41 @@ class RandomizationConfig:
                                     doc="half-width of the out-of-plane rate perturbation")
     spin_range_nmean: tuple | None = _spec(None, "range", -1e4, 1e4, unit="n", optional=True,
                                        doc="initial spin drawn from [lo, hi] (null: spin_nmean)")
+    srp_area_spread: float = _spec(0.0, "float", 0.0, 0.99,
+                                   doc="with srp_enabled: each body's sunward area is scaled "
+                                       "by 1 + U(-spread, spread) per episode (an "
+                                       "area-to-mass spread between the bodies)")
     mass_ratio_range: tuple | None = _spec(None, "range", 0.0, 1.0, lo_open=True, hi_open=True,
                                            optional=True,
                                            doc="every subsatellite's mu_i = m_i/m drawn (one "
                                                "value) from [lo, hi], total mass kept; null: "
                                                "from the masses")
+
+
+@dataclass(frozen=True)
+class SRPConfig:
+    """Solar radiation pressure, a cannonball model per body (``tether_gym.physics.srp``):
+    a_b = C_r,b A_b P / m_b away from the Sun (+x).  Off in the paper's scenarios."""
+
+    srp_enabled: bool = _spec(False, "bool", doc="apply solar radiation pressure to every body")
+    srp_include_mean: bool = _spec(False, "bool",
+                                   doc="also apply the formation's mean SRP acceleration, which "
+                                       "moves the whole formation off the SRP-free reference "
+                                       "halo (L2's equilibrium moves ~200 km for 1 m^2 per 100 "
+                                       "kg, far beyond what 1e-7 N holds); false: only each "
+                                       "body's difference from the mean, as on an "
+                                       "SRP-displaced reference orbit")
+    solar_pressure_n_m2: float = _spec(4.4536e-6, "float", 0.0, 1e-3, unit="N/m^2",
+                                       doc="radiation pressure at the formation: 1361 W/m^2 / c "
+                                           "at 1.01 AU (Sun-Earth L2)")
+    parent_area_m2: float = _spec(1.0, "float", 0.0, 1e4, unit="m^2",
+                                  doc="the parent's cross-section facing the Sun")
+    sub_areas_m2: tuple = _spec(1.0, "floats", 0.0, 1e4, unit="m^2", per_tether=True,
+                                doc="each subsatellite's cross-section facing the Sun")
+    parent_reflectivity: float = _spec(1.3, "float", 0.0, 2.0,
+                                       doc="the parent's C_r (1: absorbing, 2: a flat mirror)")
+    sub_reflectivity: tuple = _spec(1.3, "floats", 0.0, 2.0, per_tether=True,
+                                    doc="each subsatellite's C_r")
 
 
 @dataclass(frozen=True)
@@ -367,6 +399,7 @@ SECTIONS: dict[str, type] = {
     "success": SuccessConfig,
     "termination": TerminationConfig,
     "randomization": RandomizationConfig,
+    "srp": SRPConfig,
     "physics": PhysicsConfig,
 }
 #: Top-level keys allowed besides the sections.
@@ -514,6 +547,7 @@ class ScenarioConfig:
     success: SuccessConfig = field(default_factory=SuccessConfig)
     termination: TerminationConfig = field(default_factory=TerminationConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    srp: SRPConfig = field(default_factory=SRPConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
     @property
@@ -652,6 +686,10 @@ def _cross_check(cfg: ScenarioConfig) -> None:
     object.__setattr__(f, "phi_deg", _broadcast("formation.phi_deg", f.phi_deg, n))
     object.__setattr__(f, "phi_rate_nmean",
                        _broadcast("formation.phi_rate_nmean", f.phi_rate_nmean, n))
+    object.__setattr__(cfg.srp, "sub_areas_m2", _broadcast("srp.sub_areas_m2",
+                                                          cfg.srp.sub_areas_m2, n))
+    object.__setattr__(cfg.srp, "sub_reflectivity", _broadcast("srp.sub_reflectivity",
+                                                              cfg.srp.sub_reflectivity, n))
     a = cfg.actuators
     if a.min_tether_length_m >= a.max_tether_length_m:
         raise ConfigError(f"actuators.min_tether_length_m = {a.min_tether_length_m!r} must be "

@@ -39,7 +39,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from tether_gym.physics import eom, halo, statics, units
+from tether_gym.physics import eom, halo, srp, statics, units
 from tether_gym.physics.integrate import dop853_interval, init_geometry
 from tether_gym.physics.laws import SEG_POLY, eval_segments, waypoint_lengths
 
@@ -65,6 +65,8 @@ class Params(NamedTuple):
     governor: bool
     governor_min_tension_newton: float
     governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
+    srp_on: bool  # solar radiation pressure (BatchState.srp) applied
+    srp_mean: bool  # ... including the formation's mean (else each body's difference from it)
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
     t_ref0: float  # time at which the reference is at phase 0 [tau]
@@ -135,6 +137,7 @@ class BatchState(NamedTuple):
     wp_next: np.ndarray  # (B,) int64 next intermediate waypoint to check
     wp_fail: np.ndarray  # (B,) int64 intermediate waypoints missed
     governed: np.ndarray  # (B,) bool: the governor changed the last interval
+    srp: np.ndarray  # (B, N+1) SRP accelerations along +x, parent first [eps*ell*n^2]
 
 
 class BatchOutput(NamedTuple):
@@ -565,6 +568,21 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
+    fsub = np.zeros((n, 3))
+    if p.srp_on:
+        # solar radiation pressure: with the mean (physics.srp.rhs_forces) each subsatellite's
+        # own on its tether coordinate and the mass-weighted total a_bar on the parent's;
+        # without it (srp.differential_forces) a_i - a_bar on the tethers and none on the CM
+        abar = 1.0
+        for i in range(n):
+            abar -= s.mu[b, i]
+        abar *= s.srp[b, 0]
+        for i in range(n):
+            abar += s.mu[b, i] * s.srp[b, 1 + i]
+        for i in range(n):
+            fsub[i, 0] = s.srp[b, 1 + i] - (0.0 if p.srp_mean else abar)
+        if p.srp_mean:
+            fp[0] += abar
     # 3. integrate the interval; the governor flies it again with less outward acceleration
     #    on every tether whose tension fell below the margin at some integrator step
     #    (T_i/m_i = ... - l_i'', so one unit less l'' gives about one unit more tension:
@@ -572,7 +590,6 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     y_save = s.y[b].copy()
     h0 = s.hs[b]
     seg = np.zeros((n, 5))
-    fsub = np.zeros((n, 3))
     tend = np.empty(n)
     tmin_step = np.empty(n)
     geo = np.empty(n + 2)
@@ -712,12 +729,12 @@ def step_batch(active, actions, s, out, p, sc, task, model):
 
 
 @njit(cache=True)
-def _tensions_now(y, l, ld, mu, model, tens):
-    """Tensions of one formation with the reels at rest (l'' = 0) and no thrust; status."""
+def _tensions_now(y, l, ld, mu, model, tens, fp, fsub):
+    """Tensions of one formation with the reels at rest (l'' = 0), no thrust and the
+    external forces fp, fsub (solar radiation pressure); status."""
     n = l.shape[0]
     dy = np.empty(y.shape[0])
-    return eom.formation_rhs(y, l, ld, np.zeros(n), mu, np.zeros(3), np.zeros((n, 3)), model,
-                             dy, tens)
+    return eom.formation_rhs(y, l, ld, np.zeros(n), mu, fp, fsub, model, dy, tens)
 
 
 @njit(cache=True)
@@ -834,6 +851,7 @@ class FormationBatch:
             governor_max_ratio=(float(act.governor_max_length_ratio)
                                 if act.reel_governor and act.governor_max_length_ratio
                                 else 0.0),
+            srp_on=bool(cfg.srp.srp_enabled), srp_mean=bool(cfg.srp.srp_include_mean),
             period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
             t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
             target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,
@@ -878,7 +896,8 @@ class FormationBatch:
             mu=np.tile(self.nominal_mass_ratios, (B, 1)), dv=np.zeros(B),
             tens=np.zeros((B, n)), tens_min=np.zeros((B, n)), ep=np.zeros((B, EP_SIZE)),
             potential=np.zeros(B), wp_next=np.ones(B, dtype=np.int64),
-            wp_fail=np.zeros(B, dtype=np.int64), governed=np.zeros(B, dtype=np.bool_))
+            wp_fail=np.zeros(B, dtype=np.int64), governed=np.zeros(B, dtype=np.bool_),
+            srp=np.zeros((B, n + 1)))
         self.output = BatchOutput(
             obs=np.zeros((B, self.obs_size), dtype=np.float32),
             terms=np.zeros((B, len(REWARD_TERMS))), metrics=np.zeros((B, len(METRICS))),
@@ -992,6 +1011,10 @@ class FormationBatch:
         u_phd = rng.uniform(-1.0, 1.0, n)
         u_spin = rng.uniform(0.0, 1.0)
         u_mu = rng.uniform(0.0, 1.0)
+        sr = cfg.srp
+        # drawn last and only when used, so scenarios without it keep their streams
+        u_area = (rng.uniform(-1.0, 1.0, n + 1) if sr.srp_enabled and rz.srp_area_spread > 0.0
+                  else np.zeros(n + 1))
         spin = f.spin_nmean
         if rz.spin_range_nmean is not None:
             lo, hi = rz.spin_range_nmean
@@ -1024,8 +1047,18 @@ class FormationBatch:
         parent[:3] += units.km_to_nd(rz.injection_position_km * u_pos) - com_pos
         parent[3:] += units.m_s_to_nd(rz.injection_velocity_m_s * u_vel) - com_vel
         y = np.concatenate([parent, np.concatenate([u, ud], axis=1).ravel()])
+        srp_acc = np.zeros(n + 1)
+        if sr.srp_enabled:
+            areas = np.array([sr.parent_area_m2, *sr.sub_areas_m2]) \
+                * (1.0 + rz.srp_area_spread * u_area)
+            masses = self.total_mass_kg * np.array([1.0 - mu.sum(), *mu])
+            srp_acc = srp.to_nd(srp.accelerations_m_s2(
+                areas, masses, [sr.parent_reflectivity, *sr.sub_reflectivity],
+                sr.solar_pressure_n_m2))
+        fp0, fsub0 = (srp.rhs_forces if sr.srp_include_mean else srp.differential_forces)(
+            srp_acc[0], srp_acc[1:], mu)
         tens = np.empty(n)
-        status = _tensions_now(y, l, ld, mu, self.model, tens)
+        status = _tensions_now(y, l, ld, mu, self.model, tens, fp0, fsub0)
         if status != 0 or not np.all(np.isfinite(tens)):
             raise FloatingPointError(f"the initial state of the scenario is not finite "
                                      f"(status {status}); check the formation settings")
@@ -1044,6 +1077,7 @@ class FormationBatch:
         st.wp_next[b] = 1
         st.wp_fail[b] = 0
         st.governed[b] = False
+        st.srp[b] = srp_acc
         self.output.reason[b] = REASON_NONE
         observe_member(b, st, self.output, self.params, self.obs_scales, self.task)
 

@@ -65,6 +65,21 @@ def rhs_forces(a_parent_nd: float, a_sub_nd, mass_ratios) -> tuple[np.ndarray, n
     return fp, fsub
 
 
+def differential_forces(a_parent_nd: float, a_sub_nd, mass_ratios
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Like :func:`rhs_forces` without the formation's mean acceleration a_bar: no force on the
+    centre of mass, each subsatellite's tether coordinate gets a_i - a_bar.  The relative
+    dynamics are exactly those under the full SRP (the mean is a uniform field, which only
+    moves the centre of mass); the centre of mass then flies the SRP-free orbit, as it would
+    fly an SRP-displaced halo designed for a_bar, to Hill's approximation."""
+    mu = np.asarray(mass_ratios, dtype=np.float64)
+    a_sub = np.broadcast_to(np.asarray(a_sub_nd, dtype=np.float64), mu.shape)
+    abar = mean_acceleration(a_parent_nd, a_sub, mu)
+    fsub = np.zeros((mu.size, 3))
+    fsub[:, 0] = a_sub - abar
+    return np.zeros(3), fsub
+
+
 def mean_acceleration(a_parent_nd: float, a_sub_nd, mass_ratios) -> float:
     """a_bar = mu_P a_P + sum_i mu_i a_i, the formation's mean SRP acceleration."""
     return float(rhs_forces(a_parent_nd, a_sub_nd, mass_ratios)[0][0])
