@@ -73,9 +73,8 @@ def retrieval():
     env = gym.make("TetherGym/HaloRetrieval-v1")
     policy = make_policy("exponential", env.unwrapped.config)
     obs, info = env.reset(seed=SEED)
-    batch = env.unwrapped._batch
-    s = batch.state
-    mu = s.mu[0].copy()
+    snap = env.unwrapped.physics_state
+    mu = snap.mass_ratios
     n = mu.size
     intervals = []  # (t0, t1, y0, l0, ld0, ldd, spin at t0 [n], y1)
     env_interval = []  # info["max_phi_deviation_deg"] of each interval
@@ -83,11 +82,12 @@ def retrieval():
     while True:
         action, _ = policy.predict(obs, deterministic=True)
         assert np.all(action[n:] == 0.0)  # the law never thrusts: the parent force is 0
-        t0 = s.steps[0] * batch.dt
-        y0, l0, ld0, spin = s.y[0].copy(), s.l[0].copy(), s.ld[0].copy(), info["spin_nmean"]
+        before = env.unwrapped.physics_state
+        spin = info["spin_nmean"]
         obs, _, terminated, truncated, info = env.step(action)
-        intervals.append((t0, s.steps[0] * batch.dt, y0, l0, ld0, s.ldd[0].copy(), spin,
-                          s.y[0].copy()))
+        after = env.unwrapped.physics_state
+        intervals.append((before.time_tau, after.time_tau, before.y, before.length,
+                          before.rate, after.reel_accel, spin, after.y))
         env_interval.append(info["max_phi_deviation_deg"])
         ctrl.append(float(np.abs(info["phi_deviation_deg"]).max()))
         if terminated or truncated:

@@ -134,6 +134,6 @@ def test_reward_scales_follow_their_definitions(scenario):
     (read here, once, from the observation scales the kernel is given)."""
     env = TetherFormationEnv(scenario)
     leg_m, t_ref = documented_scales(env.config)
-    scales = env.unwrapped._batch.obs_scales
+    scales = env.unwrapped.observation_scales
     np.testing.assert_allclose(leg_m, units.nd_to_m(np.asarray(scales.lscale)), rtol=1e-12)
     assert t_ref == pytest.approx(scales.tension_ref * units.ACCELERATION_UNIT_M_S2, rel=1e-12)

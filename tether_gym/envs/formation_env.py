@@ -6,7 +6,7 @@ import dataclasses
 import os
 from collections import deque
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -114,6 +114,17 @@ def spec_with_horizon(spec, steps: int):
         return spec
     return dataclasses.replace(spec, max_episode_steps=int(steps))
 
+
+
+class PhysicsSnapshot(NamedTuple):
+    """:attr:`TetherFormationEnv.physics_state` (nondimensional, copies)."""
+
+    y: np.ndarray  # (6 + 6N,) internal state (tether_gym.physics.eom's layout)
+    length: np.ndarray  # (N,) tether lengths [eps*ell]
+    rate: np.ndarray  # (N,) reel rates [eps*ell*n]
+    reel_accel: np.ndarray  # (N,) reel accelerations flown over the last interval
+    mass_ratios: np.ndarray  # (N,) mu_i
+    time_tau: float  # since the reset
 
 class TetherFormationEnv(gym.Env):
     r"""Reconfigure a spinning hub-and-spoke tethered formation while its parent flies a halo.
@@ -399,6 +410,23 @@ class TetherFormationEnv(gym.Env):
     def state(self) -> np.ndarray:
         """Copy of the internal physics state y (eom's layout, S_L units)."""
         return self._batch.y[0].copy()
+
+    @property
+    def physics_state(self) -> PhysicsSnapshot:
+        """Copies of everything the physics core needs to re-integrate the next interval
+        (nondimensional, :mod:`tether_gym.physics.units`): the state y, the tether lengths,
+        rates and the reel accelerations of the last interval, the mass ratios and the time."""
+        s = self._batch.state
+        return PhysicsSnapshot(y=s.y[0].copy(), length=s.l[0].copy(), rate=s.ld[0].copy(),
+                               reel_accel=s.ldd[0].copy(), mass_ratios=s.mu[0].copy(),
+                               time_tau=float(s.steps[0] * self._batch.dt))
+
+    @property
+    def observation_scales(self):
+        """The scales the observation is encoded with (:class:`tether_gym.envs.observation.
+        ObsScales`, nondimensional): length-error scales per tether, the tension reference,
+        ..."""
+        return self._batch.obs_scales
 
     @property
     def reference_halo(self):
