@@ -54,10 +54,16 @@ class Args:
                                    "the run (horizon_days=20); repeatable", metavar="KEY=VALUE")
     progress_bar: bool = _arg(True, "do not show SB3's progress bar (shown by default when "
                               "tqdm and rich are installed)")
+    backend: str = _arg("sb3", "sb3 (Stable-Baselines3 on this machine) or rllib (RLlib PPO on "
+                        "Ray; pip install -e \".[ray]\"; its settings: "
+                        "configs/train/rllib_ppo.yaml)", choices=("sb3", "rllib"))
+    address: str | None = _arg(None, "with --backend rllib: the address of a running Ray "
+                               "cluster (ray start --head prints it); default: a local Ray",
+                               metavar="ADDRESS")
 
 
 #: flags that --resume accepts (the rest come from the run's config.yaml)
-RESUME_FLAGS = ("resume", "total_timesteps", "progress_bar")
+RESUME_FLAGS = ("resume", "total_timesteps", "progress_bar", "address")
 
 
 def _positive_int(flag: str):
@@ -124,5 +130,5 @@ def parse_args(argv: Sequence[str] | None = None) -> Args:
             flags = ", ".join("--" + k.replace("_", "-") for k in extra)
             p.error(f"--resume continues RUN_DIR with the settings in RUN_DIR/config.yaml; "
                     f"{flags} cannot be given with it (allowed with --resume: "
-                    "--total-timesteps, --no-progress-bar)")
+                    "--total-timesteps, --no-progress-bar, --address)")
     return Args(**given)

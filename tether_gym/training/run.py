@@ -100,10 +100,12 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
     print(markdown)
 
 
-def evaluate_and_record(run_dir: Path, cfg: Mapping[str, Any], scenario_config) -> None:
-    """The run's model.zip: evaluation.md/.csv against the baselines, and episode.rrd (the
-    first held-out seed)."""
-    policy = load_trained_policy(run_dir)
+def evaluate_and_record(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
+                        policy=None) -> None:
+    """The run's model (``policy``, default: its model.zip): evaluation.md/.csv against the
+    baselines, and episode.rrd (the first held-out seed)."""
+    if policy is None:
+        policy = load_trained_policy(run_dir)
     evaluate_run(run_dir, cfg, scenario_config, policy)
     summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
                              seed=cfg["eval_seed"], **cfg["env_overrides"])
@@ -163,6 +165,13 @@ def _new_run_dir(out: Path, env_id: str, algo: str, seed: int) -> Path:
     return run_dir
 
 
+def _is_rllib_run(run_dir: str | None) -> bool:
+    if run_dir is None or not (Path(run_dir) / "config.yaml").is_file():
+        return False
+    saved = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())
+    return isinstance(saved, dict) and (saved.get("train") or {}).get("backend") == "rllib"
+
+
 def _validate(args: Args) -> None:
     if args.algo not in ALGOS:
         raise TrainConfigError(f"--algo = {args.algo!r}: allowed {', '.join(ALGOS)}")
@@ -179,6 +188,10 @@ def _validate(args: Args) -> None:
 def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
     """Train (or resume) one run; returns its directory. ``callbacks`` run after the
     checkpoint callback (tests use them to interrupt a run)."""
+    if args.backend == "rllib" or _is_rllib_run(args.resume):
+        from tether_gym.training.rllib import train_rllib
+
+        return train_rllib(args)
     torch.set_num_threads(1)  # small MLPs on 2 cores: threads only add overhead
 
     # 1. the resolved training config, and the run directory
