@@ -35,6 +35,9 @@ def test_rllib_settings_are_validated():
     cfg = rl.resolve_config("HaloRetrieval", None, ["lr=1e-4"], ["horizon_days=20"])
     assert cfg["lr"] == 1e-4 and cfg["env_overrides"] == {"horizon_days": 20}
     assert cfg["train_batch_size_per_learner"] == 8192  # the shipped rllib_ppo.yaml
+    for task in ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval",
+                 "L2StaticReconfiguration"):
+        assert 0.99 <= rl.resolve_config(task, None, [], [])["gamma"] <= 0.995
 
 
 @pytest.mark.ray

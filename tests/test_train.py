@@ -260,6 +260,8 @@ def test_bad_flags(capsys, argv, message):
 
 def test_committed_configs_are_valid():
     for path in train.CONFIG_DIR.glob("*.yaml"):
+        if path.stem.startswith("rllib_"):  # the RLlib backend's: tests/test_rllib.py
+            continue
         algo = path.stem.split("_")[0]
         blocks = train.load_train_yaml(path, algo)
         assert set(blocks) >= {"default", "HaloDeployment"}
