@@ -98,7 +98,7 @@ def test_reevaluate_rewrites_the_evaluation_on_the_current_env(tmp_path):
     from tether_gym.agents.sb3_policy import SB3Policy
     from tether_gym.envs import ConfigError
     from tether_gym.resources import pretrained_dir
-    from tether_gym.training.run import reevaluate
+    from tether_gym.training.evaluation import reevaluate
 
     src = pretrained_dir()
     meta = json.loads((src / "halo_retrieval_ppo.json").read_text())

@@ -375,7 +375,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(ship(args.run))
         return 0
     if args.command == "reevaluate":
-        from tether_gym.training.run import reevaluate
+        from tether_gym.training.evaluation import reevaluate
 
         for run in args.runs:
             reevaluate(run)

@@ -206,7 +206,7 @@ def train_rllib(args) -> Path:
     import torch
     from ray.rllib.algorithms.algorithm import Algorithm
 
-    from tether_gym.training.run import evaluate_and_record
+    from tether_gym.training.evaluation import evaluate_and_record
 
     torch.set_num_threads(1)
     if args.resume is not None:
