@@ -28,6 +28,8 @@ SCENARIOS: dict[str, str] = {
     "TetherGym/HaloRetrieval-v1": "halo_retrieval",
     "TetherGym/L2StaticReconfiguration-v1": "l2_static_reconfiguration",
     "TetherGym/Formation-v1": "formation",
+    # HaloStationkeeping under a differential solar radiation pressure (not in the paper)
+    "TetherGym/HaloStationkeepingSRP-v1": "halo_stationkeeping_srp",
 }
 
 

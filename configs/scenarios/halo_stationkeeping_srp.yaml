@@ -6,7 +6,8 @@
 # succeed at +-0.1 %, 65 % at +-0.2 % and 5 % at +-1 % (spacing lost, tethers slack); a 1 %
 # difference needs ~7.5 n at 200 m just to stay taut, 10 % needs 26 n
 # (python -m tether_gym.reproduce --sections srp).
-# Train with: python train.py --scenario halo_stationkeeping_srp
+# Registered as TetherGym/HaloStationkeepingSRP-v1; train with
+# python train.py --scenario HaloStationkeepingSRP
 name: halo_stationkeeping_srp
 description: HaloStationkeeping under a differential solar radiation pressure (+-0.1 % area-to-mass)
 formation:
