@@ -27,6 +27,14 @@ def test_rllib_backend_without_ray_names_the_extra(tmp_path):
         train(args)
 
 
+def test_rllib_backend_refuses_what_it_does_not_train(tmp_path):
+    with pytest.raises(ConfigError, match="PPO only"):
+        train(parse_args(["--backend", "rllib", "--algo", "sac", "--out", str(tmp_path)]))
+    with pytest.raises(ConfigError, match="from scratch only"):
+        train(parse_args(["--backend", "rllib", "--residual", "classical",
+                          "--out", str(tmp_path)]))
+
+
 def test_rllib_settings_are_validated():
     with pytest.raises(ConfigError, match="unknown RLlib setting"):
         rl.resolve_config("HaloRetrieval", None, ["num_env_runner=2"], [])

@@ -201,6 +201,12 @@ def _steps(result: Mapping[str, Any]) -> int:
 
 def train_rllib(args) -> Path:
     """Train (or resume) one RLlib PPO run; returns its directory (see the module docstring)."""
+    if getattr(args, "algo", "ppo") != "ppo":
+        raise ConfigError(f"--algo = {args.algo!r}: --backend rllib trains PPO only (allowed "
+                          "ppo)")
+    if getattr(args, "residual", None) not in (None, "none"):
+        raise ConfigError(f"--residual = {args.residual!r}: the RLlib backend trains from "
+                          "scratch only (allowed none)")
     _require_ray()
     import ray
     import torch
