@@ -138,9 +138,13 @@ def test_wheel_works_outside_the_checkout(wheel, tmp_path):
     assert Path(out["file"]).is_relative_to(env_dir), out["file"]  # the wheel's copy
     assert out["no_gym"]
     assert not out["generic_agents"]
-    assert set(out["steps"]) == {"TetherGym/HaloStationkeeping-v1", "TetherGym/HaloDeployment-v1",
-                                 "TetherGym/HaloRetrieval-v1",
-                                 "TetherGym/L2StaticReconfiguration-v1", "TetherGym/Formation-v1"}
+    # every id the checkout registers, and the wheel registers no other
+    from tether_gym.registration import SCENARIOS
+
+    assert set(out["steps"]) == set(SCENARIOS)
+    assert {"TetherGym/HaloStationkeeping-v1", "TetherGym/HaloDeployment-v1",
+            "TetherGym/HaloRetrieval-v1", "TetherGym/L2StaticReconfiguration-v1",
+            "TetherGym/Formation-v1", "TetherGym/HaloStationkeepingSRP-v1"} <= set(SCENARIOS)
     for env_id, (size_ok, finite, reward_type) in out["steps"].items():
         assert size_ok and finite and reward_type == "float", env_id
     assert out["vec"] == [3, 30]  # HaloRetrieval: N = 2
