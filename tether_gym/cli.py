@@ -89,7 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
                             ("evaluate", "evaluate policies over held-out seeds "
                                          "(python -m tether_gym.agents.evaluate)"),
                             ("reproduce", "the paper's numbers and figures "
-                                          "(python -m tether_gym.reproduce)")):
+                                          "(python -m tether_gym.reproduce)"),
+                            ("sweep", "a grid of settings x seeds on Ray Tune (needs the [ray] "
+                                      "extra; python -m tether_gym.training.sweep)")):
         p = sub.add_parser(name, help=help_text, add_help=False)
         p.add_argument("rest", nargs=argparse.REMAINDER)
     bp = sub.add_parser("benchmark", help="run a benchmark (benchmarks/bench_<name>.py)",
@@ -136,6 +138,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         sys.argv[0] = "tether-gym reproduce"
         return int(reproduce_main(argv[1:]) or 0)
+    if argv and argv[0] == "sweep":
+        from tether_gym.training.sweep import main as sweep_main
+
+        sys.argv[0] = "tether-gym sweep"
+        return int(sweep_main(argv[1:]) or 0)
     if argv and argv[0] == "benchmark":
         return _benchmark(argv[1:])
     args = build_parser().parse_args(argv)
