@@ -66,7 +66,6 @@ class Params(NamedTuple):
     governor_min_tension_newton: float
     governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
-    srp_mean: bool  # ... including the formation's mean (else each body's difference from it)
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
     t_ref0: float  # time at which the reference is at phase 0 [tau]
@@ -137,7 +136,8 @@ class BatchState(NamedTuple):
     wp_next: np.ndarray  # (B,) int64 next intermediate waypoint to check
     wp_fail: np.ndarray  # (B,) int64 intermediate waypoints missed
     governed: np.ndarray  # (B,) bool: the governor changed the last interval
-    srp: np.ndarray  # (B, N+1) SRP accelerations along +x, parent first [eps*ell*n^2]
+    srp: np.ndarray  # (B, N+1) SRP forces along +x as the RHS takes them (physics.srp): on
+    #                  the parent's coordinate per unit total mass, then on each tether's
 
 
 class BatchOutput(NamedTuple):
@@ -570,19 +570,10 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         fp[k] *= scale
     fsub = np.zeros((n, 3))
     if p.srp_on:
-        # solar radiation pressure: with the mean (physics.srp.rhs_forces) each subsatellite's
-        # own on its tether coordinate and the mass-weighted total a_bar on the parent's;
-        # without it (srp.differential_forces) a_i - a_bar on the tethers and none on the CM
-        abar = 1.0
+        # solar radiation pressure: the forces physics.srp built at the reset
+        fp[0] += s.srp[b, 0]
         for i in range(n):
-            abar -= s.mu[b, i]
-        abar *= s.srp[b, 0]
-        for i in range(n):
-            abar += s.mu[b, i] * s.srp[b, 1 + i]
-        for i in range(n):
-            fsub[i, 0] = s.srp[b, 1 + i] - (0.0 if p.srp_mean else abar)
-        if p.srp_mean:
-            fp[0] += abar
+            fsub[i, 0] = s.srp[b, 1 + i]
     # 3. integrate the interval; the governor flies it again with less outward acceleration
     #    on every tether whose tension fell below the margin at some integrator step
     #    (T_i/m_i = ... - l_i'', so one unit less l'' gives about one unit more tension:
@@ -851,7 +842,7 @@ class FormationBatch:
             governor_max_ratio=(float(act.governor_max_length_ratio)
                                 if act.reel_governor and act.governor_max_length_ratio
                                 else 0.0),
-            srp_on=bool(cfg.srp.srp_enabled), srp_mean=bool(cfg.srp.srp_include_mean),
+            srp_on=bool(cfg.srp.srp_enabled),
             period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
             t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
             target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,
@@ -1077,7 +1068,8 @@ class FormationBatch:
         st.wp_next[b] = 1
         st.wp_fail[b] = 0
         st.governed[b] = False
-        st.srp[b] = srp_acc
+        st.srp[b, 0] = fp0[0]
+        st.srp[b, 1:] = fsub0[:, 0]
         self.output.reason[b] = REASON_NONE
         observe_member(b, st, self.output, self.params, self.obs_scales, self.task)
 

@@ -94,8 +94,7 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     run_dir = train(parse_args(config["argv"]))
     rows = list(csv.DictReader(io.StringIO((Path(run_dir) / "evaluation.csv").read_text())))
-    mine = next(r for r in rows if r["policy"] not in ("zero", "random", "classical",
-                                                       "constant", "linear", "exponential"))
+    mine = next(r for r in rows if r["policy"] == config["algo"])  # evaluate_run's label
     return {"success_rate": float(mine["success_rate"]),
             "return_mean": float(mine["return_mean"]),
             "wall_s": round(time.perf_counter() - t0, 1), "run_dir": str(run_dir)}
@@ -116,7 +115,7 @@ def run_sweep(scenario: str, algo: str, grid: Sequence[str], seeds: Sequence[int
     out = Path(out).resolve()
     trials_dir = out / "trials"
     trials_dir.mkdir(parents=True, exist_ok=True)
-    configs = [{"point": p, "seed": s,
+    configs = [{"point": p, "seed": s, "algo": algo,
                 "argv": _trial_argv(p, s, env_id, algo, total_timesteps, trials_dir,
                                     extra_sets, env_overrides)}
                for p in points for s in seeds]
