@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import pytest
 import yaml
+from pydantic import ValidationError
 
 from tether_gym.envs import config as C
 from tether_gym.envs.config import ConfigError, load_scenario
@@ -113,8 +116,72 @@ def test_section_and_leaf_overrides_are_typed():
 def test_describe_lists_every_key():
     table = C.describe()
     for sec, cls in C.SECTIONS.items():
-        for f in C.fields(cls):
-            assert f"`{sec}.{f.name}`" in table
+        for key in cls.model_fields:
+            assert f"`{sec}.{key}`" in table
+
+
+def test_models_are_frozen_and_forbid_extra_keys():
+    cfg = load_scenario("halo_retrieval")
+    with pytest.raises(ValidationError, match="frozen"):
+        cfg.task.horizon_days = 1.0
+    with pytest.raises(ValidationError, match="extra"):
+        C.TaskConfig(horizon_dayz=1.0)
+    # the bounds are pydantic constraints in the field metadata, from the one declaration
+    meta = C.TaskConfig.model_fields["horizon_days"].metadata
+    assert any(getattr(m, "gt", None) == 0.0 for m in meta)
+    assert any(getattr(m, "le", None) == 10_000.0 for m in meta)
+    assert C.TaskConfig.model_fields["horizon_days"].json_schema_extra["x-unit"] == "days"
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (dict(horizon_days=float("inf")), "task.horizon_days = inf is out of range: allowed "
+                                          "(0, 10000] days"),
+        (dict(sub_masses_kg=[]), "formation.sub_masses_kg = [] is empty"),
+        (dict(sub_masses_kg=[1.0] * 9), "formation.sub_masses_kg has 9 entries: allowed 1..8"),
+        (dict(length_schedule=[[-1.0, 200.0]]),
+         "task.length_schedule[0][0] = -1.0 is out of range: allowed [0, 1e+05] days"),
+        (dict(length_schedule=[[0.0, 200.0], [5.0, [200.0, -3.0]]]),
+         "task.length_schedule[1][1][1] = -3.0 is out of range: allowed (0, 1e+09] m"),
+        (dict(max_steps_per_interval="10"),
+         "physics.max_steps_per_interval = '10' has the wrong type: expected an integer"),
+        (dict(spin_range_nmean=[1.0]), "randomization.spin_range_nmean = [1.0] has the wrong "
+                                       "type: expected [lo, hi]"),
+        (dict(spin_weight=None), "reward.spin_weight = null is not allowed"),
+        (dict(name=3), "name = 3 has the wrong type"),
+        (dict(spin_nmen=3.0), "did you mean 'spin_nmean'"),
+        (dict(spin_n=3.0), "'spin_n' was renamed 'spin_nmean'"),
+    ],
+)
+def test_more_bad_settings(overrides, message):
+    with pytest.raises(ConfigError) as err:
+        load_scenario("halo_stationkeeping", **overrides)
+    assert message in str(err.value)
+
+
+def test_integral_floats_are_integers():
+    cfg = load_scenario("halo_retrieval", max_steps_per_interval=2.0e6)
+    assert cfg.physics.max_steps_per_interval == 2_000_000
+    assert isinstance(cfg.physics.max_steps_per_interval, int)
+
+
+def test_json_schema_file_is_current_and_accepts_every_shipped_scenario():
+    import jsonschema
+
+    assert C.SCHEMA_PATH.read_text() == C.json_schema()
+    schema = json.loads(C.SCHEMA_PATH.read_text())
+    validator = jsonschema.Draft202012Validator(schema)
+    for name in C.scenario_names():
+        data = yaml.safe_load((C.SCENARIO_DIR / f"{name}.yaml").read_text())
+        errors = list(validator.iter_errors(data))
+        assert not errors, (name, [e.message for e in errors])
+    # and it rejects what the models reject, with the unit in the field
+    assert list(validator.iter_errors({"task": {"horizon_days": -5.0}}))
+    assert list(validator.iter_errors({"task": {"horizon_dayz": 5.0}}))
+    assert list(validator.iter_errors({"orbit": {"reference": "moon"}}))
+    props = schema["$defs"]["TaskConfig"]["properties"]
+    assert props["horizon_days"]["x-unit"] == "days"
 
 
 def test_docs_table_is_current():

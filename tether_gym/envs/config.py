@@ -1,13 +1,20 @@
 """Scenario configuration: the typed, validated description of one environment.
 
-A scenario is ten sections of SI-unit settings, each a frozen dataclass whose fields carry
-their type, unit, allowed range and meaning.  YAML files in ``configs/scenarios/`` set any
-subset of them; missing keys keep the defaults below.  Keyword overrides (``gymnasium.make(id,
-horizon_days=30, spin_weight=2.0)``) name a leaf key directly (every leaf name is unique across
-sections) or pass a whole section as a dict (``reward={"spin_weight": 2.0}``).
+A scenario is ten sections of SI-unit settings, each a frozen pydantic model
+(``extra="forbid"``) whose fields carry their type, unit, allowed range and meaning in the
+field metadata.  YAML files in ``configs/scenarios/`` set any subset of them; missing keys keep
+the defaults below.  Keyword overrides (``gymnasium.make(id, horizon_days=30,
+spin_weight=2.0)``) name a leaf key directly (every leaf name is unique across sections) or pass
+a whole section as a dict (``reward={"spin_weight": 2.0}``).
 
 Everything is validated when the configuration is built: an unknown key, a wrong type or a
-value out of range raises :class:`ConfigError` naming the key, the value and the allowed range.
+value out of range raises :class:`ConfigError` naming the key, the value and the allowed range
+(pydantic's errors are translated, so the message is the same whether the value came from a
+YAML file, a keyword or ``reset(options=...)``).  The cross-field rules (per-tether lists
+broadcast to N, lengths inside the reel limits, the mass ratios, the steps per episode) are
+validators of :class:`ScenarioConfig`.  :func:`describe` (the settings table of
+``docs/environments.md``) and :func:`json_schema` (``configs/scenario.schema.json``) are
+generated from the models.
 
 =================  ==========================================================================
 section            sets
@@ -34,14 +41,22 @@ section            sets
 from __future__ import annotations
 
 import difflib
-import math
+import json
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal, Optional
 
 import yaml
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
 
 from tether_gym.registration import scenario_names
 from tether_gym.resources import scenario_dir
@@ -57,20 +72,144 @@ class ConfigError(ValueError):
     """A scenario setting is unknown, of the wrong type or out of range."""
 
 
+# ------------------------------------------------------------------------------------------
+# Field types: one declaration per setting gives pydantic its type and bounds, and the docs,
+# the template, the JSON Schema and the error messages their unit, range and meaning.
+# ------------------------------------------------------------------------------------------
+class _Spec:
+    """A setting's declaration (``_spec``); :class:`_SectionMeta` turns it into a field."""
+
+    def __init__(self, default, meta: dict):
+        self.default, self.meta = default, meta
+
+
 def _spec(default, kind: str, lo=None, hi=None, *, lo_open=False, hi_open=False, choices=None,
           unit: str = "", doc: str = "", per_tether: bool = False, optional: bool = False):
-    """A dataclass field with its validation metadata.
+    """A setting with its validation metadata.
 
-    kind: "float", "int", "bool", "str", "floats" (a number or a list of N numbers, broadcast to N),
-    "range" (a pair [lo, hi] with lo <= hi, or null when ``optional``), "waypoints".
+    kind: "float", "int", "bool", "str" (one of ``choices``), "floats" (a number or a list of N
+    numbers, broadcast to N), "range" (a pair [lo, hi] with lo <= hi, or null when
+    ``optional``), "waypoints".  ``lo``/``hi`` bound the numbers (open with ``lo_open`` /
+    ``hi_open``); they become pydantic's ``gt``/``ge``/``lt``/``le`` constraints.
     """
     meta = dict(kind=kind, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
                 unit=unit, doc=doc, per_tether=per_tether, optional=optional)
-    return field(default=default, metadata=meta)
+    return _Spec(default, meta)
 
 
-@dataclass(frozen=True)
-class FormationConfig:
+def _bounds(meta) -> dict:
+    out = {}
+    if meta["lo"] is not None:
+        out["gt" if meta["lo_open"] else "ge"] = meta["lo"]
+    if meta["hi"] is not None:
+        out["lt" if meta["hi_open"] else "le"] = meta["hi"]
+    return out
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _integral(v):
+    """An integer written as a float (``2.0e6``) is an integer."""
+    return int(v) if isinstance(v, float) and v.is_integer() else v
+
+
+def _as_tuple(v):
+    """A single number is a one-element list (broadcast to N later)."""
+    return (v,) if _is_number(v) else v
+
+
+def _ordered(v):
+    if v is not None and v[0] > v[1]:
+        raise ValueError("is not a range: expected lo <= hi")
+    return v
+
+
+def _waypoint_lists(v):
+    """``[[t, l], ...]`` -> ``[[t, [l]], ...]`` (anything malformed is left for the checks)."""
+    if isinstance(v, list | tuple):
+        return [[wp[0], _as_tuple(wp[1])] if isinstance(wp, list | tuple) and len(wp) == 2
+                else wp for wp in v]
+    return v
+
+
+def _increasing(v):
+    times = [t for t, _ in v]
+    if times[0] != 0.0:
+        raise ValueError(f"must start at t = 0 (times {times}): the schedule starts at the "
+                         "start of the episode")
+    if any(b <= a for a, b in zip(times[:-1], times[1:], strict=True)):
+        raise ValueError(f"times {times} must be strictly increasing")
+    return v
+
+
+def _field_type(meta):
+    """The pydantic type of a setting (strict: no string or bool read as a number)."""
+    kind = meta["kind"]
+    number = Annotated[float, Field(strict=True, allow_inf_nan=False, **_bounds(meta))]
+    if kind == "float":
+        tp = number
+    elif kind == "int":
+        tp = Annotated[int, BeforeValidator(_integral), Field(strict=True, **_bounds(meta))]
+    elif kind == "bool":
+        tp = Annotated[bool, Field(strict=True)]
+    elif kind == "str":
+        tp = Literal[tuple(meta["choices"])]
+    elif kind == "floats":
+        tp = Annotated[tuple[number, ...],
+                       BeforeValidator(_as_tuple, json_schema_input_type=number | list[number]),
+                       Field(min_length=1)]
+    elif kind == "range":
+        tp = Annotated[tuple[number, number], AfterValidator(_ordered)]
+    elif kind == "waypoints":
+        time = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0.0, le=1e5)]
+        length = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0.0,
+                                        le=meta["hi"])]
+        lengths = Annotated[tuple[length, ...], Field(min_length=1)]
+        tp = Annotated[tuple[tuple[time, lengths], ...],
+                       BeforeValidator(_waypoint_lists,
+                                       json_schema_input_type=list[tuple[time,
+                                                                         length | lengths]]),
+                       Field(min_length=1), AfterValidator(_increasing)]
+    else:
+        raise AssertionError(kind)
+    return Optional[tp] if meta["optional"] else tp  # noqa: UP045 (a runtime type object)
+
+
+class _SectionMeta(type(BaseModel)):
+    """Turns each ``name: type = _spec(...)`` of a section into a pydantic field whose type
+    and constraints come from the spec (so the bounds are written once)."""
+
+    def __new__(mcs, name, bases, namespace, **kwargs):
+        annotations = dict(namespace.get("__annotations__", {}))
+        for key, value in list(namespace.items()):
+            if isinstance(value, _Spec):
+                m = value.meta
+                extra = {k: m[k] for k in ("kind", "unit", "per_tether") if m[k]}
+                annotations[key] = _field_type(m)
+                namespace[key] = Field(value.default, description=m["doc"],
+                                       json_schema_extra={"x-" + k: v for k, v in extra.items()})
+                namespace.setdefault("__setting_meta__", {})[key] = m
+        namespace["__annotations__"] = annotations
+        return super().__new__(mcs, name, bases, namespace, **kwargs)
+
+
+class _Section(BaseModel, metaclass=_SectionMeta):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    @classmethod
+    def settings(cls) -> dict[str, dict]:
+        """Every setting of the section with its metadata (kind, range, unit, doc)."""
+        return dict(cls.__dict__.get("__setting_meta__", {}))
+
+    @classmethod
+    def defaults(cls) -> dict[str, Any]:
+        return {k: f.default for k, f in cls.model_fields.items()}
+
+
+
+class FormationConfig(_Section):
     """The hub-and-spoke formation at the start of an episode (before randomisation)."""
 
     parent_mass_kg: float = _spec(100.0, "float", 0.0, 1e6, lo_open=True, unit="kg",
@@ -99,8 +238,7 @@ ORBITS = ("table1_200000", "table1_400000", "table1_600000", "genesis_north",
           "genesis_south", "family", "l2_point")
 
 
-@dataclass(frozen=True)
-class OrbitConfig:
+class OrbitConfig(_Section):
     """The parent's reference orbit (its centre of mass starts on it)."""
 
     reference: str = _spec("genesis_south", "str", choices=ORBITS,
@@ -116,8 +254,7 @@ class OrbitConfig:
                                    "crossing of the printed initial conditions)")
 
 
-@dataclass(frozen=True)
-class TaskConfig:
+class TaskConfig(_Section):
     """What the agent is asked to do, and for how long."""
 
     length_schedule: tuple = _spec(((0.0, 200.0),), "waypoints", 0.0, 1e9, unit="days, m",
@@ -135,8 +272,7 @@ class TaskConfig:
                                  doc="the spin theta' the reward asks for (0: none)")
 
 
-@dataclass(frozen=True)
-class ActuatorConfig:
+class ActuatorConfig(_Section):
     """Reels and the parent's thruster."""
 
     max_reel_rate_m_s: float = _spec(1e-4, "float", 0.0, 100.0, lo_open=True, unit="m/s",
@@ -180,8 +316,7 @@ class ActuatorConfig:
                                     "well below the tether tensions, ~1e-7 N at 200 m, 10 n")
 
 
-@dataclass(frozen=True)
-class RewardConfig:
+class RewardConfig(_Section):
     """The reward: a success bonus, and bounded shaping that can never outweigh it.
 
     Per episode the return is R = Q + P + F + T + S (see the env's docstring):
@@ -271,8 +406,7 @@ class RewardConfig:
         return 0.1 * self.success_bonus - spread
 
 
-@dataclass(frozen=True)
-class SuccessConfig:
+class SuccessConfig(_Section):
     """The mission's success criterion, checked by the env (``info["is_success"]`` on the last
     step) and read by the evaluator: every condition must hold.
 
@@ -304,8 +438,7 @@ class SuccessConfig:
                                          "over the episode")
 
 
-@dataclass(frozen=True)
-class TerminationConfig:
+class TerminationConfig(_Section):
     """Limits whose violation ends the episode (``terminated``)."""
 
     slack_tension_newton: float = _spec(0.0, "float", 0.0, 1e3, unit="N",
@@ -317,8 +450,7 @@ class TerminationConfig:
                                              "the same phase has left the orbit")
 
 
-@dataclass(frozen=True)
-class RandomizationConfig:
+class RandomizationConfig(_Section):
     """Reset-time draws (uniform); ``reset(options=...)`` overrides any of them for one episode.
 
     Half-widths draw +-value independently per axis or per tether; a range [lo, hi] draws one
@@ -350,8 +482,7 @@ class RandomizationConfig:
                                                "from the masses")
 
 
-@dataclass(frozen=True)
-class SRPConfig:
+class SRPConfig(_Section):
     """Solar radiation pressure, a cannonball model per body (``tether_gym.physics.srp``):
     a_b = C_r,b A_b P / m_b away from the Sun (+x).  Off in the paper's scenarios."""
 
@@ -376,8 +507,7 @@ class SRPConfig:
                                     doc="each subsatellite's C_r")
 
 
-@dataclass(frozen=True)
-class PhysicsConfig:
+class PhysicsConfig(_Section):
     """Model and integrator."""
 
     equations: str = _spec("corrected", "str", choices=("corrected", "paper", "paper-errata"),
@@ -390,7 +520,7 @@ class PhysicsConfig:
                                             "before the step fails (numerical failure)")
 
 
-SECTIONS: dict[str, type] = {
+SECTIONS: dict[str, type[_Section]] = {
     "formation": FormationConfig,
     "orbit": OrbitConfig,
     "task": TaskConfig,
@@ -408,9 +538,9 @@ META_KEYS = ("name", "description")
 #: leaf name -> section name (leaf names are unique across sections).
 LEAF_SECTION: dict[str, str] = {}
 for _sec, _cls in SECTIONS.items():
-    for _f in fields(_cls):
-        assert _f.name not in LEAF_SECTION, _f.name
-        LEAF_SECTION[_f.name] = _sec
+    for _name in _cls.model_fields:
+        assert _name not in LEAF_SECTION, _name
+        LEAF_SECTION[_name] = _sec
 
 
 def _range_text(meta) -> str:
@@ -418,6 +548,8 @@ def _range_text(meta) -> str:
         return "true or false"
     if meta["choices"] is not None:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    if meta["kind"] == "waypoints":
+        return f"times [0, 1e+05] days, lengths (0, {meta['hi']:g}] m"
     lo, hi = meta["lo"], meta["hi"]
     left = "(" if meta["lo_open"] else "["
     right = ")" if meta["hi_open"] else "]"
@@ -425,94 +557,68 @@ def _range_text(meta) -> str:
     return f"{left}{lo:g}, {hi:g}{right}{unit}"
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
+def _expected(meta) -> str:
+    kind, rng = meta["kind"], _range_text(meta)
+    return {"float": f"a number in {rng}", "int": f"an integer in {rng}",
+            "bool": "true or false", "str": f"a string, {rng}",
+            "floats": f"a number or a list of numbers in {rng}",
+            "range": f"[lo, hi] within {rng}" + (" or null" if meta["optional"] else ""),
+            "waypoints": "a list of [t_days, length_m or [lengths_m]] pairs, "
+                         f"{rng}"}[kind]
 
 
-def _check_number(key: str, v, meta, integer: bool = False) -> float | int:
-    if integer:
-        if not (isinstance(v, int) and not isinstance(v, bool)):
-            if _is_number(v) and float(v).is_integer():
-                v = int(v)
-            else:
-                raise ConfigError(f"{key} = {v!r} has the wrong type: expected an integer in "
-                                  f"{_range_text(meta)}")
-    elif not _is_number(v):
-        raise ConfigError(f"{key} = {v!r} has the wrong type: expected a number in "
-                          f"{_range_text(meta)}")
-    x = float(v)
-    lo, hi = meta["lo"], meta["hi"]
-    ok = math.isfinite(x)
-    if ok and lo is not None:
-        ok = x > lo if meta["lo_open"] else x >= lo
-    if ok and hi is not None:
-        ok = x < hi if meta["hi_open"] else x <= hi
-    if not ok:
-        raise ConfigError(f"{key} = {v!r} is out of range: allowed {_range_text(meta)}")
-    return int(v) if integer else x
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal",
+                 "finite_number")
 
 
-def _check_value(key: str, v, meta):
-    kind = meta["kind"]
-    if v is None:
-        if meta["optional"]:
-            return None
-        raise ConfigError(f"{key} = null is not allowed: expected {kind} in {_range_text(meta)}")
-    if kind == "float":
-        return _check_number(key, v, meta)
-    if kind == "bool":
-        if not isinstance(v, bool):
-            raise ConfigError(f"{key} = {v!r} has the wrong type: expected true or false")
-        return v
-    if kind == "int":
-        return _check_number(key, v, meta, integer=True)
-    if kind == "str":
-        if not isinstance(v, str):
-            raise ConfigError(f"{key} = {v!r} has the wrong type: expected a string, "
-                              f"{_range_text(meta)}")
-        if v not in meta["choices"]:
-            raise ConfigError(f"{key} = {v!r} is not allowed: expected {_range_text(meta)}")
-        return v
-    if kind == "floats":
-        items = list(v) if isinstance(v, list | tuple) else [v]
-        if not items:
-            raise ConfigError(f"{key} = {v!r} is empty: expected a number or a list of numbers "
-                              f"in {_range_text(meta)}")
-        return tuple(_check_number(f"{key}[{i}]", x, meta) for i, x in enumerate(items))
-    if kind == "range":
-        if not (isinstance(v, list | tuple) and len(v) == 2):
-            raise ConfigError(f"{key} = {v!r} has the wrong type: expected [lo, hi] within "
-                              f"{_range_text(meta)} or null")
-        lo = _check_number(f"{key}[0]", v[0], meta)
-        hi = _check_number(f"{key}[1]", v[1], meta)
-        if lo > hi:
-            raise ConfigError(f"{key} = {v!r} is not a range: expected lo <= hi")
-        return (lo, hi)
-    if kind == "waypoints":
-        if not (isinstance(v, list | tuple) and len(v) >= 1):
-            raise ConfigError(f"{key} = {v!r} has the wrong type: expected a list of "
-                              "[t_days, length_m] pairs")
-        out = []
-        for i, wp in enumerate(v):
-            if not (isinstance(wp, list | tuple) and len(wp) == 2):
-                raise ConfigError(f"{key}[{i}] = {wp!r} has the wrong type: expected "
-                                  "[t_days, length_m or [lengths_m]]")
-            t = _check_number(f"{key}[{i}][0]", wp[0],
-                              dict(meta, lo=0.0, hi=1e5, unit="days", lo_open=False))
-            lengths = wp[1] if isinstance(wp[1], list | tuple) else [wp[1]]
-            if not lengths:
-                raise ConfigError(f"{key}[{i}][1] = {wp[1]!r} is empty")
-            ls = tuple(_check_number(f"{key}[{i}][1]", x, dict(meta, unit="m", lo_open=True))
-                       for x in lengths)
-            out.append((t, ls))
-        times = [t for t, _ in out]
-        if times[0] != 0.0:
-            raise ConfigError(f"{key}[0][0] = {times[0]!r} must be 0 (the schedule starts at "
-                              "the start of the episode)")
-        if any(b <= a for a, b in zip(times[:-1], times[1:], strict=True)):
-            raise ConfigError(f"{key} times {times} must be strictly increasing")
-        return tuple(out)
-    raise AssertionError(kind)
+def _key_text(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _config_error(exc: ValidationError, prefix: str = "",
+                  section: type[_Section] | None = None) -> ConfigError:
+    """pydantic's first error as a :class:`ConfigError` naming the key, the value and the
+    allowed range (``prefix`` replaces the section in the key, e.g. ``options``)."""
+    err = exc.errors()[0]
+    cause = (err.get("ctx") or {}).get("error")
+    loc = tuple(err["loc"])
+    if isinstance(cause, ConfigError):  # a cross-field rule: its message is complete
+        return cause
+    if section is None:
+        sec = SECTIONS.get(loc[0]) if loc else None
+        leaf = loc[1] if len(loc) > 1 else None
+        key = _key_text(loc)
+    else:
+        sec, leaf = section, loc[0] if loc else None
+        key = f"{prefix}[{leaf!r}]" + _key_text((0, *loc[1:]))[3:]
+    meta = sec.settings().get(leaf) if sec is not None and isinstance(leaf, str) else None
+    value = err.get("input")
+    kind = err["type"]
+    if meta is None:  # name / description, or a key that is not a setting
+        if kind == "extra_forbidden":
+            return ConfigError(f"unknown key {key}")
+        return ConfigError(f"{key} = {value!r}: {err['msg']}")
+    if kind == "missing" and isinstance(loc[-1], int):  # a tuple too short: name the whole
+        key = key[: key.rindex("[")]
+    shown = "null" if value is None else repr(value)
+    if kind in _BOUND_ERRORS:
+        allowed = _range_text(meta)
+        if meta["kind"] == "waypoints":  # [i][0] a time, [i][1][j] a length
+            allowed = ("[0, 1e+05] days" if len(loc) == 4 and loc[-1] == 0
+                       else f"(0, {meta['hi']:g}] m")
+        return ConfigError(f"{key} = {shown} is out of range: allowed {allowed}")
+    if kind == "literal_error":
+        return ConfigError(f"{key} = {shown} is not allowed: expected {_range_text(meta)}")
+    if kind == "too_short":
+        return ConfigError(f"{key} = {shown} is empty: expected {_expected(meta)}")
+    if kind in ("value_error", "assertion_error") and cause is not None:
+        return ConfigError(f"{key} = {shown} {cause}")
+    if value is None:
+        return ConfigError(f"{key} = null is not allowed: expected {_expected(meta)}")
+    return ConfigError(f"{key} = {shown} has the wrong type: expected {_expected(meta)}")
 
 
 #: keys renamed when the unit suffixes were made unambiguous (``_n`` meant both the mean motion
@@ -533,22 +639,114 @@ def _suggest(key: str, allowed) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-@dataclass(frozen=True)
-class ScenarioConfig:
+def _broadcast(key: str, values, n: int):
+    """A raw per-tether value (a number, or a list of 1 or N) as N values; anything else is
+    left for the field's own check."""
+    if _is_number(values):
+        return [values] * n
+    if isinstance(values, list | tuple):
+        if len(values) == 1:
+            return list(values) * n
+        if len(values) != n and values:
+            raise ConfigError(f"{key} has {len(values)} entries but the formation has N = {n} "
+                              "tethers (len(formation.sub_masses_kg)); give 1 or N values")
+    return values
+
+
+#: the settings marked ``per_tether``, per section (broadcast to N before validation)
+_PER_TETHER = {sec: [k for k, m in cls.settings().items() if m["per_tether"]]
+               for sec, cls in SECTIONS.items()}
+
+
+class ScenarioConfig(BaseModel):
     """A complete, validated scenario.  Build it with :func:`load_scenario`."""
 
-    name: str = "formation"
-    description: str = ""
-    formation: FormationConfig = field(default_factory=FormationConfig)
-    orbit: OrbitConfig = field(default_factory=OrbitConfig)
-    task: TaskConfig = field(default_factory=TaskConfig)
-    actuators: ActuatorConfig = field(default_factory=ActuatorConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    success: SuccessConfig = field(default_factory=SuccessConfig)
-    termination: TerminationConfig = field(default_factory=TerminationConfig)
-    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
-    srp: SRPConfig = field(default_factory=SRPConfig)
-    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    name: str = Field("formation", strict=True, description="the scenario's name")
+    description: str = Field("", strict=True, description="one line on what it is for")
+    formation: FormationConfig = Field(default_factory=FormationConfig)
+    orbit: OrbitConfig = Field(default_factory=OrbitConfig)
+    task: TaskConfig = Field(default_factory=TaskConfig)
+    actuators: ActuatorConfig = Field(default_factory=ActuatorConfig)
+    reward: RewardConfig = Field(default_factory=RewardConfig)
+    success: SuccessConfig = Field(default_factory=SuccessConfig)
+    termination: TerminationConfig = Field(default_factory=TerminationConfig)
+    randomization: RandomizationConfig = Field(default_factory=RandomizationConfig)
+    srp: SRPConfig = Field(default_factory=SRPConfig)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _broadcast_per_tether(cls, data: Any) -> Any:
+        """Per-tether values (one number or N) become N values, N = len(sub_masses_kg)."""
+        if not isinstance(data, Mapping):
+            return data
+        data = {k: (v.model_dump() if isinstance(v, BaseModel) else v) for k, v in data.items()}
+        formation = data.get("formation", {})
+        if not isinstance(formation, Mapping):
+            return data
+        masses = formation.get("sub_masses_kg", FormationConfig.defaults()["sub_masses_kg"])
+        n = 1 if _is_number(masses) else len(masses) if isinstance(masses, list | tuple) \
+            else None
+        if n is None or n == 0:
+            return data
+        if n > MAX_TETHERS:
+            raise ConfigError(f"formation.sub_masses_kg has {n} entries: allowed "
+                              f"1..{MAX_TETHERS} subsatellites")
+        for sec, keys in _PER_TETHER.items():
+            body = data.get(sec, {})
+            if not isinstance(body, Mapping):
+                continue
+            body = dict(body)
+            defaults = SECTIONS[sec].defaults()
+            for key in keys:
+                body[key] = _broadcast(f"{sec}.{key}", body.get(key, defaults[key]), n)
+            data[sec] = body
+        task = data.get("task", {})
+        wps = task.get("length_schedule", TaskConfig.defaults()["length_schedule"]) \
+            if isinstance(task, Mapping) else None
+        if isinstance(wps, list | tuple):
+            data["task"] = {**task, "length_schedule": [
+                [wp[0], _broadcast(f"task.length_schedule[{i}][1]", wp[1], n)]
+                if isinstance(wp, list | tuple) and len(wp) == 2 else wp
+                for i, wp in enumerate(wps)]}
+        return data
+
+    @model_validator(mode="after")
+    def _cross_check(self) -> ScenarioConfig:
+        """Checks that involve several keys."""
+        n = self.n_tethers
+        a, f = self.actuators, self.formation
+        if a.min_tether_length_m >= a.max_tether_length_m:
+            raise ConfigError(f"actuators.min_tether_length_m = {a.min_tether_length_m!r} must "
+                              "be below actuators.max_tether_length_m = "
+                              f"{a.max_tether_length_m!r}")
+        lim = f"[{a.min_tether_length_m:g}, {a.max_tether_length_m:g}] m (actuators.min/max_" \
+              "tether_length_m)"
+        for i, length in enumerate(f.tether_length_m):
+            if not a.min_tether_length_m <= length <= a.max_tether_length_m:
+                raise ConfigError(f"formation.tether_length_m[{i}] = {length!r} is out of "
+                                  f"range: allowed {lim}")
+        for i, (_, ls) in enumerate(self.task.length_schedule):
+            for j, length in enumerate(ls):
+                if not a.min_tether_length_m <= length <= a.max_tether_length_m:
+                    raise ConfigError(f"task.length_schedule[{i}][1][{j}] = {length!r} is out "
+                                      f"of range: allowed {lim}")
+        steps = self.task.horizon_days / self.task.control_interval_days
+        if steps > 1_000_000:
+            raise ConfigError(f"task.horizon_days / task.control_interval_days = {steps:.0f} "
+                              "steps: allowed at most 1,000,000 steps per episode")
+        mrr = self.randomization.mass_ratio_range
+        if mrr is not None and mrr[1] * n >= 1.0:
+            raise ConfigError(f"randomization.mass_ratio_range = {list(mrr)!r} is out of range: "
+                              f"with N = {n} subsatellites allowed mu_i < 1/N = {1.0 / n:.4g} "
+                              "(the parent keeps some mass)")
+        if self.orbit.reference == "l2_point" and self.orbit.start_phase != 0.0:
+            raise ConfigError(f"orbit.start_phase = {self.orbit.start_phase!r} is not allowed "
+                              "with orbit.reference = 'l2_point' (a fixed point has no phase): "
+                              "allowed 0")
+        return self
 
     @property
     def n_tethers(self) -> int:
@@ -566,15 +764,15 @@ class ScenarioConfig:
             return v
 
         out: dict[str, Any] = {"name": self.name, "description": self.description}
-        for sec in SECTIONS:
+        for sec, cls in SECTIONS.items():
             obj = getattr(self, sec)
             body = {}
-            for f in fields(obj):
-                v = getattr(obj, f.name)
-                if f.metadata["kind"] == "waypoints":
-                    body[f.name] = [[t, plain(ls, True)] for t, ls in v]
+            for key, meta in cls.settings().items():
+                v = getattr(obj, key)
+                if meta["kind"] == "waypoints":
+                    body[key] = [[t, plain(ls, True)] for t, ls in v]
                 else:
-                    body[f.name] = plain(v, f.metadata["per_tether"])
+                    body[key] = plain(v, meta["per_tether"])
             out[sec] = body
         return out
 
@@ -584,6 +782,22 @@ class ScenarioConfig:
     def replace(self, **overrides) -> ScenarioConfig:
         """A new validated config with leaf-key or section overrides applied."""
         return build_config(self.to_dict(), overrides)
+
+
+def with_options(section: _Section, options: Mapping, prefix: str = "options",
+                 what: str = "option") -> _Section:
+    """``section`` with some of its settings replaced, validated (a bad value raises
+    :class:`ConfigError` naming ``prefix[key]``); what ``reset(options=...)`` uses."""
+    cls = type(section)
+    settings = cls.settings()
+    for key in options:
+        if key not in settings:
+            raise ConfigError(f"unknown {what} {key!r}{_suggest(key, settings)}; "
+                              f"allowed: {', '.join(settings)}")
+    try:
+        return cls.model_validate({**section.model_dump(), **options})
+    except ValidationError as exc:
+        raise _config_error(exc, prefix, cls) from None
 
 
 def _read_yaml(path: Path) -> dict:
@@ -617,7 +831,7 @@ def _merge(base: dict, data: Mapping, origin: str) -> None:
                               f"{', '.join(list(SECTIONS) + list(META_KEYS))}")
         if not isinstance(body, Mapping):
             raise ConfigError(f"section {sec!r} in {origin} must be a mapping, got {body!r}")
-        allowed = [f.name for f in fields(SECTIONS[sec])]
+        allowed = list(SECTIONS[sec].model_fields)
         for key, value in body.items():
             if key not in allowed:
                 raise ConfigError(f"unknown key {sec}.{key} in {origin}{_suggest(key, allowed)}"
@@ -649,78 +863,10 @@ def build_config(data: Mapping | None = None, overrides: Mapping | None = None,
     merged: dict = {}
     _merge(merged, data or {}, origin)
     _merge(merged, _overrides_to_sections(overrides or {}), "keyword overrides")
-    kwargs: dict[str, Any] = {k: merged[k] for k in META_KEYS if k in merged}
-    for sec, cls in SECTIONS.items():
-        body = merged.get(sec, {})
-        values = {}
-        for f in fields(cls):
-            raw = body.get(f.name, f.default)
-            values[f.name] = _check_value(f"{sec}.{f.name}", raw, f.metadata)
-        kwargs[sec] = cls(**values)
-    cfg = ScenarioConfig(**kwargs)
-    _cross_check(cfg)
-    return cfg
-
-
-def _broadcast(key: str, values, n: int):
-    if values is None:
-        return None
-    if len(values) == 1:
-        return tuple(values) * n
-    if len(values) != n:
-        raise ConfigError(f"{key} has {len(values)} entries but the formation has N = {n} "
-                          "tethers (len(formation.sub_masses_kg)); give 1 or N values")
-    return tuple(values)
-
-
-def _cross_check(cfg: ScenarioConfig) -> None:
-    """Checks that involve several keys; also broadcasts per-tether values to N."""
-    n = cfg.n_tethers
-    if n > MAX_TETHERS:
-        raise ConfigError(f"formation.sub_masses_kg has {n} entries: allowed 1..{MAX_TETHERS} "
-                          "subsatellites")
-    f = cfg.formation
-    object.__setattr__(f, "tether_length_m",
-                       _broadcast("formation.tether_length_m", f.tether_length_m, n))
-    object.__setattr__(f, "theta_deg", _broadcast("formation.theta_deg", f.theta_deg, n))
-    object.__setattr__(f, "phi_deg", _broadcast("formation.phi_deg", f.phi_deg, n))
-    object.__setattr__(f, "phi_rate_nmean",
-                       _broadcast("formation.phi_rate_nmean", f.phi_rate_nmean, n))
-    object.__setattr__(cfg.srp, "sub_areas_m2", _broadcast("srp.sub_areas_m2",
-                                                          cfg.srp.sub_areas_m2, n))
-    object.__setattr__(cfg.srp, "sub_reflectivity", _broadcast("srp.sub_reflectivity",
-                                                              cfg.srp.sub_reflectivity, n))
-    a = cfg.actuators
-    if a.min_tether_length_m >= a.max_tether_length_m:
-        raise ConfigError(f"actuators.min_tether_length_m = {a.min_tether_length_m!r} must be "
-                          f"below actuators.max_tether_length_m = {a.max_tether_length_m!r}")
-    lim = f"[{a.min_tether_length_m:g}, {a.max_tether_length_m:g}] m (actuators.min/max_" \
-          "tether_length_m)"
-    for i, length in enumerate(f.tether_length_m):
-        if not a.min_tether_length_m <= length <= a.max_tether_length_m:
-            raise ConfigError(f"formation.tether_length_m[{i}] = {length!r} is out of range: "
-                              f"allowed {lim}")
-    wps = []
-    for i, (t, ls) in enumerate(cfg.task.length_schedule):
-        ls = _broadcast(f"task.length_schedule[{i}][1]", ls, n)
-        for j, length in enumerate(ls):
-            if not a.min_tether_length_m <= length <= a.max_tether_length_m:
-                raise ConfigError(f"task.length_schedule[{i}][1][{j}] = {length!r} is out of "
-                                  f"range: allowed {lim}")
-        wps.append((t, ls))
-    object.__setattr__(cfg.task, "length_schedule", tuple(wps))
-    steps = cfg.task.horizon_days / cfg.task.control_interval_days
-    if steps > 1_000_000:
-        raise ConfigError(f"task.horizon_days / task.control_interval_days = {steps:.0f} steps: "
-                          "allowed at most 1,000,000 steps per episode")
-    mrr = cfg.randomization.mass_ratio_range
-    if mrr is not None and mrr[1] * n >= 1.0:
-        raise ConfigError(f"randomization.mass_ratio_range = {list(mrr)!r} is out of range: with "
-                          f"N = {n} subsatellites allowed mu_i < 1/N = {1.0 / n:.4g} (the "
-                          "parent keeps some mass)")
-    if cfg.orbit.reference == "l2_point" and cfg.orbit.start_phase != 0.0:
-        raise ConfigError(f"orbit.start_phase = {cfg.orbit.start_phase!r} is not allowed with "
-                          "orbit.reference = 'l2_point' (a fixed point has no phase): allowed 0")
+    try:
+        return ScenarioConfig.model_validate(merged)
+    except ValidationError as exc:
+        raise _config_error(exc) from None
 
 
 def resolve_scenario_path(scenario: str | os.PathLike) -> Path:
@@ -780,12 +926,12 @@ def template_yaml() -> str:
     ]
     for sec, cls in SECTIONS.items():
         lines.append(f"{sec}:")
-        for f in fields(cls):
-            unit = f.metadata["unit"]
-            lines.append(f"  # {f.metadata['doc']}" + (f" [{unit}]" if unit else ""))
-            val = yaml.safe_dump(d[sec][f.name], default_flow_style=True).strip()
+        for key, meta in cls.settings().items():
+            unit = meta["unit"]
+            lines.append(f"  # {meta['doc']}" + (f" [{unit}]" if unit else ""))
+            val = yaml.safe_dump(d[sec][key], default_flow_style=True).strip()
             val = val.removesuffix("...").strip()
-            lines.append(f"  {f.name}: {val}")
+            lines.append(f"  {key}: {val}")
     return "\n".join(lines) + "\n"
 
 
@@ -793,11 +939,29 @@ def describe() -> str:
     """Markdown table of every setting: key, default, allowed range, meaning."""
     lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
     for sec, cls in SECTIONS.items():
-        for f in fields(cls):
-            m = f.metadata
+        defaults = cls.defaults()
+        for key, m in cls.settings().items():
             allowed = _range_text(m) if m["kind"] not in ("waypoints",) else "see doc"
-            lines.append(f"| `{sec}.{f.name}` | `{f.default!r}` | {allowed} | {m['doc']} |")
+            lines.append(f"| `{sec}.{key}` | `{defaults[key]!r}` | {allowed} | {m['doc']} |")
     return "\n".join(lines)
+
+
+#: where :func:`json_schema` is kept (a test keeps the file equal to it)
+SCHEMA_PATH = SCENARIO_DIR.parent / "scenario.schema.json"
+
+
+def json_schema() -> str:
+    """JSON Schema (draft 2020-12) of a scenario YAML file, generated from the models.
+
+    Every setting has its description, its bounds and, as ``x-unit``, its unit; editors that
+    read JSON Schema for YAML (e.g. the YAML language server: ``# yaml-language-server:
+    $schema=../scenario.schema.json``) complete and check the keys.  The per-tether broadcast
+    and the cross-field rules are not expressible in it; :func:`load_scenario` checks them.
+    """
+    schema = ScenarioConfig.model_json_schema(mode="validation")
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "tether-gym scenario"
+    return json.dumps(schema, indent=1, sort_keys=True) + "\n"
 
 
 __all__ = [

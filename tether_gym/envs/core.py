@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numba
@@ -44,7 +44,7 @@ from tether_gym.physics.integrate import dop853_interval, init_geometry
 from tether_gym.physics.laws import SEG_POLY, eval_segments, waypoint_lengths
 
 from . import observation as ob
-from .config import RandomizationConfig, ScenarioConfig, _check_value
+from .config import RandomizationConfig, ScenarioConfig, with_options
 
 
 # ------------------------------------------------------------------------------------------
@@ -976,16 +976,14 @@ class FormationBatch:
             return base
         if not isinstance(options, Mapping):
             raise ValueError(f"options must be a dict of randomization keys, got {options!r}")
+        settings = RandomizationConfig.settings()
         values = {}
-        meta = {fl.name: fl.metadata for fl in fields(RandomizationConfig)}
         for key, value in options.items():
-            if key not in meta:
-                raise ValueError(f"unknown reset option {key!r}; allowed: {', '.join(meta)}")
-            if meta[key]["kind"] == "range" and isinstance(value, int | float) \
-                    and not isinstance(value, bool):
+            if key in settings and settings[key]["kind"] == "range" \
+                    and isinstance(value, int | float) and not isinstance(value, bool):
                 value = (value, value)  # a single number fixes the value for this episode
-            values[key] = _check_value(f"options[{key!r}]", value, meta[key])
-        return replace(base, **values)
+            values[key] = value
+        return with_options(base, values, prefix="options", what="reset option")
 
     def reset_member(self, b: int, rng: np.random.Generator, options: Mapping | None = None):
         """Draw formation b's initial state from ``rng`` (fixed draw order) and observe it."""
