@@ -288,3 +288,71 @@ def test_linear_schedule_as_in_the_zoo(tmp_path):
     with pytest.raises(train.TrainConfigError, match="start > 0"):
         train.resolve_train_config(train.parse_args(["--set", "learning_rate=lin_0"]),
                                    "TetherGym/HaloRetrieval-v1")
+
+
+def test_training_config_is_one_pydantic_model_per_algorithm():
+    """Frozen, extra keys forbidden, SB3's bounds in the field metadata; the cross-field rules
+    (policy_kwargs against the policy, validation seeds below the held-out ones) are
+    validators."""
+    from pydantic import ValidationError
+
+    from tether_gym.training.config import train_model
+
+    ppo = train_model("ppo")
+    cfg = ppo()
+    with pytest.raises(ValidationError, match="frozen"):
+        cfg.gamma = 0.5
+    with pytest.raises(ValidationError, match="extra"):
+        ppo(gama=0.99)
+    assert any(getattr(m, "le", None) == 1.0 for m in ppo.model_fields["gamma"].metadata)
+    assert ppo.model_fields["checkpoint_freq"].json_schema_extra["x-unit"] == "env steps"
+    assert "target_kl" in ppo.model_fields and "target_kl" not in train_model("sac").model_fields
+    with pytest.raises(ValidationError, match="val_seed = 9990"):
+        ppo(val_seed=9990)
+    with pytest.raises(ValidationError, match="unknown key 'foo'"):
+        ppo(policy_kwargs={"foo": 1})
+
+
+@pytest.mark.parametrize("algo, setting, message", [
+    ("ppo", "gamma=1.5", "gamma = 1.5: allowed a number > 0 and <= 1"),
+    ("sac", "ent_coef=-1", "ent_coef = -1: allowed a number >= 0"),
+    ("ppo", "batch_size=2.5", "batch_size = 2.5 has the wrong type: expected an integer"),
+    ("ppo", "learning_rate=fast", "learning_rate = 'fast' has the wrong type"),
+    ("sac", "action_noise={type: pink}", "action_noise.type = 'pink'"),
+    ("ppo", "action_noise={type: normal}", "unknown key 'action_noise'"),
+    ("sac", "train_freq=[1, hour]", "train_freq"),
+])
+def test_bad_sb3_values_name_the_setting(algo, setting, message):
+    with pytest.raises(train.TrainConfigError) as err:
+        train.resolve_train_config(train.Args(algo=algo, set=[setting]),
+                                   "TetherGym/HaloRetrieval-v1")
+    assert message in str(err.value)
+
+
+def test_numbers_as_yaml_writes_them():
+    cfg = train.resolve_train_config(
+        train.Args(algo="sac", set=["learning_rate=3e-4", "total_timesteps=1e5",
+                                    "ent_coef=auto_0.1", "train_freq=[1, step]"]),
+        "TetherGym/HaloRetrieval-v1")
+    assert cfg["learning_rate"] == 3e-4 and cfg["total_timesteps"] == 100_000
+    assert isinstance(cfg["total_timesteps"], int)
+    assert cfg["ent_coef"] == "auto_0.1" and cfg["train_freq"] == [1, "step"]
+
+
+def test_training_json_schemas_are_current_and_accept_the_committed_configs():
+    import jsonschema
+
+    from tether_gym.training.config import json_schema, schema_path
+
+    for algo in train.ALGOS:
+        assert schema_path(algo).read_text() == json_schema(algo)
+    for path in train.CONFIG_DIR.glob("*.yaml"):
+        if path.stem.startswith("rllib_"):
+            continue
+        algo = path.stem.split("_")[0]
+        validator = jsonschema.Draft202012Validator(json.loads(schema_path(algo).read_text()))
+        data = yaml.safe_load(path.read_text())
+        errors = [e.message for e in validator.iter_errors(data)]
+        assert not errors, (path.name, errors)
+        assert list(validator.iter_errors({"default": {"gamma": 2.0}}))
+        assert list(validator.iter_errors({"HaloDeploy": {}}))

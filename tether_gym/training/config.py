@@ -10,14 +10,27 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import inspect
+import json
+import typing
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 import torch
 import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    create_model,
+    model_validator,
+)
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
@@ -41,29 +54,125 @@ class TrainConfigError(ValueError):
 
 
 # ------------------------------------------------------------------------------------------
-# Training config: configs/train/<algo>.yaml, one block per scenario plus `default`
+# Training config: configs/train/<algo>.yaml, one block per scenario plus `default`.  One
+# pydantic model per algorithm (:func:`train_model`): train.py's own keys (TrainSettings) plus
+# the SB3 constructor's, typed from SB3's defaults, bounded where SB3's meaning bounds them.
 # ------------------------------------------------------------------------------------------
+def _numeric_string(v: Any) -> Any:
+    """YAML 1.1 reads ``3e-4`` (no dot) as a string: numeric strings are numbers."""
+    if isinstance(v, str):
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    return v
+
+
+def _integral(v: Any) -> Any:
+    v = _numeric_string(v)
+    return int(v) if isinstance(v, float) and v.is_integer() else v
+
+
+def _int(default: int, description: str = "", unit: str = "", **bounds) -> Any:
+    extra = {"x-unit": unit} if unit else None
+    shown = Annotated[int, Field(**bounds)]  # the JSON Schema's view (YAML writes numbers)
+    return Annotated[int, BeforeValidator(_integral, json_schema_input_type=shown),
+                     Field(strict=True, description=description, json_schema_extra=extra,
+                           **bounds)], default
+
+
+def _float(default: float, description: str = "", **bounds) -> Any:
+    shown = Annotated[float, Field(**bounds)]
+    return Annotated[float, BeforeValidator(_numeric_string, json_schema_input_type=shown),
+                     Field(strict=True, allow_inf_nan=False, description=description,
+                           **bounds)], default
+
+
+def _bool(default: bool, description: str = "") -> Any:
+    return Annotated[bool, Field(strict=True, description=description)], default
+
+
+#: SB3 arguments that also take a schedule, written as in rl-baselines3-zoo: ``lin_3e-4`` is a
+#: linear decay from 3e-4 at the start of training to 0 at the end
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+
+
+def _schedule(v: Any) -> Any:
+    if isinstance(v, str) and v.startswith("lin_"):
+        start = _numeric_string(v.removeprefix("lin_"))
+        if isinstance(start, str):
+            raise ValueError("lin_<start> needs a number as its start")
+        if not start > 0:
+            raise ValueError("lin_<start> needs a start > 0")
+        return f"lin_{float(start)!r}"
+    return v
+
+
+class NoiseSpec(BaseModel):
+    """``action_noise`` of SAC/TD3: ``{type: normal | ornstein_uhlenbeck, sigma: 0.1}``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    type: Literal["normal", "ornstein_uhlenbeck"]
+    sigma: Annotated[float, Field(strict=True, gt=0.0, allow_inf_nan=False)] = 0.1
+
+
+NOISE_TYPES = ("normal", "ornstein_uhlenbeck")
+
+
+class TrainSettings(BaseModel):
+    """train.py's own keys (everything else in a block is an SB3 constructor argument)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    total_timesteps: _int(1_000_000, "env steps to train for, over all sub-envs",
+                          "env steps", ge=1)[0] = 1_000_000
+    n_envs: _int(16, "formations stepped together (one SB3VecEnv)", ge=1, le=4096)[0] = 16
+    policy: str = Field("MlpPolicy", strict=True, description="SB3 policy alias")
+    norm_obs: _bool(False, "VecNormalize the observations")[0] = False
+    norm_reward: _bool(False, "VecNormalize the rewards (by the discounted return's std)")[0] \
+        = False
+    clip_obs: _float(10.0, "VecNormalize's clip of the normalised observations", gt=0.0)[0] \
+        = 10.0
+    checkpoint_freq: _int(100_000, "env steps between checkpoints", "env steps", ge=1)[0] \
+        = 100_000
+    keep_checkpoints: _int(3, "checkpoints kept (the oldest are deleted)", ge=1)[0] = 3
+    checkpoint_replay_buffer: _bool(False, "also save SAC/TD3's replay buffer (large)")[0] \
+        = False
+    n_eval_episodes: _int(20, "held-out episodes of the evaluation after training", ge=1)[0] \
+        = 20
+    eval_seed: _int(10_000, "first seed of the held-out evaluation", ge=0)[0] = 10_000
+    val_freq: _int(0, "env steps between validation points (0: no validation during "
+                   "training)", "env steps", ge=0)[0] = 0
+    val_episodes: _int(32, "episodes per validation point", ge=1)[0] = 32
+    val_seed: _int(5_000, "first validation seed (all of them below the held-out 10000)",
+                   ge=0)[0] = 5_000
+    residual: Literal["none", "classical"] = Field(
+        "none", description="none, or classical: the model's action is a residual on the "
+                            "classical controller's")
+    residual_scale: _float(0.25, "scale of the residual action", gt=0.0, le=2.0)[0] = 0.25
+    device: str = Field("cpu", strict=True, description="torch device")
+    env_overrides: dict[str, Any] = Field(default_factory=dict,
+                                          description="scenario settings for every env of the "
+                                                      "run (checked when the envs are made)")
+
+
 #: keys of train.py itself, with their defaults; every other key goes to the SB3 constructor
-TRAIN_KEYS: dict[str, Any] = {
-    "total_timesteps": 1_000_000,
-    "n_envs": 16,
-    "policy": "MlpPolicy",
-    "norm_obs": False,
-    "norm_reward": False,
-    "clip_obs": 10.0,
-    "checkpoint_freq": 100_000,
-    "keep_checkpoints": 3,
-    "checkpoint_replay_buffer": False,
-    "n_eval_episodes": 20,
-    "eval_seed": 10_000,
-    "val_freq": 0,
-    "val_episodes": 32,
-    "val_seed": 5_000,
-    "residual": "none",
-    "residual_scale": 0.25,
-    "device": "cpu",
-    "env_overrides": {},
+TRAIN_KEYS: dict[str, Any] = {k: (f.default_factory() if f.default_factory else f.default)
+                              for k, f in TrainSettings.model_fields.items()}
+
+#: bounds of SB3's arguments, from their meaning in SB3's docs (a discount in (0, 1], counts
+#: >= 1, rates > 0); -1 is SB3's "every rollout" / "as many as steps" for the two that take it
+SB3_BOUNDS: dict[str, dict[str, float]] = {
+    "learning_rate": {"gt": 0.0}, "n_steps": {"ge": 1}, "batch_size": {"ge": 1},
+    "n_epochs": {"ge": 1}, "gamma": {"gt": 0.0, "le": 1.0}, "gae_lambda": {"ge": 0.0, "le": 1.0},
+    "clip_range": {"gt": 0.0}, "ent_coef": {"ge": 0.0}, "vf_coef": {"ge": 0.0},
+    "max_grad_norm": {"gt": 0.0}, "sde_sample_freq": {"ge": -1}, "stats_window_size": {"ge": 1},
+    "buffer_size": {"ge": 1}, "learning_starts": {"ge": 0}, "tau": {"gt": 0.0, "le": 1.0},
+    "gradient_steps": {"ge": -1}, "target_update_interval": {"ge": 1},
+    "policy_delay": {"ge": 1}, "target_policy_noise": {"ge": 0.0},
+    "target_noise_clip": {"ge": 0.0},
 }
+
 # SB3 constructor arguments that this script sets itself or that need Python objects
 _SB3_RESERVED = {"self", "policy", "env", "tensorboard_log", "verbose", "seed", "device",
                  "_init_setup_model", "rollout_buffer_class", "rollout_buffer_kwargs",
@@ -74,7 +183,6 @@ _POLICY_RESERVED = {"self", "observation_space", "action_space", "lr_schedule",
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU,
     "leaky_relu": torch.nn.LeakyReLU, "gelu": torch.nn.GELU, "silu": torch.nn.SiLU}
-NOISE_TYPES = ("normal", "ornstein_uhlenbeck")
 
 
 def sb3_defaults(algo: str) -> dict[str, Any]:
@@ -92,138 +200,164 @@ def policy_keys(algo: str, policy: str) -> list[str]:
     return [k for k in params if k not in _POLICY_RESERVED]
 
 
-def _coerce_number(where: str, value: Any, integer: bool) -> int | float:
-    # YAML 1.1 reads 3e-4 (no dot) as a string: accept the numeric strings, nothing else
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            pass
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise TrainConfigError(f"{where} = {value!r} has the wrong type: expected "
-                               f"{'an integer' if integer else 'a number'}")
-    if integer:
-        if not float(value).is_integer():
-            raise TrainConfigError(f"{where} = {value!r}: expected an integer")
-        return int(value)
-    return float(value)
+_LIN = Annotated[str, Field(pattern=r"^lin_")]
+_AUTO = Annotated[str, Field(pattern=r"^auto(_[0-9.eE+-]+)?$")]
 
 
-#: SB3 arguments that also take a schedule, written as in rl-baselines3-zoo: ``lin_3e-4`` is a
-#: linear decay from 3e-4 at the start of training to 0 at the end
-SCHEDULE_KEYS = ("learning_rate", "clip_range")
+def _either(number: Any, text: Any, before: Any = None) -> Any:
+    """A number, else a string of the given form (tried in that order)."""
+    tp = Annotated[Union[number, text], Field(union_mode="left_to_right")]  # noqa: UP007
+    return tp if before is None else Annotated[tp, before]
 
 
-def _check_value(where: str, key: str, value: Any, default: Any) -> Any:
-    """Type-check one value against the type of its default."""
-    if key in SCHEDULE_KEYS and isinstance(value, str) and value.startswith("lin_"):
-        start = _coerce_number(where, value.removeprefix("lin_"), False)
-        if not start > 0:
-            raise TrainConfigError(f"{where} = {value!r}: lin_<start> needs a start > 0")
-        return f"lin_{start!r}"
-    if key == "train_freq" and isinstance(value, list | tuple):  # [n, "step" | "episode"]
-        if len(value) != 2 or value[1] not in ("step", "episode"):
-            raise TrainConfigError(f"{where} = {value!r}: expected an integer or "
-                                   "[n, 'step' | 'episode']")
-        return [_coerce_number(where, value[0], True), value[1]]
+def _sb3_field(key: str, default: Any) -> tuple[Any, Any]:
+    """The pydantic type of one SB3 argument, from the type of SB3's default."""
+    bounds = SB3_BOUNDS.get(key, {})
+    if key == "policy_kwargs":
+        return Optional[dict[str, Any]], None  # noqa: UP045 (checked by the model validator)
+    if key == "action_noise":
+        return Optional[NoiseSpec], None  # noqa: UP045
+    if key == "train_freq":  # n, or [n, "step" | "episode"]
+        n = Annotated[int, BeforeValidator(_integral, json_schema_input_type=int),
+                      Field(strict=True, ge=1)]
+        return Union[n, tuple[n, Literal["step", "episode"]]], default  # noqa: UP007
     if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise TrainConfigError(f"{where} = {value!r} has the wrong type: expected true or "
-                                   "false")
-        return value
+        return _bool(default)
     if isinstance(default, int):
-        return _coerce_number(where, value, True)
+        return _int(default, **bounds)
     if isinstance(default, float):
-        return _coerce_number(where, value, False)
-    if isinstance(default, str):  # e.g. ent_coef: 'auto' or a number
-        if isinstance(value, str):
-            try:
-                return float(value)
-            except ValueError:
-                return value
-        return _coerce_number(where, value, False)
-    if isinstance(default, dict) and not isinstance(value, Mapping):
-        raise TrainConfigError(f"{where} = {value!r} has the wrong type: expected a mapping")
-    return value
+        tp, _ = _float(default, **bounds)
+        if key in SCHEDULE_KEYS:  # a number or "lin_<start>"
+            tp = _either(tp, _LIN, BeforeValidator(_schedule))
+        return tp, default
+    if isinstance(default, str):  # ent_coef / target_entropy: "auto" (or "auto_0.1") or a number
+        tp, _ = _float(0.0, **bounds)
+        return _either(tp, _AUTO), default
+    if key == "clip_range_vf":  # null, a number or a schedule
+        tp, _ = _float(0.0, gt=0.0)
+        return Optional[_either(tp, _LIN, BeforeValidator(_schedule))], default  # noqa: UP045
+    tp, _ = _float(0.0)  # target_kl: null or a number
+    return Optional[tp], default  # noqa: UP045
 
 
-def _check_policy_kwargs(where: str, value: Any, algo: str, policy: str) -> dict:
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise TrainConfigError(f"{where} = {value!r} has the wrong type: expected a mapping")
-    allowed = policy_keys(algo, policy)
-    for key, v in value.items():
+def _check_policy_kwargs(self, info: ValidationInfo):
+    """policy_kwargs against the policy's own constructor, and the validation seeds below the
+    held-out ones (cross-field checks; the second only on a whole config, not on one block
+    of it: context ``{"partial": True}``)."""
+    kwargs = self.policy_kwargs or {}
+    allowed = policy_keys(self.algo_name, self.policy)
+    for key, v in kwargs.items():
         if key not in allowed:
-            raise TrainConfigError(f"{where}: unknown key {key!r}; allowed keys of "
-                                   f"policy_kwargs ({policy}): {', '.join(allowed)}")
+            raise TrainConfigError(f"policy_kwargs: unknown key {key!r}; allowed keys of "
+                                   f"policy_kwargs ({self.policy}): {', '.join(allowed)}")
         if key == "activation_fn" and v not in ACTIVATIONS:
-            raise TrainConfigError(f"{where}.activation_fn = {v!r}: allowed "
+            raise TrainConfigError(f"policy_kwargs.activation_fn = {v!r}: allowed "
                                    f"{', '.join(ACTIVATIONS)}")
-    return dict(value)
+    if not (info.context or {}).get("partial") and self.val_seed + self.val_episodes > 10_000:
+        raise TrainConfigError(f"val_seed = {self.val_seed!r} with val_episodes = "
+                               f"{self.val_episodes!r}: allowed val_seed 0 .. 10000 - "
+                               "val_episodes (validation seeds stay below the held-out 10000+)")
+    return self
 
 
-def _check_action_noise(where: str, value: Any) -> dict | None:
-    if value is None:
-        return None
-    if not isinstance(value, Mapping) or set(value) - {"type", "sigma"} \
-            or value.get("type") not in NOISE_TYPES:
-        raise TrainConfigError(f"{where} = {value!r}: expected null or {{type: "
-                               f"{' | '.join(NOISE_TYPES)}, sigma: <number>}}")
-    return {"type": value["type"],
-            "sigma": _coerce_number(f"{where}.sigma", value.get("sigma", 0.1), False)}
+@functools.cache
+def train_model(algo: str) -> type[TrainSettings]:
+    """The pydantic model of a complete training config for ``algo`` (frozen, extra keys
+    forbidden): :class:`TrainSettings` plus SB3's constructor arguments."""
+    if algo not in ALGOS:
+        raise TrainConfigError(f"--algo = {algo!r}: allowed {', '.join(ALGOS)}")
+    fields_ = {k: _sb3_field(k, d) for k, d in sb3_defaults(algo).items()}
+    model = create_model(f"{algo.upper()}TrainConfig", __base__=TrainSettings,
+                         __validators__={"_cross": model_validator(mode="after")(
+                             _check_policy_kwargs)},
+                         **fields_)
+    model.algo_name = algo
+    return model
+
+
+class _Bounds:
+    """pydantic's error context (``{"ge": 0}``) read like a constraint."""
+
+    def __init__(self, ctx: Mapping):
+        self.gt, self.ge, self.lt, self.le = (ctx.get(k) for k in ("gt", "ge", "lt", "le"))
+
+
+def _bound_text(meta: list) -> str:
+    parts = {}
+    for m in meta:
+        for name in ("gt", "ge", "lt", "le"):
+            if getattr(m, name, None) is not None:
+                parts[name] = getattr(m, name)
+    lo = (f"> {parts['gt']:g}" if "gt" in parts else f">= {parts['ge']:g}" if "ge" in parts
+          else None)
+    hi = (f"< {parts['lt']:g}" if "lt" in parts else f"<= {parts['le']:g}" if "le" in parts
+          else None)
+    return " and ".join(x for x in (lo, hi) if x)
+
+
+def _train_error(exc: ValidationError, model: type[TrainSettings], where: str
+                 ) -> TrainConfigError:
+    """pydantic's first error, as today's messages: where, key, value, what is allowed."""
+    err = exc.errors()[0]
+    cause = (err.get("ctx") or {}).get("error")
+    if isinstance(cause, TrainConfigError):  # a cross-field check: complete but for `where`
+        return TrainConfigError(f"{where}: {cause}")
+    loc = tuple(err["loc"])
+    key = str(loc[0]) if loc else ""
+    at = ".".join(str(p) for p in loc if not str(p).startswith(("function-", "lax-", "str",
+                                                               "float", "int", "tuple")))
+    value = err.get("input")
+    kind = err["type"]
+    allowed = list(model.model_fields)
+    if kind == "extra_forbidden":
+        close = difflib.get_close_matches(key, allowed, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return TrainConfigError(f"unknown key {key!r} in {where}{hint}; allowed keys: "
+                                f"{', '.join(allowed)}")
+    info = model.model_fields.get(key)
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal",
+                "finite_number") and info is not None:
+        integer = info.annotation is int
+        bound = _bound_text(info.metadata) or _bound_text([_Bounds(err.get("ctx") or {})]) \
+            or err["msg"]
+        return TrainConfigError(f"{where}: {at} = {value!r}: allowed "
+                                f"{'an integer' if integer else 'a number'} {bound}")
+    if kind == "literal_error":
+        choices = typing.get_args(info.annotation) if info is not None and key == at else ()
+        allowed_text = ", ".join(choices) if choices else err["ctx"]["expected"]
+        return TrainConfigError(f"{where}: {at} = {value!r}: allowed {allowed_text}")
+    if kind == "value_error" and cause is not None:
+        return TrainConfigError(f"{where}: {at} = {value!r}: {cause}")
+    expected = {"int_type": "an integer", "int_from_float": "an integer",
+                "int_parsing": "an integer", "float_type": "a number",
+                "bool_type": "true or false", "dict_type": "a mapping",
+                "string_type": "a string"}.get(kind)
+    if expected is None and info is not None and info.annotation is int:
+        expected = "an integer"
+    return TrainConfigError(f"{where}: {at} = {value!r} has the wrong type: expected "
+                            f"{expected or err['msg']}")
 
 
 def validate_block(block: Mapping, algo: str, where: str) -> dict[str, Any]:
-    """Check the keys and value types of one training-config block; returns a copy."""
+    """Check the keys and value types of one training-config block; returns the keys it sets,
+    validated by the algorithm's model (:func:`train_model`), as plain values."""
     if not isinstance(block, Mapping):
         raise TrainConfigError(f"{where} must be a mapping of settings, got {block!r}")
-    defaults = {**TRAIN_KEYS, **sb3_defaults(algo)}
-    out: dict[str, Any] = {}
-    for key, value in block.items():
-        if key not in defaults:
-            close = difflib.get_close_matches(key, list(defaults), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise TrainConfigError(f"unknown key {key!r} in {where}{hint}; allowed keys: "
-                                   f"{', '.join(defaults)}")
-        at = f"{where}: {key}"
-        if key == "policy_kwargs":
-            out[key] = _check_policy_kwargs(at, value, algo,
-                                            block.get("policy", TRAIN_KEYS["policy"]))
-        elif key == "action_noise":
-            out[key] = _check_action_noise(at, value)
-        elif key == "env_overrides":
-            if not isinstance(value, Mapping):
-                raise TrainConfigError(f"{at} = {value!r}: expected a mapping of scenario "
-                                       "settings")
-            out[key] = dict(value)
-        elif key == "residual":
-            if value not in RESIDUALS:
-                raise TrainConfigError(f"{at} = {value!r}: allowed {', '.join(RESIDUALS)}")
-            out[key] = value
-        elif value is None or defaults[key] is None:  # e.g. target_kl: null or a number
-            out[key] = value
-            if isinstance(value, str):
-                try:
-                    out[key] = float(value)
-                except ValueError:
-                    pass
-        else:
-            out[key] = _check_value(at, key, value, defaults[key])
-    for key in ("total_timesteps", "n_envs", "checkpoint_freq", "keep_checkpoints",
-                "val_episodes"):
-        if key in out and out[key] < 1:
-            raise TrainConfigError(f"{where}: {key} = {out[key]!r}: allowed an integer >= 1")
-    if "val_freq" in out and out["val_freq"] < 0:
-        raise TrainConfigError(f"{where}: val_freq = {out['val_freq']!r}: allowed an integer "
-                               ">= 0 (0: no validation during training)")
-    if "val_seed" in out and out["val_seed"] < 0:
-        raise TrainConfigError(f"{where}: val_seed = {out['val_seed']!r}: allowed 0 .. "
-                               "10000 - val_episodes")
-    if "residual_scale" in out and not 0.0 < out["residual_scale"] <= 2.0:
-        raise TrainConfigError(f"{where}: residual_scale = {out['residual_scale']!r}: allowed "
-                               "(0, 2] (the model's action is scaled by it)")
-    return out
+    model = train_model(algo)
+    try:
+        checked = model.model_validate(dict(block), context={"partial": True})
+    except ValidationError as exc:
+        raise _train_error(exc, model, where) from None
+    return {k: _plain(v) for k, v in checked.model_dump(include=set(block)).items()}
+
+
+def _plain(v: Any) -> Any:
+    """Tuples as lists (as YAML writes them), recursively."""
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    return v
 
 
 def load_train_yaml(path: Path, algo: str) -> dict[str, dict]:
@@ -330,14 +464,23 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
                 merged[key] = {**merged[key], **value}
             else:
                 merged[key] = value
-    merged["policy_kwargs"] = merged.get("policy_kwargs") or {}
-    if merged["val_seed"] + merged["val_episodes"] > 10_000:
-        raise TrainConfigError(f"val_seed = {merged['val_seed']!r} with val_episodes = "
-                               f"{merged['val_episodes']!r}: allowed val_seed 0 .. 10000 - "
-                               "val_episodes (validation seeds stay below the held-out 10000+)")
+    merged = validate_config(merged, args.algo, _display_path(config_path))
     config_file = _display_path(config_path)
     return {"algo": args.algo, "scenario": env_id, "seed": args.seed,
             "config_file": config_file, **merged}
+
+
+def validate_config(merged: Mapping[str, Any], algo: str, where: str) -> dict[str, Any]:
+    """A whole training config (every key), validated with the cross-field checks; plain
+    values, ``policy_kwargs`` a mapping (``{}`` for none)."""
+    model = train_model(algo)
+    try:
+        checked = model.model_validate(dict(merged))
+    except ValidationError as exc:
+        raise _train_error(exc, model, where) from None
+    out = {k: _plain(v) for k, v in checked.model_dump().items()}
+    out["policy_kwargs"] = out.get("policy_kwargs") or {}
+    return out
 
 
 def sb3_kwargs(cfg: Mapping[str, Any], n_actions: int) -> dict[str, Any]:
@@ -360,3 +503,33 @@ def sb3_kwargs(cfg: Mapping[str, Any], n_actions: int) -> dict[str, Any]:
     return kwargs
 
 
+
+
+def schema_path(algo: str) -> Path:
+    """Where :func:`json_schema` of ``algo`` is kept (a test keeps the files current)."""
+    return CONFIG_DIR / f"{algo}.schema.json"
+
+
+def json_schema(algo: str) -> str:
+    """JSON Schema (draft 2020-12) of a training YAML for ``algo``, from its model: a mapping
+    of blocks (``default`` and the scenarios' short names), each any subset of the settings.
+
+    The policy_kwargs keys and the validation-seed range are cross-field rules that the
+    schema does not express; :func:`resolve_train_config` checks them.
+    """
+    from tether_gym.envs import SCENARIOS
+
+    block = train_model(algo).model_json_schema(mode="validation")
+    defs = block.pop("$defs", {})
+    defs["block"] = block
+    blocks = ["default"] + [short_name(i) for i in SCENARIOS]
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": f"tether-gym training config ({algo})",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {name: {"anyOf": [{"$ref": "#/$defs/block"}, {"type": "null"}]}
+                       for name in blocks},
+        "$defs": defs,
+    }
+    return json.dumps(schema, indent=1, sort_keys=True) + "\n"
