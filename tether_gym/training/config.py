@@ -73,23 +73,25 @@ def _integral(v: Any) -> Any:
     return int(v) if isinstance(v, float) and v.is_integer() else v
 
 
-def _int(default: int, description: str = "", unit: str = "", **bounds) -> Any:
+def _int(description: str = "", unit: str = "", **bounds) -> Any:
+    """An integer setting's type (an integral float, ``2.0e6``, is an integer)."""
     extra = {"x-unit": unit} if unit else None
     shown = Annotated[int, Field(**bounds)]  # the JSON Schema's view (YAML writes numbers)
     return Annotated[int, BeforeValidator(_integral, json_schema_input_type=shown),
                      Field(strict=True, description=description, json_schema_extra=extra,
-                           **bounds)], default
+                           **bounds)]
 
 
-def _float(default: float, description: str = "", **bounds) -> Any:
+def _float(description: str = "", **bounds) -> Any:
+    """A finite number setting's type (a numeric string from YAML 1.1 is a number)."""
     shown = Annotated[float, Field(**bounds)]
     return Annotated[float, BeforeValidator(_numeric_string, json_schema_input_type=shown),
                      Field(strict=True, allow_inf_nan=False, description=description,
-                           **bounds)], default
+                           **bounds)]
 
 
-def _bool(default: bool, description: str = "") -> Any:
-    return Annotated[bool, Field(strict=True, description=description)], default
+def _bool(description: str = "") -> Any:
+    return Annotated[bool, Field(strict=True, description=description)]
 
 
 #: SB3 arguments that also take a schedule, written as in rl-baselines3-zoo: ``lin_3e-4`` is a
@@ -124,32 +126,32 @@ class TrainSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 
-    total_timesteps: _int(1_000_000, "env steps to train for, over all sub-envs",
-                          "env steps", ge=1)[0] = 1_000_000
-    n_envs: _int(16, "formations stepped together (one SB3VecEnv)", ge=1, le=4096)[0] = 16
+    total_timesteps: _int("env steps to train for, over all sub-envs",
+                          "env steps", ge=1) = 1_000_000
+    n_envs: _int("formations stepped together (one SB3VecEnv)", ge=1, le=4096) = 16
     policy: str = Field("MlpPolicy", strict=True, description="SB3 policy alias")
-    norm_obs: _bool(False, "VecNormalize the observations")[0] = False
-    norm_reward: _bool(False, "VecNormalize the rewards (by the discounted return's std)")[0] \
+    norm_obs: _bool("VecNormalize the observations") = False
+    norm_reward: _bool("VecNormalize the rewards (by the discounted return's std)") \
         = False
-    clip_obs: _float(10.0, "VecNormalize's clip of the normalised observations", gt=0.0)[0] \
+    clip_obs: _float("VecNormalize's clip of the normalised observations", gt=0.0) \
         = 10.0
-    checkpoint_freq: _int(100_000, "env steps between checkpoints", "env steps", ge=1)[0] \
+    checkpoint_freq: _int("env steps between checkpoints", "env steps", ge=1) \
         = 100_000
-    keep_checkpoints: _int(3, "checkpoints kept (the oldest are deleted)", ge=1)[0] = 3
-    checkpoint_replay_buffer: _bool(False, "also save SAC/TD3's replay buffer (large)")[0] \
+    keep_checkpoints: _int("checkpoints kept (the oldest are deleted)", ge=1) = 3
+    checkpoint_replay_buffer: _bool("also save SAC/TD3's replay buffer (large)") \
         = False
-    n_eval_episodes: _int(20, "held-out episodes of the evaluation after training", ge=1)[0] \
+    n_eval_episodes: _int("held-out episodes of the evaluation after training", ge=1) \
         = 20
-    eval_seed: _int(10_000, "first seed of the held-out evaluation", ge=0)[0] = 10_000
-    val_freq: _int(0, "env steps between validation points (0: no validation during "
-                   "training)", "env steps", ge=0)[0] = 0
-    val_episodes: _int(32, "episodes per validation point", ge=1)[0] = 32
-    val_seed: _int(5_000, "first validation seed (all of them below the held-out 10000)",
-                   ge=0)[0] = 5_000
+    eval_seed: _int("first seed of the held-out evaluation", ge=0) = 10_000
+    val_freq: _int("env steps between validation points (0: no validation during "
+                   "training)", "env steps", ge=0) = 0
+    val_episodes: _int("episodes per validation point", ge=1) = 32
+    val_seed: _int("first validation seed (all of them below the held-out 10000)",
+                   ge=0) = 5_000
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
-    residual_scale: _float(0.25, "scale of the residual action", gt=0.0, le=2.0)[0] = 0.25
+    residual_scale: _float("scale of the residual action", gt=0.0, le=2.0) = 0.25
     device: str = Field("cpu", strict=True, description="torch device")
     env_overrides: dict[str, Any] = Field(default_factory=dict,
                                           description="scenario settings for every env of the "
@@ -222,22 +224,19 @@ def _sb3_field(key: str, default: Any) -> tuple[Any, Any]:
                       Field(strict=True, ge=1)]
         return Union[n, tuple[n, Literal["step", "episode"]]], default  # noqa: UP007
     if isinstance(default, bool):
-        return _bool(default)
+        return _bool(), default
     if isinstance(default, int):
-        return _int(default, **bounds)
+        return _int(**bounds), default
     if isinstance(default, float):
-        tp, _ = _float(default, **bounds)
+        tp = _float(**bounds)
         if key in SCHEDULE_KEYS:  # a number or "lin_<start>"
             tp = _either(tp, _LIN, BeforeValidator(_schedule))
         return tp, default
     if isinstance(default, str):  # ent_coef / target_entropy: "auto" (or "auto_0.1") or a number
-        tp, _ = _float(0.0, **bounds)
-        return _either(tp, _AUTO), default
+        return _either(_float(**bounds), _AUTO), default
     if key == "clip_range_vf":  # null, a number or a schedule
-        tp, _ = _float(0.0, gt=0.0)
-        return Optional[_either(tp, _LIN, BeforeValidator(_schedule))], default  # noqa: UP045
-    tp, _ = _float(0.0)  # target_kl: null or a number
-    return Optional[tp], default  # noqa: UP045
+        return Optional[_either(_float(gt=0.0), _LIN, BeforeValidator(_schedule))], default  # noqa: UP045
+    return Optional[_float()], default  # noqa: UP045 (target_kl: null or a number)
 
 
 def _check_policy_kwargs(self, info: ValidationInfo):

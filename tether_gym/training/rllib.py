@@ -22,16 +22,16 @@ sync wrapper.
 from __future__ import annotations
 
 import datetime as dt
-import math
 import os
 import shutil
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Optional
 
 import numpy as np
 import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from tether_gym.agents.base import Policy
 from tether_gym.envs import ConfigError, load_scenario
@@ -39,32 +39,45 @@ from tether_gym.io import atomic_write_json, atomic_write_text, atomic_write_yam
 from tether_gym.overrides import parse_assignment
 from tether_gym.registration import resolve_env_id, resolve_scenario, short_name
 from tether_gym.resources import train_config_dir
+from tether_gym.training.config import _float, _int, _train_error
 
 __all__ = ["RLLIB_KEYS", "RLlibPolicy", "ray_available", "train_rllib"]
 
-#: The settings of an RLlib run (configs/train/rllib_ppo.yaml, ``--set``) and their defaults.
-RLLIB_KEYS: dict[str, Any] = {
-    "total_timesteps": 3_000_000,
-    "num_env_runners": 1,            # + the learner: a trial reserves 1 + runners CPUs
-    "num_envs_per_env_runner": 16,   # one project vector env of 16 formations per runner
-    "num_cpus_per_env_runner": 1,
-    "train_batch_size_per_learner": 8192,  # 16 x 512, as the SB3 PPO config
-    "minibatch_size": 256,
-    "num_epochs": 10,
-    "lr": 3e-4,
-    "gamma": 0.995,
-    "lambda_": 0.95,
-    "clip_param": 0.2,
-    "entropy_coeff": 0.005,
-    "vf_loss_coeff": 0.5,
-    "grad_clip": 0.5,
-    "fcnet_hiddens": [64, 64],
-    "checkpoint_every": 10,          # iterations
-    "n_eval_episodes": 100,
-    "eval_seed": 10000,
-    "env_overrides": {},
-    "ray_num_cpus": None,            # local Ray only: logical CPUs (None: Ray's count)
-}
+class RLlibSettings(BaseModel):
+    """The settings of an RLlib run (configs/train/rllib_ppo.yaml, ``--set``): frozen, extra
+    keys forbidden, bounded like their SB3 counterparts (:mod:`tether_gym.training.config`)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    total_timesteps: _int("env steps to train for", "env steps", ge=1) = 3_000_000
+    num_env_runners: _int("env runners; a trial reserves 1 + runners CPUs", ge=0) = 1
+    num_envs_per_env_runner: _int("one project vector env of this many formations per "
+                                  "runner", ge=1) = 16
+    num_cpus_per_env_runner: _float("CPUs Ray reserves per runner", gt=0.0) = 1.0
+    train_batch_size_per_learner: _int("16 x 512, as the SB3 PPO config", ge=1) = 8192
+    minibatch_size: _int("SGD minibatch", ge=1) = 256
+    num_epochs: _int("SGD epochs per batch", ge=1) = 10
+    lr: _float("Adam step size", gt=0.0) = 3e-4
+    gamma: _float("discount", gt=0.0, le=1.0) = 0.995
+    lambda_: _float("GAE lambda", ge=0.0, le=1.0) = 0.95
+    clip_param: _float("PPO clip range", gt=0.0) = 0.2
+    entropy_coeff: _float("entropy bonus", ge=0.0) = 0.005
+    vf_loss_coeff: _float("value-loss weight", ge=0.0) = 0.5
+    grad_clip: _float("global gradient-norm clip", gt=0.0) = 0.5
+    fcnet_hiddens: list[Annotated[int, Field(strict=True, ge=1)]] = Field(
+        default_factory=lambda: [64, 64], min_length=1, description="hidden layer sizes")
+    checkpoint_every: _int("iterations between checkpoints", ge=1) = 10
+    n_eval_episodes: _int("held-out episodes of the evaluation after training", ge=1) \
+        = 100
+    eval_seed: _int("first seed of the held-out evaluation", ge=0) = 10_000
+    env_overrides: dict[str, Any] = Field(default_factory=dict,
+                                          description="scenario settings for every env")
+    ray_num_cpus: Optional[_int("local Ray only: logical CPUs (null: Ray's count)",  # noqa
+                                ge=1)] = None
+
+
+#: The settings of an RLlib run and their defaults.
+RLLIB_KEYS: dict[str, Any] = RLlibSettings().model_dump()
 ALGO = "rllib_ppo"
 
 
@@ -111,22 +124,10 @@ def resolve_config(scenario: str, config: str | None, sets: list[str],
         env_over[key] = value
     cfg["env_overrides"] = env_over
     load_scenario(resolve_scenario(scenario)[1], **env_over)  # validate the overrides now
-    for key in ("lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_loss_coeff",
-                "grad_clip", "num_cpus_per_env_runner"):
-        value = cfg[key]
-        try:  # YAML 1.1 reads a bare 1e-4 as a string
-            cfg[key] = float(value)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{key} = {value!r}: allowed a number") from None
-        if not (math.isfinite(cfg[key]) and cfg[key] >= 0.0):
-            raise ConfigError(f"{key} = {value!r}: allowed a finite number >= 0")
-    for key in ("total_timesteps", "num_env_runners", "num_envs_per_env_runner",
-                "train_batch_size_per_learner", "minibatch_size", "num_epochs",
-                "checkpoint_every", "n_eval_episodes"):
-        value = cfg[key]
-        low = 0 if key == "num_env_runners" else 1
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
-            raise ConfigError(f"{key} = {value!r}: allowed an integer >= {low}")
+    try:
+        cfg = RLlibSettings.model_validate(cfg).model_dump()
+    except ValidationError as exc:
+        raise ConfigError(str(_train_error(exc, RLlibSettings, str(path)))) from None
     return cfg
 
 
