@@ -148,16 +148,20 @@ def test_reward_terms_match_info_in_vector_env():
 
 
 def test_disabled_autoreset_freezes_ended_sub_envs():
-    venv = TetherFormationVectorEnv(2, scenario="halo_stationkeeping",
+    venv = TetherFormationVectorEnv(2, scenario="halo_stationkeeping", max_episode_steps=4,
                                     autoreset_mode=AutoresetMode.DISABLED)
+    zero = np.zeros((2, 5))
     venv.reset(seed=0, options={"injection_velocity_m_s": 0.0})
-    # sub-env 1 ends after 2 steps (horizon via a reset option is not possible: use actions)
-    venv._batch.steps[1] = venv._batch.horizon_steps - 2
     for _ in range(2):
-        _, _, _, tr, _ = venv.step(np.zeros((2, 5)))
+        venv.step(zero)
+    # sub-env 0 restarts: sub-env 1 reaches the 4-step horizon two steps before it
+    venv.reset(options={"reset_mask": np.array([True, False])})
+    for _ in range(2):
+        _, _, _, tr, _ = venv.step(zero)
     assert tr.tolist() == [False, True]
     frozen = venv.states[1].copy()
-    obs, r, te, tr, _ = venv.step(np.zeros((2, 5)))
+    obs, r, te, tr, _ = venv.step(zero)
     assert np.array_equal(venv.states[1], frozen) and r[1] == 0.0 and not (te[1] or tr[1])
-    obs, _ = venv.reset(options={"reset_mask": np.array([False, True])})
-    assert obs[1, -1] == 1.0 and venv._batch.steps[0] == 3
+    obs, info = venv.reset(options={"reset_mask": np.array([False, True])})
+    # the last observation is the fraction of the horizon left: sub-env 0 is 3 steps in
+    assert obs[1, -1] == 1.0 and obs[0, -1] == pytest.approx(1.0 - 3 / 4)
