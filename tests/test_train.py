@@ -356,3 +356,38 @@ def test_training_json_schemas_are_current_and_accept_the_committed_configs():
         assert not errors, (path.name, errors)
         assert list(validator.iter_errors({"default": {"gamma": 2.0}}))
         assert list(validator.iter_errors({"HaloDeploy": {}}))
+
+
+def test_best_validation_model_is_kept_and_evaluated(tmp_path):
+    """save_best: the model of the best validation row (success, then return) is kept as
+    best_model.zip with its sidecar, loads as a policy that reproduces its validation row,
+    and is evaluated beside the final model (row ``ppo-best``)."""
+    from tether_gym.agents.evaluate import evaluate
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.training.benchmark import _read_evaluation, read_run
+
+    args = small_args(tmp_path, "--set", "val_freq=512", "--set", "val_episodes=3",
+                      "--set", "save_best=true")
+    run_dir = train.train(args)
+    rows = train.read_validation_csv(run_dir / "logs" / "validation.csv")
+    assert [r["num_timesteps"] for r in rows] == [0, 512, 1024, 1536, 2048]
+    trained = [r for r in rows if r["num_timesteps"] > 0]  # the untrained row is no candidate
+    best_row = max(trained, key=lambda r: (r["success_rate"], r["return_mean"]))
+    first_best = next(r for r in trained if (r["success_rate"], r["return_mean"])
+                      == (best_row["success_rate"], best_row["return_mean"]))
+    meta = json.loads((run_dir / "best_model.json").read_text())
+    assert meta["num_timesteps"] == first_best["num_timesteps"]  # ties keep the earlier one
+    assert meta["validation"]["return_mean"] == first_best["return_mean"]
+    policy = SB3Policy.load(run_dir / "best_model.zip")
+    again = evaluate({"best": policy}, "HaloRetrieval", n_episodes=3, seed=5000,
+                     horizon_days=20).policies["best"]
+    assert float(np.mean(again.values("episode_return"))) == pytest.approx(
+        first_best["return_mean"], rel=1e-9)
+    assert _read_evaluation(run_dir / "evaluation.csv", "ppo") is not None
+    # evaluated beside the final model, unless it is the final model (then once, as "ppo")
+    is_final = first_best["num_timesteps"] == 2048
+    assert (_read_evaluation(run_dir / "evaluation.csv", "ppo-best") is None) == is_final
+    run = read_run(run_dir)
+    assert np.isfinite(run.best_success)
+    if is_final:
+        assert (run.best_success, run.best_ret) == (run.success, run.ret)

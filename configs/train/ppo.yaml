@@ -3,8 +3,8 @@
 # HaloStationkeeping, L2StaticReconfiguration, Formation) on top of `default`.  Keys:
 # train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward, clip_obs,
 # checkpoint_freq, keep_checkpoints, n_eval_episodes, eval_seed, val_freq, val_episodes,
-# val_seed, residual, residual_scale, device, env_overrides) and the arguments of SB3's PPO
-# constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
+# val_seed, save_best, residual, residual_scale, device, env_overrides) and the arguments of
+# SB3's PPO constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
 # need a dot or the !!float tag (YAML 1.1 reads a bare 3e-4 as a string).  The residual agents
 # on the classical controller are configs/train/ppo_residual.yaml.
 #
@@ -40,6 +40,10 @@ default:
   val_freq: 250000          # here: the learning curve, 32 validation episodes per point (~2 %
                             # of the training time)
   val_episodes: 32
+  save_best: true           # zoo's best_model: the model of the best validation point (seeds
+                            # 5000-5031) is kept and evaluated on the held-out seeds beside the
+                            # final one (the validation curves swing by 10-30 points between
+                            # points, results/benchmark/runs/*/logs/validation.csv)
   residual: none
 
 HaloRetrieval:

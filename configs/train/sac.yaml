@@ -2,8 +2,8 @@
 # HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, Formation) on top
 # of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward,
 # clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer, n_eval_episodes,
-# eval_seed, residual, residual_scale, device, env_overrides) and the arguments of SB3's SAC
-# constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
+# eval_seed, val_freq, val_episodes, val_seed, save_best, residual, residual_scale, device,
+# env_overrides) and the arguments of SB3's SAC constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
 # need a dot or the !!float tag.
 #
 # Sources: "SB3" = the SAC constructor's default in stable-baselines3 2.9; "zoo" =
@@ -36,6 +36,10 @@ default:
   n_eval_episodes: 100      # the held-out evaluation after training
   val_freq: 50000           # the learning curve (32 validation episodes per point)
   val_episodes: 32
+  save_best: true           # zoo's best_model: the model of the best validation point (seeds
+                            # 5000-5031) is kept and evaluated on the held-out seeds beside the
+                            # final one (the validation curves swing by 10-30 points between
+                            # points, results/benchmark/runs/*/logs/validation.csv)
   residual: none
 
 HaloStationkeeping:

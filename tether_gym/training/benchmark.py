@@ -49,7 +49,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from tether_gym.training.callbacks import read_validation_csv
+from tether_gym.training.callbacks import BEST_STEM, read_validation_csv
+from tether_gym.training.evaluation import BEST_SUFFIX, trained_label
 
 # the study's files, relative to the working directory (the repository root, where the README
 # runs these commands)
@@ -79,6 +80,8 @@ class Run:
     success: float = math.nan  # held-out success rate of the final model
     ret: float = math.nan  # its held-out mean return
     eval_episodes: int = 0
+    best_success: float = math.nan  # the same of the best validation model (save_best)
+    best_ret: float = math.nan
 
 
 def _short(scenario: str) -> str:
@@ -116,11 +119,15 @@ def read_run(path: Path) -> Run | None:
               finished=bool(meta) and (path / "evaluation.csv").is_file(),
               num_timesteps=int(steps),
               wall_seconds=float(curve[-1]["time_s"]) if curve else math.nan, curve=curve)
-    label = cfg["algo"] if cfg.get("residual", "none") == "none" else \
-        f"{cfg['algo']}+{cfg['residual']}"
+    label = trained_label({"residual": "none", **cfg})
     found = _read_evaluation(path / "evaluation.csv", label)
     if found is not None:
         run.success, run.ret, run.eval_episodes = found
+    best = _read_evaluation(path / "evaluation.csv", label + BEST_SUFFIX)
+    if best is not None:
+        run.best_success, run.best_ret, _ = best
+    elif (path / f"{BEST_STEM}.json").is_file() and found is not None:
+        run.best_success, run.best_ret = run.success, run.ret  # the best was the final model
     return run
 
 
@@ -176,6 +183,18 @@ def agent_rows(runs: Sequence[Run]) -> list[dict[str, Any]]:
             "wall_time": _mean_std([r.wall_seconds for r in group], 1 / 60, 0, " min"),
             "_success": float(np.mean([r.success for r in group])),
         })
+        best = [r for r in group if np.isfinite(r.best_success)]
+        if best:  # model selection on the validation seeds, then the held-out numbers
+            rows.append({
+                "task": task, "policy": f"{algo} (from scratch, best on validation)",
+                "seeds": ", ".join(str(r.seed) for r in best),
+                "success": _mean_std([r.best_success for r in best], 100.0, 0, " %"),
+                "return": _mean_std([r.best_ret for r in best], 1.0, 3),
+                "env_steps": ", ".join(f"{s:.2g}" for s in sorted({r.num_timesteps
+                                                                    for r in best})),
+                "wall_time": _mean_std([r.wall_seconds for r in best], 1 / 60, 0, " min"),
+                "_success": float(np.mean([r.best_success for r in best])),
+            })
     return rows
 
 
@@ -191,11 +210,13 @@ def table_markdown(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
         out.append("|" + "---|" * len(COLUMNS))
         for row in rows:
             out.append("| " + " | ".join(str(row[k]) for k, _ in COLUMNS) + " |")
-        if not any(row["policy"].endswith("(from scratch)") for row in rows):
+        if not any("(from scratch" in row["policy"] for row in rows):
             out.append("| *no finished from-scratch run yet* | | | | | |")
         out.append("")
     out.append("Success and return of an agent: mean ± std over its training seeds of the final "
-               "model's held-out numbers (seeds 10000–10099); baselines: 100 held-out episodes "
+               "model's held-out numbers (seeds 10000–10099); \"best on validation\": the same "
+               "for the model of each run's best validation point (seeds 5000–5031, "
+               "`save_best`), where the run kept one; baselines: 100 held-out episodes "
                "(± over episodes). Wall time: training on this 2-core machine, two runs at a "
                "time, including the validation evaluations. Learning curves: "
                "`docs/figures/benchmark_<task>.png`.")

@@ -58,23 +58,8 @@ class AtomicCheckpointCallback(BaseCallback):
 
     def save(self) -> Path:
         n = self.model.num_timesteps
-        stem = f"model_{n}_steps"
-        meta: dict[str, Any] = {**self.policy_meta, "num_timesteps": n,
-                                "model": f"{stem}.zip", "vecnormalize": None,
-                                "replay_buffer": None,
-                                "created": dt.datetime.now().isoformat(timespec="seconds")}
-        with atomic_path(self.directory / f"{stem}.zip") as tmp:
-            self.model.save(tmp)
-        vecnorm = self.model.get_vec_normalize_env()
-        if vecnorm is not None:
-            meta["vecnormalize"] = f"{stem}.vecnormalize.pkl"
-            with atomic_path(self.directory / meta["vecnormalize"]) as tmp:
-                vecnorm.save(tmp)
-        if self.save_replay_buffer and hasattr(self.model, "replay_buffer"):
-            meta["replay_buffer"] = "replay_buffer.pkl"  # only the latest: it is large
-            with atomic_path(self.directory / meta["replay_buffer"]) as tmp:
-                self.model.save_replay_buffer(tmp)
-        path = atomic_write_json(self.directory / f"{stem}.json", meta)
+        path = save_model_files(self.model, self.directory, f"model_{n}_steps",
+                                self.policy_meta, self.save_replay_buffer)
         self.last_saved = n
         self._prune()
         if self.verbose:
@@ -87,6 +72,31 @@ class AtomicCheckpointCallback(BaseCallback):
             for key in ("model", "vecnormalize"):
                 if meta.get(key):
                     (self.directory / meta[key]).unlink(missing_ok=True)
+
+
+def save_model_files(model, directory: Path, stem: str, policy_meta: Mapping[str, Any],
+                     save_replay_buffer: bool = False, **extra: Any) -> Path:
+    """``<stem>.zip``, ``<stem>.vecnormalize.pkl`` (if the env is normalised) and
+    ``<stem>.json`` (the policy sidecar: ``policy_meta``, ``num_timesteps``, the file names,
+    ``extra``), each written to a temporary name and renamed, the json last: a json exists only
+    for a complete set.  Returns the json's path."""
+    directory = Path(directory)
+    n = model.num_timesteps
+    meta: dict[str, Any] = {**policy_meta, "num_timesteps": n, "model": f"{stem}.zip",
+                            "vecnormalize": None, "replay_buffer": None, **extra,
+                            "created": dt.datetime.now().isoformat(timespec="seconds")}
+    with atomic_path(directory / f"{stem}.zip") as tmp:
+        model.save(tmp)
+    vecnorm = model.get_vec_normalize_env()
+    if vecnorm is not None:
+        meta["vecnormalize"] = f"{stem}.vecnormalize.pkl"
+        with atomic_path(directory / meta["vecnormalize"]) as tmp:
+            vecnorm.save(tmp)
+    if save_replay_buffer and hasattr(model, "replay_buffer"):
+        meta["replay_buffer"] = "replay_buffer.pkl"  # only the latest: it is large
+        with atomic_path(directory / meta["replay_buffer"]) as tmp:
+            model.save_replay_buffer(tmp)
+    return atomic_write_json(directory / f"{stem}.json", meta)
 
 
 def list_checkpoints(directory: Path) -> list[tuple[Path, dict]]:
@@ -114,6 +124,12 @@ class ValidationCallback(BaseCallback):
     weights and VecNormalize statistics; ``val/success_rate``, ``val/return_mean`` and
     ``val/return_std`` go to SB3's logger, and every row is appended to ``path`` (a CSV
     rewritten atomically each time): the learning curves of ``tether_gym/training/benchmark.py``.
+
+    With ``best_dir``, the model of the best row so far after 0 steps (highest success rate,
+    then highest mean return; the earlier one on a tie; rows of an interrupted session count)
+    is kept there as ``best_model.zip``
+    with its statistics and sidecar json (:func:`save_model_files`, ``validation`` = its row):
+    model selection on the validation seeds, as rl-baselines3-zoo's ``best_model``.
     """
 
     COLUMNS = ("num_timesteps", "time_s", "success_rate", "return_mean", "return_std",
@@ -121,8 +137,11 @@ class ValidationCallback(BaseCallback):
 
     def __init__(self, path: Path, freq: int, episodes: int, seed: int, scenario: str,
                  overrides: Mapping[str, Any], residual: str, residual_scale: float,
-                 rows: Sequence[dict] = (), time_offset: float = 0.0):
+                 rows: Sequence[dict] = (), time_offset: float = 0.0,
+                 best_dir: Path | None = None, policy_meta: Mapping[str, Any] | None = None):
         super().__init__()
+        self.best_dir = None if best_dir is None else Path(best_dir)
+        self.policy_meta = dict(policy_meta or {})
         self.path = Path(path)
         self.freq = int(freq)
         self.episodes = int(episodes)
@@ -198,8 +217,14 @@ class ValidationCallback(BaseCallback):
                "failures": ";".join(f"{k.replace(',', ' ')}:{v}" for k, v in
                                     result.failure_counts.most_common())}
         self._pending = False
-        self.seconds += time.perf_counter() - t0
+        # candidates: the trained models (not the untrained row at 0 steps)
+        best = max((_score(r) for r in self.rows if r["num_timesteps"] > 0), default=None)
         self.rows.append(row)
+        if self.best_dir is not None and row["num_timesteps"] > 0 \
+                and (best is None or _score(row) > best):
+            save_model_files(self.model, self.best_dir, BEST_STEM, self.policy_meta,
+                             validation={k: row[k] for k in self.COLUMNS})
+        self.seconds += time.perf_counter() - t0
         lines = [",".join(self.COLUMNS)]
         lines += [",".join(str(r[c]) for c in self.COLUMNS) for r in self.rows]
         atomic_write_text(self.path, "\n".join(lines) + "\n")
@@ -209,6 +234,14 @@ class ValidationCallback(BaseCallback):
         if self.verbose:
             print(f"validation at {row['num_timesteps']}: success {row['success_rate']:.0%}")
         return row
+
+
+#: the file stem of the best validation model in a run directory
+BEST_STEM = "best_model"
+
+
+def _score(row: Mapping[str, Any]) -> tuple[float, float]:
+    return (float(row["success_rate"]), float(row["return_mean"]))
 
 
 def read_validation_csv(path: Path) -> list[dict[str, Any]]:

@@ -148,6 +148,9 @@ class TrainSettings(BaseModel):
     val_episodes: _int("episodes per validation point", ge=1) = 32
     val_seed: _int("first validation seed (all of them below the held-out 10000)",
                    ge=0) = 5_000
+    save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
+                     "rate, then return) as best_model.zip, and evaluate it beside the final "
+                     "model") = False
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")

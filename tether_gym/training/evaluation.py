@@ -18,8 +18,10 @@ from tether_gym.agents.sb3_policy import SB3Policy
 from tether_gym.envs import ConfigError
 from tether_gym.io import atomic_write_json, atomic_write_text
 from tether_gym.replay import record_episode, short_name
+from tether_gym.training.callbacks import BEST_STEM
 
-__all__ = ["evaluate_and_record", "evaluate_run", "load_trained_policy", "reevaluate"]
+__all__ = ["BEST_SUFFIX", "evaluate_and_record", "evaluate_run", "load_trained_policy",
+           "reevaluate", "trained_label"]
 
 
 # ------------------------------------------------------------------------------------------
@@ -30,11 +32,37 @@ def load_trained_policy(run_dir: Path):
     return SB3Policy.load(run_dir / "model.zip")
 
 
+def best_validation_policy(run_dir: Path):
+    """The run's best validation model (``best_model.zip``, ``save_best``), or None if it
+    kept none or if it is the final model (the same weights: evaluated once, as the final)."""
+    best, meta_path = run_dir / f"{BEST_STEM}.zip", run_dir / f"{BEST_STEM}.json"
+    final_meta = run_dir / "model.json"
+    if not (best.is_file() and meta_path.is_file()):
+        return None
+    steps = json.loads(meta_path.read_text())["num_timesteps"]
+    if final_meta.is_file() and json.loads(final_meta.read_text())["num_timesteps"] == steps:
+        return None
+    return SB3Policy.load(best)
+
+
+def trained_label(cfg: Mapping[str, Any]) -> str:
+    """The final model's row in evaluation.csv (``ppo``, ``ppo+classical``); the best
+    validation model's is this plus :data:`BEST_SUFFIX`."""
+    return cfg["algo"] if cfg["residual"] == "none" else f"{cfg['algo']}+{cfg['residual']}"
+
+
+#: label suffix of the best validation model (``best_model.zip``) in evaluation.csv
+BEST_SUFFIX = "-best"
+
+
 def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
-                 trained_policy) -> None:
-    """evaluation.md and evaluation.csv: the trained model against the baselines."""
-    name = cfg["algo"] if cfg["residual"] == "none" else f"{cfg['algo']}+{cfg['residual']}"
+                 trained_policy, best_policy=None) -> None:
+    """evaluation.md and evaluation.csv: the trained model (and the best validation model,
+    if given) against the baselines."""
+    name = trained_label(cfg)
     policies = {name: trained_policy}
+    if best_policy is not None:
+        policies[name + BEST_SUFFIX] = best_policy
     law = PAPER_LAW.get(short_name(cfg["scenario"]), "exponential")
     for baseline in dict.fromkeys(("zero", "random", law, "classical")):
         try:
@@ -57,11 +85,12 @@ def evaluate_run(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
 
 def evaluate_and_record(run_dir: Path, cfg: Mapping[str, Any], scenario_config,
                         policy=None) -> None:
-    """The run's model (``policy``, default: its model.zip): evaluation.md/.csv against the
-    baselines, and episode.rrd (the first held-out seed)."""
+    """The run's model (``policy``, default: its model.zip) and, if the run kept one, its
+    best validation model (``best_model.zip``): evaluation.md/.csv against the baselines, and
+    episode.rrd of the final model (the first held-out seed)."""
     if policy is None:
         policy = load_trained_policy(run_dir)
-    evaluate_run(run_dir, cfg, scenario_config, policy)
+    evaluate_run(run_dir, cfg, scenario_config, policy, best_validation_policy(run_dir))
     summary = record_episode(policy, cfg["scenario"], run_dir / "episode.rrd",
                              seed=cfg["eval_seed"], **cfg["env_overrides"])
     print(f"episode.rrd: {summary['steps']} steps, return {summary['return']:.2f}, "

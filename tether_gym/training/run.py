@@ -208,7 +208,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         callbacks.insert(0, ValidationCallback(
             val_path, cfg["val_freq"], cfg["val_episodes"], cfg["val_seed"], cfg["scenario"],
             cfg["env_overrides"], cfg["residual"], cfg["residual_scale"], rows,
-            time_offset=rows[-1]["time_s"] if rows else 0.0))
+            time_offset=rows[-1]["time_s"] if rows else 0.0,
+            best_dir=run_dir if cfg["save_best"] else None, policy_meta=policy_meta))
     progress = args.progress_bar and _progress_bar_available()
     if args.progress_bar and not progress:
         print("note: no progress bar (install tqdm and rich)")
