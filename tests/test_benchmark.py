@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 import yaml
 
 from tether_gym.training import benchmark
+from tether_gym.training.rllib import ray_available
 
 HEADER = ("num_timesteps,time_s,success_rate,return_mean,return_std,ep_len_mean,slack_rate,"
           "failures")
@@ -121,3 +123,28 @@ def test_reevaluate_rewrites_the_evaluation_on_the_current_env(tmp_path):
     assert got == want and got[2] == 2
     with pytest.raises(ConfigError, match="not a finished train.py run"):
         reevaluate(tmp_path)
+
+
+def test_study_jobs_skip_finished_runs_and_resume_cut_ones(tmp_path):
+    jobs = benchmark.study_jobs(["HaloRetrieval"], ["ppo", "sac"], [0, 1], tmp_path)
+    assert len(jobs) == 4
+    assert jobs[0]["argv"][:6] == ["--algo", "ppo", "--scenario", "HaloRetrieval", "--seed", "0"]
+    assert jobs[0]["log"].endswith("HaloRetrieval__ppo__0.log")
+
+
+@pytest.mark.ray
+@pytest.mark.skipif(not ray_available(),
+                    reason='the [ray] extra is not installed: pip install -e ".[ray]"')
+def test_benchmark_runs_as_ray_trials(tmp_path):
+    """``benchmark train --ray``: the study's runs as Tune trials, into the same run
+    directories and logs as the subprocess path, and a second call finds them finished."""
+    extra = ["--total-timesteps", "512", "--set", "n_envs=2", "--set", "n_steps=256",
+             "--set", "batch_size=256", "--set", "n_eval_episodes=2",
+             "--set", "val_freq=100000000", "--env-override", "horizon_days=20"]
+    codes = benchmark.train_study(["HaloRetrieval"], ["ppo"], [0, 1], tmp_path, extra=extra,
+                                  ray=True)
+    assert codes == [0, 0]
+    runs = benchmark.read_runs(tmp_path)
+    assert sorted(r.seed for r in runs if r.finished) == [0, 1]
+    assert "running on Ray" in (tmp_path / "HaloRetrieval__ppo__1.log").read_text()
+    assert benchmark.study_jobs(["HaloRetrieval"], ["ppo"], [0, 1], tmp_path) == []

@@ -7,6 +7,7 @@ the error path is tested instead."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import numpy as np
@@ -76,3 +77,13 @@ def test_rllib_ppo_trains_checkpoints_restores_and_predicts(tmp_path):
     a1, _ = policy.predict(obs, deterministic=True)
     a2, _ = policy.predict(obs, deterministic=True)
     assert a1.shape == (3, 5) and np.array_equal(a1, a2) and np.all(np.abs(a1) <= 1.0)
+    # --resume continues from the checkpoint to the new total, the same conventions as SB3
+    again = train(parse_args(["--resume", str(run), "--total-timesteps", "960",
+                              "--no-progress-bar"]))
+    assert again == run
+    rows = list(csv.DictReader((run / "logs" / "progress.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [1, 2, 3]
+    assert int(rows[-1]["num_env_steps"]) >= 960 > int(rows[1]["num_env_steps"])
+    meta = json.loads((run / "model.json").read_text())
+    assert meta["num_timesteps"] == int(rows[-1]["num_env_steps"])
+    assert meta["total_timesteps"] == 960

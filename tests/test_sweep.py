@@ -53,3 +53,61 @@ def test_two_trial_sweep_writes_its_table_and_a_best_yaml_train_accepts(tmp_path
     assert cfg["n_envs"] == 2 and cfg["total_timesteps"] == 1024
     assert cfg["ent_coef"] == 0.005  # the shipped ppo.yaml's value the trials ran with
     assert cfg["eval_seed"] == 10000  # best.yaml evaluates held-out again
+
+
+def test_search_space_flags_are_checked():
+    space = sweep.search_space(["learning_rate=loguniform:1e-5,1e-3", "n_steps=choice:256,512",
+                                "reward.spin_weight=uniform:0.1,2", "n_epochs=randint:5,20"])
+    assert space == {"learning_rate": ("loguniform", [1e-5, 1e-3]),
+                     "n_steps": ("choice", [256, 512]),
+                     "reward.spin_weight": ("uniform", [0.1, 2]),
+                     "n_epochs": ("randint", [5, 20])}
+    for bad, message in [("learning_rate=normal:0,1", "DIST one of"),
+                         ("learning_rate=loguniform:0,1e-3", "LO > 0"),
+                         ("ent_coef=uniform:0.1", "two numbers"),
+                         ("ent_coef=uniform:0.2,0.1", "LO < HI"),
+                         ("n_epochs=randint:1.5,4", "integers")]:
+        with pytest.raises(ConfigError, match=message):
+            sweep.search_space([bad])
+    with pytest.raises(ConfigError, match="cannot be combined"):
+        sweep.run_sweep("HaloRetrieval", "ppo", ["ent_coef=0,0.01"], [0], 64, sweep.Path("x"),
+                        search=["learning_rate=loguniform:1e-5,1e-3"])
+    with pytest.raises(ConfigError, match="PPO only"):
+        sweep.run_sweep("HaloRetrieval", "sac", [], [0], 64, sweep.Path("x"), backend="rllib")
+    argv = sweep._trial_argv({}, 0, "TetherGym/HaloRetrieval-v1", "ppo", 64, sweep.Path("o"),
+                             [], backend="rllib")
+    assert argv[argv.index("--backend") + 1] == "rllib" and "num_env_runners=0" in argv
+
+
+@pytest.mark.ray
+@pytest.mark.skipif(not rl.ray_available(),
+                    reason='the [ray] extra is not installed: pip install -e ".[ray]"')
+def test_optuna_search_and_rllib_trials(tmp_path):
+    """Two Optuna samples of an SB3 setting, each on two seeds (every run in the table, the
+    best by mean); then a one-point RLlib grid whose best.yaml the RLlib backend reads."""
+    out = tmp_path / "optuna"
+    result = sweep.run_sweep(
+        "HaloRetrieval", "ppo", [], [0, 1], 512, out, search=["ent_coef=uniform:0.0,0.01"],
+        num_samples=2,
+        extra_sets=["n_envs=2", "n_steps=256", "batch_size=256", "val_freq=100000000",
+                    "n_eval_episodes=2"],
+        env_overrides=["horizon_days=20"])
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 4 and sorted({r["seed"] for r in rows}) == ["0", "1"]
+    assert all(0.0 <= float(r["ent_coef"]) <= 0.01 for r in rows)
+    assert len(result["summary"]) == 2 and all(s["seeds"] == 2 for s in result["summary"])
+    cfg = resolve_train_config(Args(config=str(out / "best.yaml")),
+                               "TetherGym/HaloRetrieval-v1")
+    assert cfg["ent_coef"] == pytest.approx(result["best"]["ent_coef"])
+
+    out = tmp_path / "rllib"
+    result = sweep.run_sweep(
+        "HaloRetrieval", "ppo", ["lr=1e-4"], [0], 320, out, backend="rllib",
+        extra_sets=["num_envs_per_env_runner=4", "train_batch_size_per_learner=320",
+                    "minibatch_size=64", "num_epochs=1"],
+        env_overrides=["horizon_days=20"])
+    (row,) = list(csv.DictReader((out / "results.csv").open()))
+    assert (sweep.Path(row["run_dir"]) / "checkpoint").is_dir()
+    best = rl.resolve_config("HaloRetrieval", str(out / "best.yaml"), [], [])
+    assert best["lr"] == 1e-4 and best["num_env_runners"] == 0
+    assert best["env_overrides"] == {"horizon_days": 20}

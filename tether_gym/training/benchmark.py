@@ -5,7 +5,7 @@ Two commands (the README's "Benchmark" section):
     python -m tether_gym.training.benchmark report [--runs results/benchmark/runs] \\
         [--readme README.md]
     python -m tether_gym.training.benchmark train --tasks HaloStationkeeping ... \\
-        --algos ppo sac --seeds 0 1 2 [--jobs 2]
+        --algos ppo sac --seeds 0 1 2 [--jobs 2 | --ray [--address HEAD:6379]]
     python -m tether_gym.training.benchmark ship results/benchmark/runs/<run>  # -> pretrained/
     python -m tether_gym.training.benchmark reevaluate results/benchmark/runs/*/  # env revised
 
@@ -27,7 +27,9 @@ run from the repository root (the default paths are relative to the working dire
 
 ``train`` runs ``train.py`` once per task x algorithm x seed with the committed benchmark
 configs (``configs/train/<algo>.yaml``), ``--jobs`` at a time, into ``--runs``; a run that
-already finished there is skipped, so the command resumes a study cut short.  It takes about
+already finished there is skipped, so the command resumes a study cut short.  With ``--ray``
+the same runs are Ray Tune trials (``tether_gym.training.sweep.run_train_jobs``), on a local Ray
+or a cluster (``--address``), into the same run directories.  It takes about
 30 minutes per run on this 2-core machine (two at a time): the full study (4 tasks x 2
 algorithms x 3 seeds = 24 runs) about 6 hours.
 """
@@ -307,31 +309,52 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
     return text
 
 
-def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int],
-                runs_dir: Path = DEFAULT_RUNS, jobs: int = 2,
-                extra: Sequence[str] = ()) -> list[int]:
-    """Run train.py for every task x algo x seed not finished yet in ``runs_dir``."""
+def study_jobs(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int],
+               runs_dir: Path = DEFAULT_RUNS, extra: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """The train.py flags (``argv``) and log file (``log``) of every task x algo x seed not
+    finished yet in ``runs_dir``; one cut short continues from its checkpoint."""
     found = read_runs(runs_dir)
     done = {(r.task, r.algo, r.seed) for r in found if r.finished}
     unfinished = {(r.task, r.algo, r.seed): r.path for r in found if not r.finished
                   and list((r.path / "checkpoints").glob("model_*_steps.json"))}
-    todo = [(t, a, s) for t in tasks for a in algos for s in seeds if (t, a, s) not in done]
+    jobs = []
+    for task, algo, seed in [(t, a, s) for t in tasks for a in algos for s in seeds]:
+        if (task, algo, seed) in done:
+            continue
+        if (task, algo, seed) in unfinished:  # cut short: continue it from its checkpoint
+            argv = ["--resume", str(unfinished[task, algo, seed]), "--no-progress-bar"]
+        else:
+            argv = ["--algo", algo, "--scenario", task, "--seed", str(seed), "--out",
+                    str(runs_dir), "--no-progress-bar", *extra]
+        jobs.append({"argv": argv, "log": str(runs_dir / f"{task}__{algo}__{seed}.log")})
+    return jobs
+
+
+def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int],
+                runs_dir: Path = DEFAULT_RUNS, jobs: int = 2,
+                extra: Sequence[str] = (), ray: bool = False,
+                address: str | None = None) -> list[int]:
+    """Run train.py for every task x algo x seed not finished yet in ``runs_dir``: ``jobs``
+    subprocesses at a time, or with ``ray`` as Ray Tune trials (a local Ray, or the cluster
+    at ``address``; :func:`tether_gym.training.sweep.run_train_jobs`)."""
+    todo = study_jobs(tasks, algos, seeds, runs_dir, extra)
+    Path(runs_dir).mkdir(parents=True, exist_ok=True)
+    if ray:
+        from tether_gym.training.sweep import run_train_jobs
+
+        results = run_train_jobs(todo, Path(runs_dir) / ".tune", address)
+        for job, res in zip(todo, results, strict=True):
+            print(f"done: {res['run_dir']} ({res['wall_s']:.0f} s; log {job['log']})")
+        return [0] * len(todo)
     codes: list[int] = []
     running: list[subprocess.Popen] = []
-    for task, algo, seed in todo:
+    for job in todo:
         while len(running) >= jobs:
             running[0].wait()
             codes.append(running.pop(0).returncode)
-        if (task, algo, seed) in unfinished:  # cut short: continue it from its checkpoint
-            cmd = [sys.executable, "-m", "tether_gym.training", "--resume",
-                   str(unfinished[task, algo, seed]), "--no-progress-bar"]
-        else:
-            cmd = [sys.executable, "-m", "tether_gym.training", "--algo", algo, "--scenario", task,
-                   "--seed", str(seed), "--out", str(runs_dir), "--no-progress-bar", *extra]
+        cmd = [sys.executable, "-m", "tether_gym.training", *job["argv"]]
         print("running:", " ".join(cmd), flush=True)
-        log = runs_dir / f"{task}__{algo}__{seed}.log"
-        runs_dir.mkdir(parents=True, exist_ok=True)
-        with log.open("a") as handle:
+        with open(job["log"], "a") as handle:
             running.append(subprocess.Popen(cmd, stdout=handle, stderr=subprocess.STDOUT))
     for p in running:
         p.wait()
@@ -386,6 +409,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     tr.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
     tr.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     tr.add_argument("--jobs", type=int, default=2)
+    tr.add_argument("--ray", action="store_true",
+                    help="run the runs as Ray Tune trials (pip install -e \".[ray]\"), on a "
+                         "local Ray or the cluster at --address")
+    tr.add_argument("--address", default=None, help="with --ray: a running Ray cluster")
     ev = sub.add_parser("reevaluate", help="evaluate finished runs again on the env as it is "
                         "now (after an env revision); then run report")
     ev.add_argument("runs", type=Path, nargs="+")
@@ -406,7 +433,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if args.jobs < 1:
         parser.error(f"--jobs = {args.jobs}: allowed an integer >= 1")
-    codes = train_study(args.tasks, args.algos, args.seeds, args.runs, args.jobs)
+    codes = train_study(args.tasks, args.algos, args.seeds, args.runs, args.jobs,
+                        ray=args.ray, address=args.address)
     return 0 if all(c == 0 for c in codes) else 1
 
 
