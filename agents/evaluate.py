@@ -803,11 +803,12 @@ def evaluate(policies: Mapping[str, SupportsPredict | str] | Sequence[str], scen
 # ------------------------------------------------------------------------------------------
 #: The panel's tasks (short names of the registered ids), in table order.
 PANEL_TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval",
-               "L2StaticReconfiguration")
+               "L2StaticReconfiguration", "HaloStationkeepingSRP")
 
 #: The paper's law that applies to each task (:mod:`agents.laws`).
 PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
-             "HaloRetrieval": "exponential", "L2StaticReconfiguration": "linear"}
+             "HaloRetrieval": "exponential", "L2StaticReconfiguration": "linear",
+             "HaloStationkeepingSRP": "constant"}
 
 PRETRAINED_DIR = pretrained_dir()
 

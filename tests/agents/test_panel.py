@@ -45,6 +45,7 @@ def test_panel_policies_cover_every_task():
     assert "exponential" in panel_policies("HaloDeployment")
     assert "linear" in panel_policies("L2StaticReconfiguration")
     assert "constant" in panel_policies("HaloStationkeeping")
+    assert "constant" in panel_policies("HaloStationkeepingSRP")  # every registered task
     with pytest.raises(ValueError, match="unknown panel task"):
         panel_policies("Formation")
 
@@ -63,7 +64,7 @@ def test_tiny_panel_regenerates_bit_for_bit(tmp_path, capsys):
     assert "old table" not in first.decode()
     assert first.decode().startswith("# t\n\n<!-- panel:HaloStationkeeping start -->\n"
                                      "| policy | success | return (mean ± std) |")
-    assert first.decode().endswith("<!-- panel:L2StaticReconfiguration end -->\n\nafter\n")
+    assert first.decode().endswith(f"<!-- panel:{PANEL_TASKS[-1]} end -->\n\nafter\n")
     for task in PANEL_TASKS:
         section = re.search(rf"panel:{task} start -->\n(.*?)<!-- panel:{task} end", first.decode(),
                             re.DOTALL).group(1)
@@ -117,6 +118,7 @@ def test_success_and_return_rank_the_panel_alike(task):
     assert not bad, f"{task}: more successful but not higher return: {bad} ({rate}, {ret})"
     strong = [n for n in rate if rate[n] >= 0.5]
     assert strong, f"{task}: no policy of the panel succeeds half the time ({rate})"
+    assert max(rate.values()) >= 0.95, f"{task}: no panel policy at 95 % ({rate})"  # issue 10
     assert all(ret["zero"] < ret[n] for n in strong), (task, ret)
 
 
@@ -131,3 +133,13 @@ def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
     copy.write_text(text, encoding="utf-8")
     update_readme_panel(copy, {task: _panel(task)})
     assert copy.read_text(encoding="utf-8") == text
+
+
+def test_every_registered_task_is_in_the_panel():
+    """Issue 10: every registered task shows a policy at >= 95 % in the README's panel (the
+    generic Formation env has no mission of its own)."""
+    from tether_gym.envs import SCENARIOS
+    from tether_gym.registration import short_name
+
+    tasks = {short_name(i) for i in SCENARIOS if short_name(i) != "Formation"}
+    assert tasks == set(PANEL_TASKS)
