@@ -7,6 +7,8 @@ Next to ``run/model.zip`` the loader looks for
   ``"algo"``, PPO, SAC and TD3 are tried in turn.  ``"vecnormalize"`` may name the statistics
   file (relative to the zip's directory); ``"config"`` (a scenario dict) or ``"overrides"``
   (a dict of config keys) refine ``"scenario"`` when the loader has to build the scenario;
+- ``"action_frame": "line"`` in the sidecar: the model's action is (reels, thrust along the
+  tether line), mapped to the env's by :class:`agents.line_frame.LineFrameActions`;
 - ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
   ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
   obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
@@ -121,12 +123,29 @@ class SB3Policy(Policy):
                  obs_var: np.ndarray | None = None, epsilon: float = 1e-8,
                  clip_obs: float = 10.0, base: Policy | None = None,
                  residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
-                 metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None):
+                 metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
+                 action_frame: str = "env"):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
         self.action_size = int(np.prod(model.action_space.shape))
-        self.n_tethers = self.action_size - 3
+        #: "env" (the model's action is the env's) or "line" (thrust along the tether line,
+        #: :mod:`agents.line_frame`)
+        self.action_frame = str(action_frame)
+        self.frame = None
+        if self.action_frame == "line":
+            from tether_gym.agents.line_frame import LineFrameActions
+
+            if cfg is None:
+                raise ValueError(f"the model {path} acts in the line frame: it needs its "
+                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
+            self.frame = LineFrameActions(cfg)
+            if self.frame.action_size != self.action_size:
+                raise ValueError(f"the model {path} has {self.action_size} actions, the line "
+                                 f"frame of {cfg.name!r} {self.frame.action_size}")
+        elif self.action_frame != "env":
+            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', 'line'")
+        self.n_tethers = self.action_size - (1 if self.frame is not None else 3)
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
@@ -184,8 +203,11 @@ class SB3Policy(Policy):
             from tether_gym.agents.classical import ClassicalController  # lazy: optional module
 
             base = ClassicalController(cfg)
+        frame = meta.get("action_frame") or "env"
+        if frame != "env" and cfg is None:
+            cfg = cls._scenario_from_metadata(meta, meta_path)
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
-                   path=zip_path, **norm)
+                   path=zip_path, action_frame=frame, **norm)
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):
@@ -222,7 +244,8 @@ class SB3Policy(Policy):
     @staticmethod
     def _scenario_from_metadata(meta: dict[str, Any], meta_path: Path) -> ScenarioConfig:
         if "scenario" not in meta:
-            raise ValueError(f"{meta_path}: a residual model needs its scenario: pass cfg= or "
+            raise ValueError(f"{meta_path}: a residual or line-frame model needs its scenario: "
+                             "pass cfg= or "
                              "add \"scenario\" to the sidecar")
         _, scenario = resolve_scenario(meta["scenario"])
         config = meta.get("config")
@@ -282,6 +305,8 @@ class SB3Policy(Policy):
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
+            if self.frame is not None:
+                return self.frame.to_env(x, actions), state
             return np.clip(actions, -1.0, 1.0).astype(np.float32), state
         from tether_gym.agents.residual import residual_action  # lazy: optional module
 

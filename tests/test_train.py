@@ -391,3 +391,36 @@ def test_best_validation_model_is_kept_and_evaluated(tmp_path):
     assert np.isfinite(run.best_success)
     if is_final:
         assert (run.best_success, run.best_ret) == (run.success, run.ret)
+
+
+def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
+    """action_frame: line: the model has N + 1 actions (reels, thrust along the line), its
+    sidecar says so, and the loaded policy gives the env thrust along u_1 - u_2 only."""
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
+                                     "--set", "action_frame=line"))
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["action_frame"] == "line"
+    policy = SB3Policy.load(run_dir / "model.zip")
+    assert policy.action_size == 3 and policy.n_tethers == 2
+    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
+    obs, _ = env.reset(seed=3)
+    for _ in range(3):
+        action = policy.act(obs[None])[0]
+        assert action.shape == (5,) and action[4] == 0.0  # no z thrust
+        thrust = action[2:4]
+        # parallel to the (lead-rotated) line: the cross-line part is zero by construction
+        d = policy.frame.decoder.decode(obs[None])
+        th, sp = d.theta_rad[0], np.sin(d.phi_rad[0])
+        line = np.array([np.cos(th[0]) * sp[0] - np.cos(th[1]) * sp[1],
+                         np.sin(th[0]) * sp[0] - np.sin(th[1]) * sp[1]])
+        beta = 0.5 * d.theta_dot_nmean[0].mean() * policy.frame.dt_tau
+        aim = np.array([np.cos(beta) * line[0] - np.sin(beta) * line[1],
+                        np.sin(beta) * line[0] + np.cos(beta) * line[1]])
+        assert abs(thrust[0] * aim[1] - thrust[1] * aim[0]) < 1e-6 * max(1.0, np.abs(aim).max())
+        obs, *_ = env.step(action)
+    with pytest.raises(train.TrainConfigError, match="residual"):
+        train.resolve_train_config(train.Args(set=["action_frame=line", "residual=classical"]),
+                                   "TetherGym/HaloStationkeeping-v1")

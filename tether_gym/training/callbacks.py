@@ -138,8 +138,10 @@ class ValidationCallback(BaseCallback):
     def __init__(self, path: Path, freq: int, episodes: int, seed: int, scenario: str,
                  overrides: Mapping[str, Any], residual: str, residual_scale: float,
                  rows: Sequence[dict] = (), time_offset: float = 0.0,
-                 best_dir: Path | None = None, policy_meta: Mapping[str, Any] | None = None):
+                 best_dir: Path | None = None, policy_meta: Mapping[str, Any] | None = None,
+                 action_frame: str = "env"):
         super().__init__()
+        self.action_frame = action_frame
         self.best_dir = None if best_dir is None else Path(best_dir)
         self.policy_meta = dict(policy_meta or {})
         self.path = Path(path)
@@ -193,7 +195,7 @@ class ValidationCallback(BaseCallback):
         if self.residual == "classical" and self._base is None:
             self._base = make_base_policy(self._env().config)
         return SB3Policy(self.model, base=self._base, residual_scale=self.residual_scale,
-                         **stats)
+                         cfg=self._env().config, action_frame=self.action_frame, **stats)
 
     def _env(self):
         if self._venv is None:

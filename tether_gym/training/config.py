@@ -151,6 +151,9 @@ class TrainSettings(BaseModel):
     save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
                      "rate, then return) as best_model.zip, and evaluate it beside the final "
                      "model") = False
+    action_frame: Literal["env", "line"] = Field(
+        "env", description="env: the model commands the env's action; line: the reels and the "
+                           "thrust along the tether line only (N = 2; agents/line_frame.py)")
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
@@ -255,6 +258,10 @@ def _check_policy_kwargs(self, info: ValidationInfo):
         if key == "activation_fn" and v not in ACTIVATIONS:
             raise TrainConfigError(f"policy_kwargs.activation_fn = {v!r}: allowed "
                                    f"{', '.join(ACTIVATIONS)}")
+    if self.action_frame != "env" and self.residual != "none":
+        raise TrainConfigError(f"action_frame = {self.action_frame!r} with residual = "
+                               f"{self.residual!r}: a residual acts in the env's frame (allowed "
+                               "action_frame 'env' with a residual)")
     if not (info.context or {}).get("partial") and self.val_seed + self.val_episodes > 10_000:
         raise TrainConfigError(f"val_seed = {self.val_seed!r} with val_episodes = "
                                f"{self.val_episodes!r}: allowed val_seed 0 .. 10000 - "

@@ -1,5 +1,5 @@
-"""The training env: SB3VecEnv over the native batch, the optional classical residual, and
-VecNormalize."""
+"""The training env: SB3VecEnv over the native batch, the optional line-frame actions or
+classical residual, and VecNormalize."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from typing import Any
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from tether_gym.agents.classical import ClassicalController
+from tether_gym.agents.line_frame import LineFrameActions, LineFrameVecEnv
 from tether_gym.agents.residual import ResidualVecEnv
 from tether_gym.envs import ConfigError
 from tether_gym.envs.sb3 import SB3VecEnv
@@ -31,6 +32,11 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
         raise TrainConfigError(f"env_overrides / --env-override: {exc}") from exc
     base.seed(seed)
     venv: VecEnv = base
+    if cfg.get("action_frame", "env") == "line":
+        try:
+            venv = LineFrameVecEnv(venv, LineFrameActions(base.config))
+        except ValueError as exc:
+            raise TrainConfigError(f"action_frame: {exc}") from None
     if cfg["residual"] == "classical":
         venv = ResidualVecEnv(venv, make_base_policy(base.config), cfg["residual_scale"])
     return venv, base

@@ -58,7 +58,7 @@ from tether_gym.training.config import (
     TrainConfigError,
     resolve_train_config,
     sb3_kwargs,
-    validate_block,
+    validate_config,
 )
 from tether_gym.training.env import make_env, wrap_normalize
 from tether_gym.training.evaluation import (  # noqa: F401  (evaluate_run, reevaluate: re-exported)
@@ -139,7 +139,9 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
             raise TrainConfigError(f"--resume {args.resume}: {config_path} has no valid "
                                    "'train' section (algo, scenario, ...)")
         settings = {k: v for k, v in cfg.items() if k not in _RUN_KEYS}
-        cfg = {**cfg, **validate_block(settings, cfg["algo"], f"{config_path}: train")}
+        # validated whole: settings added since the run started take their defaults
+        cfg = {**{k: cfg[k] for k in _RUN_KEYS if k in cfg},
+               **validate_config(settings, cfg["algo"], f"{config_path}: train")}
         if args.total_timesteps is not None and args.total_timesteps != cfg["total_timesteps"]:
             cfg["total_timesteps"] = args.total_timesteps
             atomic_write_yaml(config_path, {**saved, "train": cfg})
@@ -197,6 +199,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "residual": None if cfg["residual"] == "none" else cfg["residual"],
         "residual_scale": cfg["residual_scale"],
         "overrides": cfg["env_overrides"],  # scenario settings on top of "scenario"
+        "action_frame": cfg["action_frame"],
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
@@ -208,6 +211,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         callbacks.insert(0, ValidationCallback(
             val_path, cfg["val_freq"], cfg["val_episodes"], cfg["val_seed"], cfg["scenario"],
             cfg["env_overrides"], cfg["residual"], cfg["residual_scale"], rows,
+            action_frame=cfg["action_frame"],
             time_offset=rows[-1]["time_s"] if rows else 0.0,
             best_dir=run_dir if cfg["save_best"] else None, policy_meta=policy_meta))
     progress = args.progress_bar and _progress_bar_available()
@@ -251,6 +255,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "residual_scale": policy_meta["residual_scale"],
         "vecnormalize": "model.vecnormalize.pkl" if vecnorm is not None else None,
         "overrides": policy_meta["overrides"],
+        "action_frame": policy_meta["action_frame"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         # this session's wall time in model.learn, and the part of it spent on validation

@@ -1,0 +1,111 @@
+"""Line-frame actions: the agent commands the parent's thrust *along the tether line* only.
+
+A collinear pair (N = 2) is extremely soft to a parent acceleration across its line: it turns
+the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i), about 2.2 n per day each for
+1e-7 N at 200 m, and a z thrust tilts both out of plane.  An agent that commands the thrust in
+the rotating frame (the env's action) therefore scissors the pair with every exploratory
+thrust: the from-scratch PPO agents of HaloStationkeeping lose the spacing on 30-32 of 32
+validation episodes, and their thrust alone, with the reels held, loses it on all of them
+(``results/scouting/s8/ablation.md``).  The classical controller fires only along the line
+(``agents/classical.py``, item 1).
+
+This module gives an agent the same interface: its action is ``(reel_1 .. reel_N, f)``, and
+the env receives the reels unchanged and the thrust ``f x F_max`` along the line
+u_1 - u_2 (from the observation's tether angles), aimed at the line as it will be
+``lead`` of the way through the interval (it turns by theta' dt while the thrust is held).
+It is an action parameterisation, not a controller: no feedback law, no gain, and the agent
+still has to learn when and how hard to fire, and how to reel.  A model trained with it
+(``action_frame: line`` in a training config) acts in the standard env through
+:class:`agents.sb3_policy.SB3Policy`, which applies the same map (its sidecar says
+``"action_frame": "line"``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
+
+from tether_gym.envs import core
+from tether_gym.envs.config import ScenarioConfig
+from tether_gym.physics import units
+
+__all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
+
+#: ``action_frame`` values: the env's own action, or thrust along the tether line
+ACTION_FRAMES = ("env", "line")
+
+
+class LineFrameActions:
+    """The map from a line-frame action (B, N + 1) to the env's action (B, N + 3).
+
+    Args:
+        cfg: the scenario (N = 2: the line of a collinear pair).
+        lead: aim the thrust at the line as it will be this fraction through the interval
+            (0.5, as the classical controller's ``thrust_lead``).
+    """
+
+    def __init__(self, cfg: ScenarioConfig, lead: float = 0.5):
+        if cfg.n_tethers != 2:
+            raise ValueError(f"action_frame = 'line' needs a pair of tethers (N = 2), the "
+                             f"scenario {cfg.name!r} has N = {cfg.n_tethers}")
+        if not 0.0 <= float(lead) <= 1.0:
+            raise ValueError(f"lead = {lead!r}: allowed [0, 1]")
+        self.cfg = cfg
+        self.n = cfg.n_tethers
+        self.lead = float(lead)
+        self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
+        self.dt_tau = units.days_to_tau(cfg.task.control_interval_days)
+
+    @property
+    def action_size(self) -> int:
+        return self.n + 1
+
+    def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions
+        (B, N + 1), float32 in [-1, 1]."""
+        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        squeeze = a.ndim == 1
+        a = np.atleast_2d(a)
+        d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
+        theta, phi = d.theta_rad, d.phi_rad
+        u = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi)], axis=-1)
+        line = u[:, 0] - u[:, 1]  # in-plane part of the line from tether 2 to tether 1
+        line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
+        beta = self.lead * d.theta_dot_nmean.mean(axis=1) * self.dt_tau
+        cb, sb = np.cos(beta), np.sin(beta)
+        aim = np.stack([cb * line[:, 0] - sb * line[:, 1], sb * line[:, 0] + cb * line[:, 1]],
+                       axis=1)
+        f = a[:, self.n:self.n + 1]
+        out = np.concatenate([a[:, :self.n], f * aim, np.zeros_like(f)], axis=1)
+        out = out.astype(np.float32)
+        return out[0] if squeeze else out
+
+
+class LineFrameVecEnv(VecEnvWrapper):
+    """SB3 VecEnv wrapper whose action space is the line frame's ``Box(-1, 1, (N + 1,))``.
+
+    Put it directly on the :class:`tether_gym.envs.sb3.SB3VecEnv`, under any observation
+    normalisation (the map reads raw observations).
+    """
+
+    def __init__(self, venv: VecEnv, frame: LineFrameActions):
+        from gymnasium import spaces
+
+        space = spaces.Box(-1.0, 1.0, (frame.action_size,), dtype=np.float32)
+        super().__init__(venv, action_space=space)
+        self.frame = frame
+        self._obs: np.ndarray | None = None
+
+    def reset(self):
+        self._obs = self.venv.reset()
+        return self._obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
+        self.venv.step_async(self.frame.to_env(self._obs, actions))
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self._obs = obs  # after autoreset: the next episode's first observation, as SB3 sees
+        return obs, rewards, dones, infos
