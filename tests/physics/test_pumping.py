@@ -70,3 +70,41 @@ def test_core_pumps_at_the_local_gain_on_the_halo_at_high_spin():
     assert m.mean_g_factor == pytest.approx(0.836, abs=0.01)
     assert m.measured == pytest.approx(m.pendulum, rel=0.05)
     assert math.isclose(m.pendulum, m.closed_form, rel_tol=0.01)
+
+
+def test_action_factor_is_the_derivative_of_the_action():
+    """dJ/dh_0 against a central difference of the pendulum's action J(w) = (1/pi)
+    int sqrt(w^2 - g sin^2 theta) dtheta (an independent quadrature): 1 without tides."""
+    from scipy.integrate import quad
+
+    def action(w, g):
+        return quad(lambda th: math.sqrt(w * w - g * math.sin(th) ** 2), 0.0, math.pi,
+                    epsabs=1e-14)[0] / math.pi
+
+    for omega, g in ((6.0, 12.0), (10.0, 12.0), (30.0, 10.0)):
+        w, dw = omega - 1.0, 1e-5
+        numeric = (action(w + dw, g) - action(w - dw, g)) / (2.0 * dw)
+        assert pumping.action_factor(omega, g) == pytest.approx(numeric, rel=1e-7)
+    assert pumping.action_factor(30.0, 0.0) == pytest.approx(1.0, rel=1e-12)
+    assert pumping.action_factor(30.0) == pytest.approx(1.003, abs=0.001)
+
+
+def test_core_pumps_the_action_at_the_local_gain_on_the_halo():
+    """On the southern Genesis halo at Omega = 30, two periods from apogee: the core's action
+    grows at the window mean of gain_pendulum x action_factor with the local U_xx - U_yy
+    (1.70, against L2's 2.04), within 1 %; at L2 the same procedure within 1 % at Omega = 6.
+    (The stroboscope at the unpumped run's theta_0 = k pi reads 14 % low here.)"""
+    orbit = halo.paper_orbit("genesis_south")
+    m = pumping.measure_gain_action(30.0, orbit)
+    assert m.pendulum == pytest.approx(1.70, abs=0.01)
+    assert m.measured == pytest.approx(m.pendulum, rel=0.01)
+    l2 = pumping.measure_gain_action(6.0, None, window_tau=3.0)
+    assert l2.measured == pytest.approx(l2.pendulum, rel=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("omega", [20.0, 100.0])
+def test_core_pumps_the_action_at_the_local_gain_on_the_halo_slow(omega):
+    orbit = halo.paper_orbit("genesis_south")
+    m = pumping.measure_gain_action(omega, orbit)
+    assert m.measured == pytest.approx(m.pendulum, rel=0.01)

@@ -31,7 +31,13 @@ l = l_s (1 - e sin 2 theta_0(tau)), theta_0 the angle of the same formation at c
 for +e and -e, and returns the growth of the difference of their h per unit time at the
 instants theta_0 = k pi (stroboscopic, so the tidal oscillation of h drops out), in units of
 6 e l_s^2.  At L2 it agrees with :func:`gain_pendulum` within 2 % for Omega from 6 to 100
-(``tests/physics/test_pumping.py``).
+(``tests/physics/test_pumping.py``).  On the halo that stroboscope reads low (14 % at
+Omega = 30): the pumped runs slip in phase against theta_0 and the halo's G_xy gives h a
+tidal swing that the sampling does not cancel.  :func:`measure_gain_action` measures the
+growth of each run's action J = <h> over a half-turn of its own angle, over whole periods
+from apogee, against ``gain_pendulum x action_factor`` with the local g: within 1 % for
+Omega from 20 to 100 on the Genesis halo and from 6 to 30 at L2; at Omega <= 10 on the halo
+no steady first-order gain exists (docs/physics.md).
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import quad, solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
 from . import eom, halo, integrate, laws, units
@@ -168,6 +174,116 @@ def measure_gain(omega: float, parent_state=None, depth: float = 1e-3, half_turn
                               pendulum=float(pendulum),
                               closed_form=gain_closed_form(omega, mean_g * G_L2),
                               mean_g_factor=mean_g, window_tau=float(span))
+
+
+def action_factor(omega: float, g: float = G_L2) -> float:
+    """dJ/dh_0 of the rotating pendulum at constant length: J = <h>_theta (the angle average
+    of h over a half-turn), h_0 = h at theta = k pi; (1/pi) int_0^pi w / sqrt(w^2 - g sin^2
+    theta) dtheta with w = Omega - 1 (1.003 at Omega = 30 and g = 12, 1.16 at 6)."""
+    w = omega - 1.0
+    if not w * w > g:
+        raise ValueError(f"omega = {omega!r}: the tether must rotate through the tidal axis "
+                         f"(inertial spin above 1 + sqrt(g) = {1.0 + math.sqrt(g):.3g} n)")
+    return quad(lambda th: w / math.sqrt(w * w - g * math.sin(th) ** 2), 0.0, math.pi,
+                epsabs=1e-13)[0] / math.pi
+
+
+def _pump_law(psi, e: float, ls: float) -> laws.CallableLaw:
+    """l = l_s (1 - e sin 2 psi(tau)) for both tethers, with its two derivatives."""
+    d1, d2 = psi.derivative(), psi.derivative(2)
+
+    def law(tau):
+        p, pd, pdd = psi(tau), d1(tau), d2(tau)
+        s, c = math.sin(2.0 * p), math.cos(2.0 * p)
+        return (np.full(2, ls * (1.0 - e * s)), np.full(2, -2.0 * e * ls * c * pd),
+                np.full(2, -2.0 * e * ls * (c * pdd - 2.0 * s * pd * pd)))
+
+    return laws.CallableLaw(law, 2)
+
+
+def _half_turn_mean(t, theta, h, tc: float) -> float:
+    """J at ``tc``: the mean of h over theta in [theta(tc) - pi/2, theta(tc) + pi/2] (the
+    run's own angle), so that the tidal oscillation of h, at 2 theta, averages out."""
+    centre = float(np.interp(tc, t, theta))
+    grid = np.linspace(centre - 0.5 * math.pi, centre + 0.5 * math.pi, 2001)
+    return float(np.trapezoid(np.interp(grid, theta, h), grid) / math.pi)
+
+
+def measure_gain_action(omega: float, orbit: halo.HaloOrbit | None = None, *,
+                        depth: float = 1e-4, periods: float = 2.0, start_phase: float = 0.5,
+                        window_tau: float | None = None, length_m: float = 200.0,
+                        samples_per_half_turn: int = 150) -> PumpingMeasurement:
+    """The pumping gain on the core from the tether's **action**, the procedure that holds on
+    the halo (:func:`measure_gain`'s stroboscope at the unpumped run's theta_0 = k pi does not).
+
+    Why: the pumped runs slip in phase against the unpumped one (by ~0.02 (e/1e-4) tau^2 rad
+    at Omega = 30), and on the halo h has a tidal swing l^2 G_xy sin 2 theta / (2 theta') that
+    is zero at L2.  Sampled at theta_0 = k pi that swing leaves an error first order in e,
+    l^2 G_xy(t_end) dtheta / theta': -0.19 (in units of 6 e l_s^2 per tau) of the 1.70 at
+    Omega = 30, -0.63 at 20.  Here instead each run's J = <h> over a half-turn of its own
+    theta is taken at t_1 and t_2 = t_1 + window, the +-e difference of its growth per unit
+    time is the measured rate, and the prediction is the window's time mean of
+    ``gain_pendulum(Omega, g) x action_factor(Omega, g)`` with the local g = U_xx - U_yy.
+
+    Args:
+        omega: inertial spin theta' + 1 at the start [n].
+        orbit: a halo (its state at ``start_phase``); None: at rest at L2 (give ``window_tau``).
+        depth: e (first order by the +-e central difference).
+        periods: the window in periods of the orbit (whole periods, so g ends where it began).
+        start_phase: where on the orbit the window starts (0.5: apogee of the paper's halos;
+            g peaks near perigee, where the endpoint errors are largest).
+        window_tau: the window [tau] (instead of ``periods``; needed at L2).
+        length_m: l_s.
+        samples_per_half_turn: output samples per half-turn of theta.
+    """
+    if not (math.isfinite(depth) and 0.0 < depth < 0.1):
+        raise ValueError(f"depth = {depth!r}: allowed (0, 0.1)")
+    if orbit is None:
+        if window_tau is None:
+            raise ValueError("at L2 (orbit = None) give window_tau [tau]")
+        parent6, window = np.zeros(6), float(window_tau)
+    else:
+        ref = halo.ReferenceHalo(orbit, 4096)
+        parent6 = np.asarray(ref.state_at_phase(start_phase), float)
+        window = float(window_tau) if window_tau is not None else periods * orbit.period
+    ls = units.m_to_nd(length_m)
+    half = math.pi / (omega - 1.0)
+    t1 = 1.5 * half
+    t2 = t1 + window
+    tau_end = t2 + 1.5 * half
+    t = np.linspace(0.0, tau_end, int(tau_end / half * samples_per_half_turn) + 1)
+    tol = {"rtol": 1e-12, "atol": 1e-15, "detect_slack": False}
+    start = _pair_state(parent6, omega - 1.0)
+    base = integrate.propagate_reference(start, (0.0, tau_end),
+                                         laws.ConstantLength(np.full(2, ls)), MU, t_eval=t,
+                                         **tol)
+    q0, qd0 = eom.unpack_state(base.y)
+    psi = CubicHermiteSpline(t, np.unwrap(q0[:, 3]), qd0[:, 3])
+    growth = {}
+    for sign in (1.0, -1.0):
+        run = integrate.propagate_reference(start, (0.0, tau_end),
+                                            _pump_law(psi, sign * depth, ls), MU, t_eval=t,
+                                            **tol)
+        q, qd = eom.unpack_state(run.y)
+        l = ls * (1.0 - sign * depth * np.sin(2.0 * psi(t)))
+        h = (l[:, None] ** 2 * np.sin(q[:, 5:7]) ** 2 * (qd[:, 3:5] + 1.0)).mean(axis=1)
+        theta = np.unwrap(q[:, 3])
+        growth[sign] = _half_turn_mean(t, theta, h, t2) - _half_turn_mean(t, theta, h, t1)
+    measured = 0.5 * (growth[1.0] - growth[-1.0]) / window / (6.0 * depth * ls * ls)
+    g = _g_factor(q0[:, :3])
+    inside = (t >= t1) & (t <= t2)
+    if np.ptp(g) < 1e-9:
+        predicted = gain_pendulum(omega, float(g.mean())) * action_factor(omega, float(g.mean()))
+    else:
+        grid = np.linspace(g.min(), g.max(), 9)
+        local = np.interp(g, grid, [gain_pendulum(omega, x) * action_factor(omega, x)
+                                    for x in grid])
+        predicted = float(np.trapezoid(local[inside], t[inside]) / window)
+    mean_g = float(np.trapezoid(g[inside], t[inside]) / window / G_L2)
+    return PumpingMeasurement(omega=float(omega), measured=float(measured),
+                              pendulum=float(predicted),
+                              closed_form=gain_closed_form(omega, mean_g * G_L2),
+                              mean_g_factor=mean_g, window_tau=window)
 
 
 def orbit_g_factor(orbit: str = "genesis_south", n_samples: int = 1024) -> tuple[float, float,
