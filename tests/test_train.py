@@ -358,6 +358,7 @@ def test_training_json_schemas_are_current_and_accept_the_committed_configs():
         assert list(validator.iter_errors({"HaloDeploy": {}}))
 
 
+@pytest.mark.slow
 def test_best_validation_model_is_kept_and_evaluated(tmp_path):
     """save_best: the model of the best validation row (success, then return) is kept as
     best_model.zip with its sidecar, loads as a policy that reproduces its validation row,
@@ -393,6 +394,7 @@ def test_best_validation_model_is_kept_and_evaluated(tmp_path):
         assert (run.best_success, run.best_ret) == (run.success, run.ret)
 
 
+@pytest.mark.slow
 def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
     """action_frame: line: the model has N + 1 actions (reels, thrust along the line), its
     sidecar says so, and the loaded policy gives the env thrust along u_1 - u_2 only."""
