@@ -31,20 +31,32 @@ from tether_gym.physics import units
 
 __all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
 
-#: ``action_frame`` values: the env's own action, or thrust along the tether line
-ACTION_FRAMES = ("env", "line")
+#: ``action_frame`` values: the env's own action; thrust along the tether line; the same with
+#: the parent's halo deviation in the line's frame as four more observations
+ACTION_FRAMES = ("env", "line", "line_obs")
+
+#: scales of the line-frame observations (the injection box: 1 km, 0.1 mm/s)
+POSITION_SCALE_KM = 1.0
+VELOCITY_SCALE_M_S = 1e-4
 
 
 class LineFrameActions:
     """The map from a line-frame action (B, N + 1) to the env's action (B, N + 3).
 
+    With ``observe`` (``action_frame: line_obs``) the agent also sees the parent's halo
+    deviation in the aimed line's frame, :meth:`features`: asinh of its position and velocity
+    along and across the line in the plane, over 1 km and 0.1 mm/s, so that a thrust along
+    the line that damps the deviation along it is a linear function of what it observes
+    (without them it is a product of the deviation and the line's angle).
+
     Args:
         cfg: the scenario (N = 2: the line of a collinear pair).
         lead: aim the thrust at the line as it will be this fraction through the interval
             (0.5, as the classical controller's ``thrust_lead``).
+        observe: append :meth:`features` to the observation.
     """
 
-    def __init__(self, cfg: ScenarioConfig, lead: float = 0.5):
+    def __init__(self, cfg: ScenarioConfig, lead: float = 0.5, observe: bool = False):
         if cfg.n_tethers != 2:
             raise ValueError(f"action_frame = 'line' needs a pair of tethers (N = 2), the "
                              f"scenario {cfg.name!r} has N = {cfg.n_tethers}")
@@ -55,17 +67,19 @@ class LineFrameActions:
         self.lead = float(lead)
         self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
         self.dt_tau = units.days_to_tau(cfg.task.control_interval_days)
+        self.observe = bool(observe)
 
     @property
     def action_size(self) -> int:
         return self.n + 1
 
-    def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions
-        (B, N + 1), float32 in [-1, 1]."""
-        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
-        squeeze = a.ndim == 1
-        a = np.atleast_2d(a)
+    @property
+    def n_features(self) -> int:
+        """How many observations :meth:`features` appends (0 without ``observe``)."""
+        return 4 if self.observe else 0
+
+    def aim(self, obs: np.ndarray) -> np.ndarray:
+        """The unit vector (B, 2) in the x-y plane the thrust is fired along."""
         d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
         theta, phi = d.theta_rad, d.phi_rad
         u = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi)], axis=-1)
@@ -73,8 +87,37 @@ class LineFrameActions:
         line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
         beta = self.lead * d.theta_dot_nmean.mean(axis=1) * self.dt_tau
         cb, sb = np.cos(beta), np.sin(beta)
-        aim = np.stack([cb * line[:, 0] - sb * line[:, 1], sb * line[:, 0] + cb * line[:, 1]],
-                       axis=1)
+        return np.stack([cb * line[:, 0] - sb * line[:, 1], sb * line[:, 0] + cb * line[:, 1]],
+                        axis=1)
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """(B, 4) float32: asinh of the halo deviation's position along and across the aimed
+        line [/ 1 km] and its velocity along and across [/ 0.1 mm/s], in the x-y plane."""
+        x = np.atleast_2d(np.asarray(obs))
+        d = self.decoder.decode(x)
+        a = self.aim(x)
+        across = np.stack([-a[:, 1], a[:, 0]], axis=1)
+        r, v = d.halo_position_km[:, :2], d.halo_velocity_m_s[:, :2]
+        out = np.stack([(r * a).sum(1) / POSITION_SCALE_KM, (r * across).sum(1)
+                        / POSITION_SCALE_KM, (v * a).sum(1) / VELOCITY_SCALE_M_S,
+                        (v * across).sum(1) / VELOCITY_SCALE_M_S], axis=1)
+        return np.arcsinh(out).astype(np.float32)
+
+    def observation(self, obs: np.ndarray) -> np.ndarray:
+        """The agent's observation: the env's, plus :meth:`features` with ``observe``."""
+        x = np.asarray(obs, dtype=np.float32)
+        if not self.observe:
+            return x
+        return np.concatenate([np.atleast_2d(x), self.features(x)], axis=1).reshape(
+            *x.shape[:-1], x.shape[-1] + 4)
+
+    def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions
+        (B, N + 1), float32 in [-1, 1]."""
+        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        squeeze = a.ndim == 1
+        a = np.atleast_2d(a)
+        aim = self.aim(obs)
         f = a[:, self.n:self.n + 1]
         out = np.concatenate([a[:, :self.n], f * aim, np.zeros_like(f)], axis=1)
         out = out.astype(np.float32)
@@ -92,13 +135,18 @@ class LineFrameVecEnv(VecEnvWrapper):
         from gymnasium import spaces
 
         space = spaces.Box(-1.0, 1.0, (frame.action_size,), dtype=np.float32)
-        super().__init__(venv, action_space=space)
+        obs_space = venv.observation_space
+        if frame.observe:
+            extra = np.full(frame.n_features, np.float32(np.inf))
+            obs_space = spaces.Box(np.concatenate([obs_space.low, -extra]),
+                                   np.concatenate([obs_space.high, extra]), dtype=np.float32)
+        super().__init__(venv, observation_space=obs_space, action_space=space)
         self.frame = frame
         self._obs: np.ndarray | None = None
 
     def reset(self):
         self._obs = self.venv.reset()
-        return self._obs
+        return self.frame.observation(self._obs)
 
     def step_async(self, actions: np.ndarray) -> None:
         if self._obs is None:
@@ -108,4 +156,8 @@ class LineFrameVecEnv(VecEnvWrapper):
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
         self._obs = obs  # after autoreset: the next episode's first observation, as SB3 sees
-        return obs, rewards, dones, infos
+        for info in infos:  # SB3 keeps the final observation of an ended episode here
+            if "terminal_observation" in info:
+                info["terminal_observation"] = self.frame.observation(
+                    info["terminal_observation"][None])[0]
+        return self.frame.observation(obs), rewards, dones, infos

@@ -133,24 +133,29 @@ class SB3Policy(Policy):
         #: :mod:`agents.line_frame`)
         self.action_frame = str(action_frame)
         self.frame = None
-        if self.action_frame == "line":
+        #: observations the line frame appends to the env's (action_frame "line_obs")
+        self.extra_obs = 0
+        if self.action_frame in ("line", "line_obs"):
             from tether_gym.agents.line_frame import LineFrameActions
 
             if cfg is None:
                 raise ValueError(f"the model {path} acts in the line frame: it needs its "
                                  "scenario (cfg=, or \"scenario\" in its sidecar)")
-            self.frame = LineFrameActions(cfg)
+            self.frame = LineFrameActions(cfg, observe=self.action_frame == "line_obs")
+            self.extra_obs = self.frame.n_features
             if self.frame.action_size != self.action_size:
                 raise ValueError(f"the model {path} has {self.action_size} actions, the line "
                                  f"frame of {cfg.name!r} {self.frame.action_size}")
         elif self.action_frame != "env":
-            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', 'line'")
+            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', 'line', "
+                             "'line_obs'")
         self.n_tethers = self.action_size - (1 if self.frame is not None else 3)
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
         if cfg is not None:
-            if observation_size(cfg.n_tethers) - self.legacy_layout != self.obs_size:
+            if observation_size(cfg.n_tethers) - self.legacy_layout + self.extra_obs \
+                    != self.obs_size:
                 raise ValueError(f"the model {path} observes {self.obs_size} numbers but the "
                                  f"{cfg.name!r} scenario has {observation_size(cfg.n_tethers)} "
                                  f"(N = {cfg.n_tethers}): it was trained on another formation")
@@ -297,11 +302,17 @@ class SB3Policy(Policy):
         base controller's (residual mode) or the model's recurrent state.
         """
         x = np.asarray(obs)
-        size = self.obs_size + self.legacy_layout
+        size = self.obs_size + self.legacy_layout - self.extra_obs  # the env's observation
         if x.shape[-1:] != (size,) or x.ndim not in (1, 2):
             raise ValueError(f"observation has shape {x.shape}, expected ({size},) or "
                              f"(B, {size})")
-        z = self.normalize(self._legacy(x) if self.legacy_layout else x)
+        if self.legacy_layout:
+            x_model = self._legacy(x)
+        elif self.frame is not None:
+            x_model = self.frame.observation(x)
+        else:
+            x_model = x
+        z = self.normalize(x_model)
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)

@@ -426,3 +426,29 @@ def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
     with pytest.raises(train.TrainConfigError, match="residual"):
         train.resolve_train_config(train.Args(set=["action_frame=line", "residual=classical"]),
                                    "TetherGym/HaloStationkeeping-v1")
+
+
+@pytest.mark.slow
+def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
+    """action_frame: line_obs: the model observes the env's observation plus 4 numbers, the
+    halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s); their
+    in-plane norm is the decoded deviation's, which is info's halo_deviation_km with z."""
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
+                                     "--set", "action_frame=line_obs"))
+    policy = SB3Policy.load(run_dir / "model.zip")
+    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
+    assert policy.obs_size == env.observation_space.shape[0] + 4 and policy.extra_obs == 4
+    obs, info = env.reset(seed=5)
+    for _ in range(3):
+        f = policy.frame.features(obs[None])[0].astype(np.float64)
+        d = policy.frame.decoder.decode(obs[None])
+        r = d.halo_position_km[0]
+        assert np.linalg.norm(r) == pytest.approx(info["halo_deviation_km"], rel=1e-4)
+        assert np.hypot(np.sinh(f[0]), np.sinh(f[1])) == pytest.approx(np.hypot(r[0], r[1]),
+                                                                        rel=1e-4)
+        action = policy.act(obs[None])[0]
+        assert action.shape == (5,) and action[4] == 0.0
+        obs, _, _, _, info = env.step(action)

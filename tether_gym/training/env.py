@@ -32,9 +32,11 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
         raise TrainConfigError(f"env_overrides / --env-override: {exc}") from exc
     base.seed(seed)
     venv: VecEnv = base
-    if cfg.get("action_frame", "env") == "line":
+    frame = cfg.get("action_frame", "env")
+    if frame in ("line", "line_obs"):
         try:
-            venv = LineFrameVecEnv(venv, LineFrameActions(base.config))
+            venv = LineFrameVecEnv(venv, LineFrameActions(base.config,
+                                                          observe=frame == "line_obs"))
         except ValueError as exc:
             raise TrainConfigError(f"action_frame: {exc}") from None
     if cfg["residual"] == "classical":
