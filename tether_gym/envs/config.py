@@ -208,7 +208,6 @@ class _Section(BaseModel, metaclass=_SectionMeta):
         return {k: f.default for k, f in cls.model_fields.items()}
 
 
-
 class FormationConfig(_Section):
     """The hub-and-spoke formation at the start of an episode (before randomisation)."""
 
