@@ -12,7 +12,8 @@ validation episodes, and their thrust alone, with the reels held, loses it on al
 This module gives an agent the same interface: its action is ``(reel_1 .. reel_N, f)``, and
 the env receives the reels unchanged and the thrust ``f x F_max`` along the line
 u_1 - u_2 (from the observation's tether angles), aimed at the line as it will be
-``lead`` of the way through the interval (it turns by theta' dt while the thrust is held).
+``lead`` of the way through the interval (it turns by theta' dt while the thrust is held),
+exactly as the classical controller aims its along-line thrust.
 It is an action parameterisation, not a controller: no feedback law, no gain, and the agent
 still has to learn when and how hard to fire, and how to reel.  A model trained with it
 (``action_frame: line`` in a training config) acts in the standard env through
@@ -79,25 +80,31 @@ class LineFrameActions:
         return 4 if self.observe else 0
 
     def aim(self, obs: np.ndarray) -> np.ndarray:
-        """The unit vector (B, 2) in the x-y plane the thrust is fired along."""
+        """The unit vector (B, 3) the thrust is fired along: the line u_1 - u_2 from the
+        observed angles, turned about z by ``lead`` x theta' dt (as the classical controller
+        aims it; the line's small z part from phi != 90 deg is kept, so the thrust stays on the
+        line and neither scissors nor tilts the pair)."""
         d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
         theta, phi = d.theta_rad, d.phi_rad
-        u = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi)], axis=-1)
-        line = u[:, 0] - u[:, 1]  # in-plane part of the line from tether 2 to tether 1
+        sp = np.sin(phi)
+        u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, np.cos(phi)], axis=-1)
+        line = u[:, 0] - u[:, 1]  # from tether 2 to tether 1
         line /= np.maximum(np.linalg.norm(line, axis=1, keepdims=True), 1e-12)
         beta = self.lead * d.theta_dot_nmean.mean(axis=1) * self.dt_tau
         cb, sb = np.cos(beta), np.sin(beta)
-        return np.stack([cb * line[:, 0] - sb * line[:, 1], sb * line[:, 0] + cb * line[:, 1]],
-                        axis=1)
+        return np.stack([cb * line[:, 0] - sb * line[:, 1], sb * line[:, 0] + cb * line[:, 1],
+                         line[:, 2]], axis=1)
 
     def features(self, obs: np.ndarray) -> np.ndarray:
-        """(B, 4) float32: asinh of the halo deviation's position along and across the aimed
-        line [/ 1 km] and its velocity along and across [/ 0.1 mm/s], in the x-y plane."""
+        """(B, 4) float32: asinh of the halo deviation's position along the aimed line and
+        across it in the x-y plane (z x aim) [/ 1 km], and of its velocity along and across
+        [/ 0.1 mm/s]."""
         x = np.atleast_2d(np.asarray(obs))
         d = self.decoder.decode(x)
         a = self.aim(x)
-        across = np.stack([-a[:, 1], a[:, 0]], axis=1)
-        r, v = d.halo_position_km[:, :2], d.halo_velocity_m_s[:, :2]
+        across = np.stack([-a[:, 1], a[:, 0], np.zeros(len(a))], axis=1)
+        across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
+        r, v = d.halo_position_km, d.halo_velocity_m_s
         out = np.stack([(r * a).sum(1) / POSITION_SCALE_KM, (r * across).sum(1)
                         / POSITION_SCALE_KM, (v * a).sum(1) / VELOCITY_SCALE_M_S,
                         (v * across).sum(1) / VELOCITY_SCALE_M_S], axis=1)
@@ -119,7 +126,7 @@ class LineFrameActions:
         a = np.atleast_2d(a)
         aim = self.aim(obs)
         f = a[:, self.n:self.n + 1]
-        out = np.concatenate([a[:, :self.n], f * aim, np.zeros_like(f)], axis=1)
+        out = np.concatenate([a[:, :self.n], f * aim], axis=1)
         out = out.astype(np.float32)
         return out[0] if squeeze else out
 

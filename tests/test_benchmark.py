@@ -126,10 +126,28 @@ def test_reevaluate_rewrites_the_evaluation_on_the_current_env(tmp_path):
 
 
 def test_study_jobs_skip_finished_runs_and_resume_cut_ones(tmp_path):
-    jobs = benchmark.study_jobs(["HaloRetrieval"], ["ppo", "sac"], [0, 1], tmp_path)
-    assert len(jobs) == 4
-    assert jobs[0]["argv"][:6] == ["--algo", "ppo", "--scenario", "HaloRetrieval", "--seed", "0"]
-    assert jobs[0]["log"].endswith("HaloRetrieval__ppo__0.log")
+    """A finished run is skipped, a run cut short (a checkpoint, no model.json) continues with
+    --resume, the rest start; every path absolute (Ray Tune trials run elsewhere)."""
+    def run_dir(name, seed, finished):
+        d = tmp_path / name
+        (d / "checkpoints").mkdir(parents=True)
+        (d / "config.yaml").write_text(yaml.safe_dump({"train": {
+            "algo": "ppo", "scenario": "TetherGym/HaloRetrieval-v1", "seed": seed}}))
+        (d / "checkpoints" / "model_1000_steps.json").write_text("{}")
+        if finished:
+            (d / "model.json").write_text(json.dumps({"num_timesteps": 1000}))
+            (d / "evaluation.csv").write_text("policy,success_rate,return_mean,episodes\n"
+                                              "ppo,0.5,5.0,100\n")
+        return d
+
+    run_dir("HaloRetrieval__ppo__0__x", 0, finished=True)
+    cut = run_dir("HaloRetrieval__ppo__1__x", 1, finished=False)
+    jobs = benchmark.study_jobs(["HaloRetrieval"], ["ppo"], [0, 1, 2], tmp_path)
+    assert [j["argv"][:2] for j in jobs] == [["--resume", str(cut.resolve())],
+                                             ["--algo", "ppo"]]
+    assert jobs[1]["argv"][jobs[1]["argv"].index("--seed") + 1] == "2"
+    assert jobs[1]["argv"][jobs[1]["argv"].index("--out") + 1] == str(tmp_path.resolve())
+    assert jobs[0]["log"] == str(tmp_path.resolve() / "HaloRetrieval__ppo__1.log")
 
 
 @pytest.mark.ray

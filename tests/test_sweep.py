@@ -55,6 +55,17 @@ def test_two_trial_sweep_writes_its_table_and_a_best_yaml_train_accepts(tmp_path
     assert cfg["eval_seed"] == 10000  # best.yaml evaluates held-out again
 
 
+def test_trial_values_read_back_as_themselves():
+    """A sampled 1e-07 reaches the trial as a number (a bare 1e-07 is a string in YAML 1.1)."""
+    from tether_gym.overrides import parse_assignment
+
+    argv = sweep._trial_argv({"max_thrust_newton": 1e-07, "ent_coef": 0.005}, 0,
+                             "TetherGym/HaloRetrieval-v1", "ppo", 64, sweep.Path("o"), [])
+    env = argv[argv.index("--env-override") + 1]
+    assert parse_assignment(env, "--env-override") == ("max_thrust_newton", 1e-07)
+    assert "ent_coef=0.005" in argv
+
+
 def test_search_space_flags_are_checked():
     space = sweep.search_space(["learning_rate=loguniform:1e-5,1e-3", "n_steps=choice:256,512",
                                 "reward.spin_weight=uniform:0.1,2", "n_epochs=randint:5,20"])

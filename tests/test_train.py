@@ -320,13 +320,22 @@ def test_training_config_is_one_pydantic_model_per_algorithm():
     ("ppo", "learning_rate=fast", "learning_rate = 'fast' has the wrong type"),
     ("sac", "action_noise={type: pink}", "action_noise.type = 'pink'"),
     ("ppo", "action_noise={type: normal}", "unknown key 'action_noise'"),
-    ("sac", "train_freq=[1, hour]", "train_freq"),
+    ("sac", "train_freq=[1, hour]", "train_freq = [1, 'hour'] has the wrong type: expected an "
+                                    "integer or [n, 'step' | 'episode']"),
+    ("sac", "action_noise={sigma: 0.1}", "action_noise.type is missing"),
 ])
 def test_bad_sb3_values_name_the_setting(algo, setting, message):
     with pytest.raises(train.TrainConfigError) as err:
         train.resolve_train_config(train.Args(algo=algo, set=[setting]),
                                    "TetherGym/HaloRetrieval-v1")
     assert message in str(err.value)
+
+
+def test_value_function_clip_schedule_reaches_sb3_as_a_schedule():
+    cfg = train.resolve_train_config(train.Args(set=["clip_range_vf=lin_0.2"]),
+                                     "TetherGym/HaloRetrieval-v1")
+    schedule = train.sb3_kwargs(cfg, 5)["clip_range_vf"]
+    assert schedule(1.0) == pytest.approx(0.2) and schedule(0.5) == pytest.approx(0.1)
 
 
 def test_numbers_as_yaml_writes_them():
@@ -397,7 +406,7 @@ def test_best_validation_model_is_kept_and_evaluated(tmp_path):
 @pytest.mark.slow
 def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
     """action_frame: line: the model has N + 1 actions (reels, thrust along the line), its
-    sidecar says so, and the loaded policy gives the env thrust along u_1 - u_2 only."""
+    sidecar says so, and the loaded policy gives the env thrust along the aimed line only."""
     from tether_gym.agents.sb3_policy import SB3Policy
     from tether_gym.envs import TetherFormationEnv
 
@@ -411,17 +420,12 @@ def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
     obs, _ = env.reset(seed=3)
     for _ in range(3):
         action = policy.act(obs[None])[0]
-        assert action.shape == (5,) and action[4] == 0.0  # no z thrust
-        thrust = action[2:4]
-        # parallel to the (lead-rotated) line: the cross-line part is zero by construction
-        d = policy.frame.decoder.decode(obs[None])
-        th, sp = d.theta_rad[0], np.sin(d.phi_rad[0])
-        line = np.array([np.cos(th[0]) * sp[0] - np.cos(th[1]) * sp[1],
-                         np.sin(th[0]) * sp[0] - np.sin(th[1]) * sp[1]])
-        beta = 0.5 * d.theta_dot_nmean[0].mean() * policy.frame.dt_tau
-        aim = np.array([np.cos(beta) * line[0] - np.sin(beta) * line[1],
-                        np.sin(beta) * line[0] + np.cos(beta) * line[1]])
-        assert abs(thrust[0] * aim[1] - thrust[1] * aim[0]) < 1e-6 * max(1.0, np.abs(aim).max())
+        assert action.shape == (5,)
+        # along the aimed line: the cross part is zero (the aim itself is checked against the
+        # classical controller's in tests/agents/test_line_frame.py)
+        aim = policy.frame.aim(obs[None])[0]
+        thrust = action[2:5].astype(np.float64)
+        assert np.linalg.norm(np.cross(thrust, aim)) < 1e-6
         obs, *_ = env.step(action)
     with pytest.raises(train.TrainConfigError, match="residual"):
         train.resolve_train_config(train.Args(set=["action_frame=line", "residual=classical"]),
@@ -431,8 +435,8 @@ def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
 @pytest.mark.slow
 def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
     """action_frame: line_obs: the model observes the env's observation plus 4 numbers, the
-    halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s); their
-    in-plane norm is the decoded deviation's, which is info's halo_deviation_km with z."""
+    halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s; checked
+    against the classical controller's aim in tests/agents/test_line_frame.py)."""
     from tether_gym.agents.sb3_policy import SB3Policy
     from tether_gym.envs import TetherFormationEnv
 
@@ -447,8 +451,7 @@ def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
         d = policy.frame.decoder.decode(obs[None])
         r = d.halo_position_km[0]
         assert np.linalg.norm(r) == pytest.approx(info["halo_deviation_km"], rel=1e-4)
-        assert np.hypot(np.sinh(f[0]), np.sinh(f[1])) == pytest.approx(np.hypot(r[0], r[1]),
-                                                                        rel=1e-4)
+        assert np.sinh(f[0]) == pytest.approx(r @ policy.frame.aim(obs[None])[0], rel=1e-4)
         action = policy.act(obs[None])[0]
-        assert action.shape == (5,) and action[4] == 0.0
+        assert action.shape == (5,)
         obs, _, _, _, info = env.step(action)

@@ -160,6 +160,16 @@ def test_more_bad_settings(overrides, message):
     assert message in str(err.value)
 
 
+def test_numpy_arrays_are_lists():
+    """An array of N values is N values, as a list is (N from the masses included)."""
+    import numpy as np
+
+    cfg = C.build_config({"formation": {"sub_masses_kg": np.array([100.0, 100.0, 100.0])}})
+    assert cfg.n_tethers == 3 and cfg.formation.tether_length_m == (200.0, 200.0, 200.0)
+    with pytest.raises(ConfigError, match="formation.tether_length_m has 3 entries"):
+        C.build_config({"formation": {"tether_length_m": np.array([200.0, 300.0, 400.0])}})
+
+
 def test_integral_floats_are_integers():
     cfg = load_scenario("halo_retrieval", max_steps_per_interval=2.0e6)
     assert cfg.physics.max_steps_per_interval == 2_000_000

@@ -638,6 +638,19 @@ def _suggest(key: str, allowed) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def _plain_values(body):
+    """numpy arrays and scalars in a section as lists and Python numbers (so that an array of
+    N lengths is N values, as a list is; anything else is left for the checks)."""
+    if not isinstance(body, Mapping):
+        return body
+    out = {}
+    for key, value in body.items():
+        if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+            value = value.tolist()
+        out[key] = value
+    return out
+
+
 def _broadcast(key: str, values, n: int):
     """A raw per-tether value (a number, or a list of 1 or N) as N values; anything else is
     left for the field's own check."""
@@ -681,7 +694,8 @@ class ScenarioConfig(BaseModel):
         """Per-tether values (one number or N) become N values, N = len(sub_masses_kg)."""
         if not isinstance(data, Mapping):
             return data
-        data = {k: (v.model_dump() if isinstance(v, BaseModel) else v) for k, v in data.items()}
+        data = {k: (v.model_dump() if isinstance(v, BaseModel) else _plain_values(v))
+                for k, v in data.items()}
         formation = data.get("formation", {})
         if not isinstance(formation, Mapping):
             return data

@@ -312,7 +312,9 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
 def study_jobs(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int],
                runs_dir: Path = DEFAULT_RUNS, extra: Sequence[str] = ()) -> list[dict[str, Any]]:
     """The train.py flags (``argv``) and log file (``log``) of every task x algo x seed not
-    finished yet in ``runs_dir``; one cut short continues from its checkpoint."""
+    finished yet in ``runs_dir``; one cut short continues from its checkpoint.  The paths are
+    absolute (a Ray Tune trial runs in its own working directory)."""
+    runs_dir = Path(runs_dir).resolve()
     found = read_runs(runs_dir)
     done = {(r.task, r.algo, r.seed) for r in found if r.finished}
     unfinished = {(r.task, r.algo, r.seed): r.path for r in found if not r.finished
@@ -337,12 +339,13 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
     """Run train.py for every task x algo x seed not finished yet in ``runs_dir``: ``jobs``
     subprocesses at a time, or with ``ray`` as Ray Tune trials (a local Ray, or the cluster
     at ``address``; :func:`tether_gym.training.sweep.run_train_jobs`)."""
+    runs_dir = Path(runs_dir).resolve()
     todo = study_jobs(tasks, algos, seeds, runs_dir, extra)
-    Path(runs_dir).mkdir(parents=True, exist_ok=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
     if ray:
         from tether_gym.training.sweep import run_train_jobs
 
-        results = run_train_jobs(todo, Path(runs_dir) / ".tune", address)
+        results = run_train_jobs(todo, runs_dir / ".tune", address)
         for job, res in zip(todo, results, strict=True):
             print(f"done: {res['run_dir']} ({res['wall_s']:.0f} s; log {job['log']})")
         return [0] * len(todo)

@@ -205,6 +205,15 @@ class ValidationCallback(BaseCallback):
                 **self.overrides)
         return self._venv
 
+    def _kept_best(self) -> tuple[float, float] | None:
+        path = None if self.best_dir is None else self.best_dir / f"{BEST_STEM}.json"
+        if path is None or not path.is_file():
+            return None
+        try:
+            return _score(json.loads(path.read_text())["validation"])
+        except (OSError, ValueError, KeyError):
+            return None
+
     def evaluate(self) -> dict[str, Any]:
         t0 = time.perf_counter()
         result = run_policy_batch(self._policy(), self._env(), self.seed)
@@ -219,8 +228,12 @@ class ValidationCallback(BaseCallback):
                "failures": ";".join(f"{k.replace(',', ' ')}:{v}" for k, v in
                                     result.failure_counts.most_common())}
         self._pending = False
-        # candidates: the trained models (not the untrained row at 0 steps)
-        best = max((_score(r) for r in self.rows if r["num_timesteps"] > 0), default=None)
+        # candidates: the trained models (not the untrained row at 0 steps), and the kept
+        # best model, whose row a resumed session may have dropped with the steps past its
+        # checkpoint (a later row must beat it, not only the rows kept)
+        scores = [_score(r) for r in self.rows if r["num_timesteps"] > 0]
+        kept = self._kept_best()
+        best = max(scores + ([kept] if kept is not None else []), default=None)
         self.rows.append(row)
         if self.best_dir is not None and row["num_timesteps"] > 0 \
                 and (best is None or _score(row) > best):

@@ -306,6 +306,14 @@ def _bound_text(meta: list) -> str:
     return " and ".join(x for x in (lo, hi) if x)
 
 
+#: what the keys with several forms take, for the wrong-type message
+_EXPECTED = {"train_freq": "an integer or [n, 'step' | 'episode']",
+             "learning_rate": "a number or lin_<start>", "clip_range": "a number or lin_<start>",
+             "clip_range_vf": "null, a number or lin_<start>",
+             "ent_coef": "a number, 'auto' or 'auto_<initial value>'",
+             "target_entropy": "a number or 'auto'"}
+
+
 def _train_error(exc: ValidationError, model: type[TrainSettings], where: str
                  ) -> TrainConfigError:
     """pydantic's first error, as today's messages: where, key, value, what is allowed."""
@@ -339,6 +347,11 @@ def _train_error(exc: ValidationError, model: type[TrainSettings], where: str
         return TrainConfigError(f"{where}: {at} = {value!r}: allowed {allowed_text}")
     if kind == "value_error" and cause is not None:
         return TrainConfigError(f"{where}: {at} = {value!r}: {cause}")
+    if kind == "missing":  # a key of a nested mapping (action_noise: {type: ..., sigma: ...})
+        return TrainConfigError(f"{where}: {at} is missing")
+    if key in _EXPECTED:  # the keys that take more than one form
+        return TrainConfigError(f"{where}: {at} = {value!r} has the wrong type: expected "
+                                f"{_EXPECTED[key]}")
     expected = {"int_type": "an integer", "int_from_float": "an integer",
                 "int_parsing": "an integer", "float_type": "a number",
                 "bool_type": "true or false", "dict_type": "a mapping",
@@ -501,7 +514,7 @@ def sb3_kwargs(cfg: Mapping[str, Any], n_actions: int) -> dict[str, Any]:
     if "activation_fn" in pk:
         pk["activation_fn"] = ACTIVATIONS[pk["activation_fn"]]
     kwargs["policy_kwargs"] = pk or None
-    for key in SCHEDULE_KEYS:  # "lin_<start>": start -> 0 over the run (SB3's progress)
+    for key in (*SCHEDULE_KEYS, "clip_range_vf"):  # "lin_<start>": start -> 0 over the run
         if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
             kwargs[key] = LinearSchedule(float(kwargs[key].removeprefix("lin_")), 0.0, 1.0)
     if isinstance(kwargs.get("train_freq"), list):

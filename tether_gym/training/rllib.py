@@ -53,7 +53,7 @@ class RLlibSettings(BaseModel):
     num_env_runners: _int("env runners; a trial reserves 1 + runners CPUs", ge=0) = 1
     num_envs_per_env_runner: _int("one project vector env of this many formations per "
                                   "runner", ge=1) = 16
-    num_cpus_per_env_runner: _float("CPUs Ray reserves per runner", gt=0.0) = 1.0
+    num_cpus_per_env_runner: _float("CPUs Ray reserves per runner", ge=0.0) = 1.0
     train_batch_size_per_learner: _int("16 x 512, as the SB3 PPO config", ge=1) = 8192
     minibatch_size: _int("SGD minibatch", ge=1) = 256
     num_epochs: _int("SGD epochs per batch", ge=1) = 10

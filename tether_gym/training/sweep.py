@@ -131,6 +131,13 @@ def _tune_space(space: Mapping[str, tuple[str, list[Any]]]) -> dict[str, Any]:
     return out
 
 
+def _yaml_value(value: Any) -> str:
+    """``value`` as flow YAML that reads back as itself (PyYAML writes 1e-07 as 1.0e-07: a
+    bare 1e-07 is a string in YAML 1.1)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+    return text.removesuffix("...").strip()
+
+
 def _trial_argv(point: dict[str, Any], seed: int, scenario: str, algo: str, total: int | None,
                 out: Path, extra_sets: Sequence[str], env_overrides: Sequence[str] = (),
                 backend: str = "sb3") -> list[str]:
@@ -149,7 +156,7 @@ def _trial_argv(point: dict[str, Any], seed: int, scenario: str, algo: str, tota
     for key, value in point.items():
         kind, name = _split_key(key)
         flag = "--env-override" if kind == "env" else "--set"
-        argv += [flag, f"{name}={json.dumps(value)}"]  # JSON is YAML: the trial reads it back
+        argv += [flag, f"{name}={_yaml_value(value)}"]
     return argv
 
 
@@ -159,6 +166,7 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
     import time
 
     from tether_gym.training import parse_args, train
+    from tether_gym.training.evaluation import trained_label
 
     runs = []
     for seed in config["seeds"]:
@@ -167,8 +175,10 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
                            config["total"], Path(config["trials_dir"]), config["extra_sets"],
                            config["env_overrides"], config["backend"])
         run_dir = train(parse_args(argv))
+        saved = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())["train"]
+        label = trained_label({"residual": "none", **saved})  # evaluate_run's row
         rows = list(csv.DictReader(io.StringIO((Path(run_dir) / "evaluation.csv").read_text())))
-        mine = next(r for r in rows if r["policy"] == config["label"])  # evaluate_run's label
+        mine = next(r for r in rows if r["policy"] == label)
         runs.append({"seed": seed, "success_rate": float(mine["success_rate"]),
                      "return_mean": float(mine["return_mean"]),
                      "wall_s": round(time.perf_counter() - t0, 1), "run_dir": str(run_dir)})
@@ -206,10 +216,7 @@ def run_sweep(scenario: str, algo: str, grid: Sequence[str], seeds: Sequence[int
     out = Path(out).resolve()
     trials_dir = out / "trials"
     trials_dir.mkdir(parents=True, exist_ok=True)
-    from tether_gym.training.rllib import ALGO as RLLIB_ALGO
-
     common = {"seeds": list(seeds), "scenario": env_id, "algo": algo, "backend": backend,
-              "label": RLLIB_ALGO if backend == "rllib" else algo,
               "total": total_timesteps, "trials_dir": str(trials_dir),
               "extra_sets": list(extra_sets), "env_overrides": list(env_overrides)}
 

@@ -1,0 +1,71 @@
+"""Line-frame actions (agents/line_frame.py): the thrust goes where the classical controller,
+an independent implementation of the same aim, fires it; the features are the halo deviation
+in that frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tether_gym.agents.classical import ClassicalController
+from tether_gym.agents.line_frame import LineFrameActions
+from tether_gym.envs import TetherFormationEnv
+
+
+def _states(n_steps: int = 6, seed: int = 2):
+    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=30)
+    ctrl = ClassicalController(env.config)
+    obs, _ = env.reset(seed=seed)
+    for _ in range(n_steps):
+        action = ctrl.predict(obs[None], deterministic=True)[0][0]
+        yield env, obs, action
+        obs, *_ = env.step(action)
+
+
+def test_thrust_is_fired_along_the_line_the_classical_controller_aims_at():
+    frame = None
+    fired = 0
+    for env, obs, action in _states():
+        frame = frame or LineFrameActions(env.config)
+        thrust = action[2:5].astype(np.float64)
+        if np.linalg.norm(thrust) < 1e-6:
+            continue
+        fired += 1
+        aim = frame.aim(obs[None])[0]
+        assert np.linalg.norm(aim) == pytest.approx(1.0, rel=1e-12)
+        assert np.linalg.norm(np.cross(thrust, aim)) < 1e-5 * np.linalg.norm(thrust)
+        # and the line frame's own action maps back onto the same force
+        f = float(thrust @ aim)
+        env_action = frame.to_env(obs, np.array([action[0], action[1], f]))
+        assert np.allclose(env_action[2:5], thrust, atol=1e-6)
+        assert np.array_equal(env_action[:2], action[:2])
+    assert fired >= 3
+
+
+def test_features_are_the_deviation_along_and_across_the_aimed_line():
+    for env, obs, action in _states(4):
+        frame = LineFrameActions(env.config, observe=True)
+        f = np.sinh(frame.features(obs[None])[0].astype(np.float64))
+        thrust = action[2:5].astype(np.float64)
+        if np.linalg.norm(thrust) < 1e-6:
+            continue
+        along = thrust / np.linalg.norm(thrust)  # the classical aim (up to its sign)
+        along = np.sign(along @ frame.aim(obs[None])[0]) * along
+        across = np.array([-along[1], along[0], 0.0]) / np.hypot(along[0], along[1])
+        d = frame.decoder.decode(obs[None])
+        r, v = d.halo_position_km[0], d.halo_velocity_m_s[0]
+        assert f[0] == pytest.approx(r @ along, rel=1e-4, abs=1e-6)
+        assert f[1] == pytest.approx(r @ across, rel=1e-4, abs=1e-6)
+        assert f[2] * 1e-4 == pytest.approx(v @ along, rel=1e-4, abs=1e-10)
+        assert f[3] * 1e-4 == pytest.approx(v @ across, rel=1e-4, abs=1e-10)
+        assert frame.observation(obs).shape == (obs.shape[0] + 4,)
+        assert np.array_equal(frame.observation(obs)[:-4], obs)
+
+
+def test_line_frame_needs_a_pair():
+    from tether_gym.envs import load_scenario
+
+    with pytest.raises(ValueError, match="N = 2"):
+        LineFrameActions(load_scenario("formation", sub_masses_kg=[50.0, 50.0, 50.0],
+                                       tether_length_m=300.0,
+                                       length_schedule=[[0.0, 300.0]]))
