@@ -84,7 +84,10 @@ class LineFrameActions:
         observed angles, turned about z by ``lead`` x theta' dt (as the classical controller
         aims it; the line's small z part from phi != 90 deg is kept, so the thrust stays on the
         line and neither scissors nor tilts the pair)."""
-        d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
+        return self._aim(self.decoder.decode(np.atleast_2d(np.asarray(obs))))
+
+    def _aim(self, d) -> np.ndarray:
+        """:meth:`aim` from the decoded observation."""
         theta, phi = d.theta_rad, d.phi_rad
         sp = np.sin(phi)
         u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, np.cos(phi)], axis=-1)
@@ -99,9 +102,8 @@ class LineFrameActions:
         """(B, 4) float32: asinh of the halo deviation's position along the aimed line and
         across it in the x-y plane (z x aim) [/ 1 km], and of its velocity along and across
         [/ 0.1 mm/s]."""
-        x = np.atleast_2d(np.asarray(obs))
-        d = self.decoder.decode(x)
-        a = self.aim(x)
+        d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
+        a = self._aim(d)  # one decode for the aim and the deviation
         across = np.stack([-a[:, 1], a[:, 0], np.zeros(len(a))], axis=1)
         across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
         r, v = d.halo_position_km, d.halo_velocity_m_s

@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-__all__ = ["parse_assignment", "parse_assignments"]
+__all__ = ["parse_assignment", "parse_assignments", "yaml_number", "yaml_text"]
 
 
 def parse_assignment(text: str, flag: str = "--set") -> tuple[str, Any]:
@@ -31,3 +31,21 @@ def parse_assignment(text: str, flag: str = "--set") -> tuple[str, Any]:
 def parse_assignments(items: Iterable[str], flag: str = "--set") -> dict[str, Any]:
     """Several ``KEY=VALUE`` into a dict (a later key wins)."""
     return dict(parse_assignment(item, flag) for item in items)
+
+
+def yaml_number(value: Any) -> Any:
+    """YAML 1.1 reads ``1e-5`` (no dot) as a string: a numeric string is a float; anything
+    else is returned as it is."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
+def yaml_text(value: Any) -> str:
+    """``value`` as flow YAML that :func:`parse_assignment` reads back as itself (PyYAML
+    writes 1e-07 as 1.0e-07, which YAML 1.1 reads as a number)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+    return text.removesuffix("...").strip()

@@ -36,7 +36,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 
-from tether_gym.overrides import parse_assignment
+from tether_gym.overrides import parse_assignment, yaml_number
 from tether_gym.replay import short_name
 from tether_gym.resources import train_config_dir
 
@@ -58,18 +58,8 @@ class TrainConfigError(ValueError):
 # pydantic model per algorithm (:func:`train_model`): train.py's own keys (TrainSettings) plus
 # the SB3 constructor's, typed from SB3's defaults, bounded where SB3's meaning bounds them.
 # ------------------------------------------------------------------------------------------
-def _numeric_string(v: Any) -> Any:
-    """YAML 1.1 reads ``3e-4`` (no dot) as a string: numeric strings are numbers."""
-    if isinstance(v, str):
-        try:
-            return float(v)
-        except ValueError:
-            return v
-    return v
-
-
 def _integral(v: Any) -> Any:
-    v = _numeric_string(v)
+    v = yaml_number(v)
     return int(v) if isinstance(v, float) and v.is_integer() else v
 
 
@@ -85,7 +75,7 @@ def _int(description: str = "", unit: str = "", **bounds) -> Any:
 def _float(description: str = "", **bounds) -> Any:
     """A finite number setting's type (a numeric string from YAML 1.1 is a number)."""
     shown = Annotated[float, Field(**bounds)]
-    return Annotated[float, BeforeValidator(_numeric_string, json_schema_input_type=shown),
+    return Annotated[float, BeforeValidator(yaml_number, json_schema_input_type=shown),
                      Field(strict=True, allow_inf_nan=False, description=description,
                            **bounds)]
 
@@ -101,7 +91,7 @@ SCHEDULE_KEYS = ("learning_rate", "clip_range")
 
 def _schedule(v: Any) -> Any:
     if isinstance(v, str) and v.startswith("lin_"):
-        start = _numeric_string(v.removeprefix("lin_"))
+        start = yaml_number(v.removeprefix("lin_"))
         if isinstance(start, str):
             raise ValueError("lin_<start> needs a number as its start")
         if not start > 0:

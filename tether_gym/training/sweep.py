@@ -47,7 +47,7 @@ import yaml
 from tether_gym.envs import ConfigError
 from tether_gym.envs.config import LEAF_SECTION
 from tether_gym.io import atomic_write_text
-from tether_gym.overrides import parse_assignment
+from tether_gym.overrides import parse_assignment, yaml_number, yaml_text
 from tether_gym.registration import resolve_env_id, short_name
 
 __all__ = ["build_parser", "grid_points", "main", "run_sweep", "run_train_jobs",
@@ -84,16 +84,6 @@ def grid_points(grid: Sequence[str]) -> list[dict[str, Any]]:
 DISTRIBUTIONS = ("loguniform", "uniform", "randint", "choice")
 
 
-def _yaml_number(v: Any) -> Any:
-    """YAML 1.1 reads ``1e-5`` (no dot) as a string: a numeric string is a number."""
-    if isinstance(v, str):
-        try:
-            return float(v)
-        except ValueError:
-            return v
-    return v
-
-
 def search_space(search: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
     """``--search KEY=DIST:ARGS`` flags as {key: (dist, args)} (YAML values), checked."""
     space: dict[str, tuple[str, list[Any]]] = {}
@@ -104,7 +94,7 @@ def search_space(search: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
             raise ConfigError(f"--search {item!r}: expected KEY=DIST:ARGS with DIST one of "
                               f"{', '.join(DISTRIBUTIONS)} (e.g. "
                               "learning_rate=loguniform:1e-5,1e-3 or n_steps=choice:256,512)")
-        values = [_yaml_number(parse_assignment(f"{key}={v}", "--search")[1])
+        values = [yaml_number(parse_assignment(f"{key}={v}", "--search")[1])
                   for v in raw.split(",")]
         if dist != "choice":
             if len(values) != 2 or not all(isinstance(v, int | float)
@@ -131,13 +121,6 @@ def _tune_space(space: Mapping[str, tuple[str, list[Any]]]) -> dict[str, Any]:
     return out
 
 
-def _yaml_value(value: Any) -> str:
-    """``value`` as flow YAML that reads back as itself (PyYAML writes 1e-07 as 1.0e-07: a
-    bare 1e-07 is a string in YAML 1.1)."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
-    return text.removesuffix("...").strip()
-
-
 def _trial_argv(point: dict[str, Any], seed: int, scenario: str, algo: str, total: int | None,
                 out: Path, extra_sets: Sequence[str], env_overrides: Sequence[str] = (),
                 backend: str = "sb3") -> list[str]:
@@ -156,7 +139,7 @@ def _trial_argv(point: dict[str, Any], seed: int, scenario: str, algo: str, tota
     for key, value in point.items():
         kind, name = _split_key(key)
         flag = "--env-override" if kind == "env" else "--set"
-        argv += [flag, f"{name}={_yaml_value(value)}"]
+        argv += [flag, f"{name}={yaml_text(value)}"]
     return argv
 
 
@@ -209,7 +192,6 @@ def run_sweep(scenario: str, algo: str, grid: Sequence[str], seeds: Sequence[int
     space = search_space(search)
     points = grid_points(grid)
     try:
-        import ray
         from ray import tune
     except ImportError:
         raise ConfigError('tether-gym sweep needs Ray Tune: pip install -e ".[ray]"') from None
@@ -234,24 +216,10 @@ def run_sweep(scenario: str, algo: str, grid: Sequence[str], seeds: Sequence[int
         # one trial per point and seed (they run in parallel as the CPUs allow)
         param_space = {"point": tune.grid_search(points), "seed": tune.grid_search(list(seeds))}
         tune_config = tune.TuneConfig(metric="success_rate", mode="max")
-    started = not ray.is_initialized()
-    if started:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                 ignore_reinit_error=True)
-    try:
-        tuner = tune.Tuner(
-            tune.with_resources(trainable, {"cpu": cpus_per_trial}),
-            param_space=param_space, tune_config=tune_config,
-            run_config=tune.RunConfig(storage_path=str(out / "tune"), name="sweep",
-                                      verbose=0))
-        results = tuner.fit()
-    finally:
-        if started:
-            ray.shutdown()
+    results = _fit(trainable, param_space, out / "tune", "sweep", address, cpus_per_trial,
+                   tune_config)
     rows, sampled = [], []
     for res in results:
-        if res.error is not None:
-            raise RuntimeError(f"a sweep trial failed: {res.error}")
         point = dict(res.config["point"])
         sampled.append(point)
         for run in json.loads(res.metrics["runs"]):
@@ -270,6 +238,33 @@ def run_sweep(scenario: str, algo: str, grid: Sequence[str], seeds: Sequence[int
     _write_tables(out, keys, rows, summary)
     _write_best(out, env_id, algo, best, rows, keys, backend)
     return {"rows": rows, "summary": summary, "best": best}
+
+
+def _fit(trainable, param_space: Mapping[str, Any], storage: Path, name: str,
+         address: str | None, cpus_per_trial: float, tune_config=None) -> list:
+    """Ray Tune over ``param_space`` (a local Ray unless one is running or ``address`` names a
+    cluster), ``cpus_per_trial`` per trial; the results, a failed trial raising."""
+    import ray
+    from ray import tune
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                 ignore_reinit_error=True)
+    try:
+        tuner = tune.Tuner(
+            tune.with_resources(trainable, {"cpu": cpus_per_trial}),
+            param_space=dict(param_space), tune_config=tune_config,
+            run_config=tune.RunConfig(storage_path=str(Path(storage).resolve()), name=name,
+                                      verbose=0))
+        results = list(tuner.fit())
+    finally:
+        if started:
+            ray.shutdown()
+    for res in results:
+        if res.error is not None:
+            raise RuntimeError(f"a {name} trial failed: {res.error}")
+    return results
 
 
 def _run_job(job: Mapping[str, Any]) -> dict[str, Any]:
@@ -295,7 +290,6 @@ def run_train_jobs(jobs: Sequence[Mapping[str, Any]], storage: Path,
     runs the benchmark's seeds on a cluster.  Returns the trials' results (run_dir, wall_s)
     in the order of ``jobs``; a failed trial raises."""
     try:
-        import ray
         from ray import tune
     except ImportError:
         raise ConfigError('--ray needs Ray Tune: pip install -e ".[ray]"') from None
@@ -303,24 +297,10 @@ def run_train_jobs(jobs: Sequence[Mapping[str, Any]], storage: Path,
     def trainable(config):
         tune.report(_run_job(config["job"]))
 
-    started = not ray.is_initialized()
-    if started:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                 ignore_reinit_error=True)
-    try:
-        tuner = tune.Tuner(
-            tune.with_resources(trainable, {"cpu": cpus_per_trial}),
-            param_space={"job": tune.grid_search([dict(j) for j in jobs])},
-            run_config=tune.RunConfig(storage_path=str(Path(storage).resolve()),
-                                      name="benchmark", verbose=0))
-        results = tuner.fit()
-    finally:
-        if started:
-            ray.shutdown()
+    results = _fit(trainable, {"job": tune.grid_search([dict(j) for j in jobs])}, storage,
+                   "benchmark", address, cpus_per_trial)
     out = {}
     for res in results:
-        if res.error is not None:
-            raise RuntimeError(f"a training job failed: {res.error}")
         out[tuple(res.config["job"]["argv"])] = {"run_dir": res.metrics["run_dir"],
                                                  "wall_s": res.metrics["wall_s"]}
     return [out[tuple(j["argv"])] for j in jobs]
