@@ -33,8 +33,12 @@ from tether_gym.physics import units
 __all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
 
 #: ``action_frame`` values: the env's own action; thrust along the tether line; the same with
-#: the parent's halo deviation in the line's frame as four more observations
-ACTION_FRAMES = ("env", "line", "line_obs")
+#: the parent's halo deviation in the line's frame as four more observations; the env's
+#: action with its thrust vector projected on the tether line
+ACTION_FRAMES = ("env", "line", "line_obs", "project")
+
+#: the line frames' names for :class:`LineFrameActions` (all but "env")
+LINE_FRAMES = ACTION_FRAMES[1:]
 
 #: scales of the line-frame observations (the injection box: 1 km, 0.1 mm/s)
 POSITION_SCALE_KM = 1.0
@@ -50,14 +54,27 @@ class LineFrameActions:
     the line that damps the deviation along it is a linear function of what it observes
     (without them it is a product of the deviation and the line's angle).
 
+    With ``project`` (``action_frame: project``) the agent commands the env's own action, a
+    thrust vector in the rotating frame, and only its component along the aimed line is fired,
+    (F . a) a, as the classical controller fires its LQR force: a station-keeping thrust that
+    is a function of the halo state alone (no product with the line's angle) is then what the
+    agent has to learn, and its exploration noise across the line is not fired.  While the
+    line turns by more than ``line_turn_max_rad`` in an interval (fast spins) the held thrust
+    sweeps across it and averages out, and the vector is fired as commanded (the classical
+    controller's rule).
+
     Args:
         cfg: the scenario (N = 2: the line of a collinear pair).
         lead: aim the thrust at the line as it will be this fraction through the interval
             (0.5, as the classical controller's ``thrust_lead``).
         observe: append :meth:`features` to the observation.
+        project: the action is the env's, its thrust projected on the line (above).
+        line_turn_max_rad: with ``project``: project only while the line turns by at most
+            this much per interval (1 rad, as the classical controller).
     """
 
-    def __init__(self, cfg: ScenarioConfig, lead: float = 0.5, observe: bool = False):
+    def __init__(self, cfg: ScenarioConfig, lead: float = 0.5, observe: bool = False,
+                 project: bool = False, line_turn_max_rad: float = 1.0):
         if cfg.n_tethers != 2:
             raise ValueError(f"action_frame = 'line' needs a pair of tethers (N = 2), the "
                              f"scenario {cfg.name!r} has N = {cfg.n_tethers}")
@@ -69,10 +86,24 @@ class LineFrameActions:
         self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
         self.dt_tau = units.days_to_tau(cfg.task.control_interval_days)
         self.observe = bool(observe)
+        self.project = bool(project)
+        if self.project and self.observe:
+            raise ValueError("project and observe are separate frames: give one of them")
+        if not float(line_turn_max_rad) > 0.0:
+            raise ValueError(f"line_turn_max_rad = {line_turn_max_rad!r}: allowed > 0")
+        self.line_turn_max_rad = float(line_turn_max_rad)
+
+    @classmethod
+    def for_frame(cls, cfg: ScenarioConfig, frame: str) -> LineFrameActions:
+        """The map of ``action_frame = frame`` (one of :data:`LINE_FRAMES`)."""
+        if frame not in LINE_FRAMES:
+            raise ValueError(f"action_frame = {frame!r}: allowed {', '.join(LINE_FRAMES)} "
+                             "(or 'env', which needs no map)")
+        return cls(cfg, observe=frame == "line_obs", project=frame == "project")
 
     @property
     def action_size(self) -> int:
-        return self.n + 1
+        return self.n + (3 if self.project else 1)
 
     @property
     def n_features(self) -> int:
@@ -122,13 +153,23 @@ class LineFrameActions:
 
     def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions
-        (B, N + 1), float32 in [-1, 1]."""
+        (B, N + 1), or (B, N + 3) with ``project``, float32 in [-1, 1]."""
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         squeeze = a.ndim == 1
         a = np.atleast_2d(a)
-        aim = self.aim(obs)
-        f = a[:, self.n:self.n + 1]
-        out = np.concatenate([a[:, :self.n], f * aim], axis=1)
+        d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
+        aim = self._aim(d)
+        if self.project:
+            force = a[:, self.n:self.n + 3]
+            # the env clips the thrust to the unit ball: project what it would fire
+            norm = np.linalg.norm(force, axis=1, keepdims=True)
+            force = force / np.maximum(norm, 1.0)
+            along = (force * aim).sum(axis=1, keepdims=True) * aim
+            turn = np.abs(d.theta_dot_nmean.mean(axis=1)) * self.dt_tau
+            thrust = np.where((turn <= self.line_turn_max_rad)[:, None], along, force)
+        else:
+            thrust = a[:, self.n:self.n + 1] * aim
+        out = np.concatenate([a[:, :self.n], thrust], axis=1)
         out = out.astype(np.float32)
         return out[0] if squeeze else out
 

@@ -135,21 +135,22 @@ class SB3Policy(Policy):
         self.frame = None
         #: observations the line frame appends to the env's (action_frame "line_obs")
         self.extra_obs = 0
-        if self.action_frame in ("line", "line_obs"):
-            from tether_gym.agents.line_frame import LineFrameActions
+        from tether_gym.agents.line_frame import LINE_FRAMES, LineFrameActions
 
+        if self.action_frame in LINE_FRAMES:
             if cfg is None:
                 raise ValueError(f"the model {path} acts in the line frame: it needs its "
                                  "scenario (cfg=, or \"scenario\" in its sidecar)")
-            self.frame = LineFrameActions(cfg, observe=self.action_frame == "line_obs")
+            self.frame = LineFrameActions.for_frame(cfg, self.action_frame)
             self.extra_obs = self.frame.n_features
             if self.frame.action_size != self.action_size:
                 raise ValueError(f"the model {path} has {self.action_size} actions, the line "
                                  f"frame of {cfg.name!r} {self.frame.action_size}")
         elif self.action_frame != "env":
-            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', 'line', "
-                             "'line_obs'")
-        self.n_tethers = self.action_size - (1 if self.frame is not None else 3)
+            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', "
+                             f"{', '.join(repr(f) for f in LINE_FRAMES)}")
+        self.n_tethers = (self.action_size - 3 if self.frame is None
+                          else self.frame.n)
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1

@@ -69,3 +69,41 @@ def test_line_frame_needs_a_pair():
         LineFrameActions(load_scenario("formation", sub_masses_kg=[50.0, 50.0, 50.0],
                                        tether_length_m=300.0,
                                        length_schedule=[[0.0, 300.0]]))
+
+
+def test_project_frame_fires_the_along_line_part_of_the_commanded_thrust():
+    """action_frame: project: the env's action with its thrust vector F (clipped to the unit
+    ball, as the env clips it) replaced by (F . a) a, a the aimed line; a thrust along the line
+    passes unchanged, one across it (in the plane or along z) is not fired; the reels pass."""
+    rng = np.random.default_rng(7)
+    for env, obs, _ in _states(4):
+        frame = LineFrameActions.for_frame(env.config, "project")
+        assert frame.action_size == 5
+        aim = frame.aim(obs[None])[0]
+        across = np.cross(aim, [0.0, 0.0, 1.0])
+        across /= np.linalg.norm(across)
+        for action in rng.uniform(-1.0, 1.0, (5, 5)):
+            out = frame.to_env(obs, action).astype(np.float64)
+            force = action[2:] / max(1.0, np.linalg.norm(action[2:]))
+            assert np.allclose(out[2:], (force @ aim) * aim, atol=1e-6)
+            assert np.array_equal(out[:2], action[:2].astype(np.float32))
+        along = np.concatenate([[0.3, -0.2], 0.7 * aim])
+        assert np.allclose(frame.to_env(obs, along)[2:], 0.7 * aim, atol=1e-6)
+        for off in (across, np.cross(aim, across)):
+            assert np.abs(frame.to_env(obs, np.concatenate([[0.0, 0.0], off]))[2:]).max() < 1e-6
+
+
+def test_project_frame_fires_as_commanded_while_the_line_turns_fast():
+    """Beyond line_turn_max_rad per interval the held thrust sweeps across the line (the
+    classical controller's rule): the vector is fired as commanded."""
+    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=30)
+    obs, _ = env.reset(seed=1)
+    frame = LineFrameActions(env.config)
+    turn = float(abs(frame.decoder.decode(obs[None]).theta_dot_nmean.mean()) * frame.dt_tau)
+    slow = LineFrameActions(env.config, project=True, line_turn_max_rad=turn * 2)
+    fast = LineFrameActions(env.config, project=True, line_turn_max_rad=turn / 2)
+    action = np.array([0.1, 0.1, 0.0, 0.0, 1.0])  # along z: across every in-plane line
+    assert np.abs(slow.to_env(obs, action)[2:]).max() < 0.2
+    assert np.allclose(fast.to_env(obs, action)[2:], [0.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="allowed"):
+        LineFrameActions.for_frame(env.config, "sideways")

@@ -141,11 +141,12 @@ class TrainSettings(BaseModel):
     save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
                      "rate, then return) as best_model.zip, and evaluate it beside the final "
                      "model") = False
-    action_frame: Literal["env", "line", "line_obs"] = Field(
+    action_frame: Literal["env", "line", "line_obs", "project"] = Field(
         "env", description="env: the model commands the env's action; line: the reels and the "
                            "thrust along the tether line only (N = 2; agents/line_frame.py); "
                            "line_obs: the same, observing the halo deviation in the line's "
-                           "frame as well")
+                           "frame as well; project: the env's action, its thrust vector "
+                           "projected on the tether line")
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")

@@ -33,10 +33,9 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
     base.seed(seed)
     venv: VecEnv = base
     frame = cfg.get("action_frame", "env")
-    if frame in ("line", "line_obs"):
+    if frame != "env":
         try:
-            venv = LineFrameVecEnv(venv, LineFrameActions(base.config,
-                                                          observe=frame == "line_obs"))
+            venv = LineFrameVecEnv(venv, LineFrameActions.for_frame(base.config, frame))
         except ValueError as exc:
             raise TrainConfigError(f"action_frame: {exc}") from None
     if cfg["residual"] == "classical":
