@@ -290,6 +290,31 @@ def test_linear_schedule_as_in_the_zoo(tmp_path):
                                    "TetherGym/HaloRetrieval-v1")
 
 
+def test_train_reward_reaches_the_training_envs_only():
+    """``train_reward`` (reward keys for training) changes the reward of the training envs;
+    the validation and held-out evaluations build their envs from ``env_overrides`` alone,
+    so a run's returns stay on the scenario's own reward; an unknown key is named."""
+    from tether_gym.training.env import make_env
+
+    args = train.parse_args(["--set", "train_reward.final_length_budget=3.0",
+                             "--env-override", "horizon_days=20", "--n-envs", "2"])
+    cfg = train.resolve_train_config(args, "TetherGym/HaloRetrieval-v1")
+    assert cfg["train_reward"] == {"final_length_budget": 3.0}
+    assert "final_length_budget" not in cfg["env_overrides"]
+    _, base = make_env(cfg, seed=0)
+    assert base.config.reward.final_length_budget == 3.0
+    assert base.config.task.horizon_days == 20.0
+    default = train.resolve_train_config(train.parse_args([]), "TetherGym/HaloRetrieval-v1")
+    assert make_env(default, seed=0)[1].config.reward.final_length_budget == 0.1
+    with pytest.raises(train.TrainConfigError, match="'final_budget'.*final_length_budget"):
+        train.resolve_train_config(train.parse_args(["--set", "train_reward.final_budget=3"]),
+                                   "TetherGym/HaloRetrieval-v1")
+    with pytest.raises(train.TrainConfigError, match="final_length_budget"):
+        make_env(train.resolve_train_config(train.parse_args(
+            ["--set", "train_reward.final_length_budget=-1.0"]),
+            "TetherGym/HaloRetrieval-v1"), seed=0)
+
+
 def test_training_config_is_one_pydantic_model_per_algorithm():
     """Frozen, extra keys forbidden, SB3's bounds in the field metadata; the cross-field rules
     (policy_kwargs against the policy, validation seeds below the held-out ones) are

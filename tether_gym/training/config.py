@@ -29,6 +29,7 @@ from pydantic import (
     ValidationError,
     ValidationInfo,
     create_model,
+    field_validator,
     model_validator,
 )
 from stable_baselines3 import PPO, SAC, TD3
@@ -155,6 +156,24 @@ class TrainSettings(BaseModel):
     env_overrides: dict[str, Any] = Field(default_factory=dict,
                                           description="scenario settings for every env of the "
                                                       "run (checked when the envs are made)")
+    train_reward: dict[str, Any] = Field(
+        default_factory=dict,
+        description="reward-section keys (e.g. potential_budget, final_length_budget) for the "
+                    "training envs only, on top of env_overrides: the validation points and "
+                    "the held-out evaluation use the scenario's own reward, so the run's "
+                    "returns stay comparable with the panel's")
+
+    @field_validator("train_reward")
+    @classmethod
+    def _reward_keys(cls, v: dict[str, Any]) -> dict[str, Any]:
+        from tether_gym.envs.config import RewardConfig
+
+        allowed = list(RewardConfig.model_fields)
+        for key in v:
+            if key not in allowed:
+                raise TrainConfigError(f"unknown key {key!r}; allowed: the "
+                                       f"reward section's keys, {', '.join(allowed)}")
+        return v
 
 
 #: keys of train.py itself, with their defaults; every other key goes to the SB3 constructor

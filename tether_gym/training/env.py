@@ -24,12 +24,25 @@ def make_base_policy(scenario_config):
     return ClassicalController(scenario_config)
 
 
+def training_overrides(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The scenario overrides of the training envs: ``env_overrides``, then ``train_reward``
+    (reward keys for training only; validation and evaluation use ``env_overrides`` alone)."""
+    over = dict(cfg["env_overrides"])
+    reward = dict(cfg.get("train_reward") or {})
+    if reward and isinstance(over.get("reward"), Mapping):
+        over["reward"] = {**over["reward"], **reward}
+    else:
+        over.update(reward)
+    return over
+
+
 def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
     """The (wrapped) training env and the SB3VecEnv under it."""
     try:
-        base = SB3VecEnv(cfg["scenario"], cfg["n_envs"], **cfg["env_overrides"])
+        base = SB3VecEnv(cfg["scenario"], cfg["n_envs"], **training_overrides(cfg))
     except ConfigError as exc:
-        raise TrainConfigError(f"env_overrides / --env-override: {exc}") from exc
+        raise TrainConfigError(f"env_overrides / train_reward / --env-override: {exc}"
+                               ) from exc
     base.seed(seed)
     venv: VecEnv = base
     frame = cfg.get("action_frame", "env")
