@@ -1,4 +1,4 @@
-"""Line-frame actions: the agent commands the parent's thrust *along the tether line* only.
+"""Line-frame actions: the parent's thrust is fired *along the tether line* only.
 
 A collinear pair (N = 2) is extremely soft to a parent acceleration across its line: it turns
 the two tethers oppositely (theta_i'' = -a.e_theta,i / l_i), about 2.2 n per day each for
@@ -14,7 +14,12 @@ the env receives the reels unchanged and the thrust ``f x F_max`` along the line
 u_1 - u_2 (from the observation's tether angles), aimed at the line as it will be
 ``lead`` of the way through the interval (it turns by theta' dt while the thrust is held),
 exactly as the classical controller aims its along-line thrust.
-It is an action parameterisation, not a controller: no feedback law, no gain, and the agent
+With ``action_frame: project`` the agent's action is the env's own ``(reels, F_x, F_y,
+F_z)``, and only the part of its thrust vector along that aimed line, (F . a) a, is fired:
+this is how the classical controller fires its LQR force, so a station-keeping thrust that
+depends on the halo state alone is enough (with ``line`` the agent must learn the product of
+that force and the line's angle), and exploration across the line is never fired.
+Each is an action parameterisation, not a controller: no feedback law, no gain, and the agent
 still has to learn when and how hard to fire, and how to reel.  A model trained with it
 (``action_frame: line`` in a training config) acts in the standard env through
 :class:`agents.sb3_policy.SB3Policy`, which applies the same map (its sidecar says
