@@ -98,6 +98,8 @@ reward:
   thrust_weight: 0.02
   # relative weight: reel power |T_i l_i'| against max tension x max rate
   reel_power_weight: 0.01
+  # relative weight: the part of each reel command (over the full rate) that the length limits, the braking curve and the spread limit removed; 0 (off) in every shipped task, a training setting (train_reward): at a length floor any further reel-in command does the same, and this is the only term that tells a policy so
+  reel_limit_weight: 0.0
 success:
   # every final length within max(this, length_tolerance_fraction x target) of the last waypoint; so is every length at an intermediate waypoint, at the first control step at or after its time [m]
   length_tolerance_m: 1.0

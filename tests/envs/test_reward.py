@@ -55,7 +55,8 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         out["termination"] = -rw.termination_penalty
     else:
         weights = (rw.spin_weight, rw.spin_floor_weight, rw.plane_weight, rw.config_weight,
-                   rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight)
+                   rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight,
+                   rw.reel_limit_weight)
         unit = rw.quality_budget / env.horizon_steps
         c = unit / sum(weights)
         spin = info["tether_spin_nmean"]
@@ -137,3 +138,34 @@ def test_reward_scales_follow_their_definitions(scenario):
     scales = env.unwrapped.observation_scales
     np.testing.assert_allclose(leg_m, units.nd_to_m(np.asarray(scales.lscale)), rtol=1e-12)
     assert t_ref == pytest.approx(scales.tension_ref * units.ACCELERATION_UNIT_M_S2, rel=1e-12)
+
+
+def test_reel_limit_term_is_the_command_the_floor_removed():
+    """``reel_limit_weight`` (a training setting, 0 in the shipped tasks): a tether at rest on
+    its length floor, commanded to reel in at full rate, has all of its command removed, so
+    the term is its whole weight, w_limit x unit / W; a payout command there is flown and
+    costs nothing; with the default weight 0 every term is as documented above."""
+    over = dict(tether_length_m=45.0, length_schedule=[[0.0, 45.0], [40.0, 50.0]],
+                horizon_days=20.0)
+    env = TetherFormationEnv("halo_retrieval", reel_limit_weight=2.0, **over)
+    rw = env.config.reward
+    assert env.config.actuators.min_tether_length_m == 45.0
+    env.reset(seed=1)
+    _, _, _, _, info = env.step(np.array([-1.0, -1.0, 0.0, 0.0, 0.0], dtype=np.float32))
+    assert np.allclose(info["tether_rate_m_s"], 0.0, atol=1e-15)
+    weights = (rw.spin_weight, rw.spin_floor_weight, rw.plane_weight, rw.config_weight,
+               rw.halo_weight, rw.length_weight, rw.thrust_weight, rw.reel_power_weight,
+               rw.reel_limit_weight)
+    unit = rw.quality_budget / env.horizon_steps
+    assert info["reward_effort"] == pytest.approx(-unit * 2.0 / sum(weights), rel=1e-12)
+    _, _, _, _, info = env.step(np.array([0.5, 0.5, 0.0, 0.0, 0.0], dtype=np.float32))
+    assert np.all(info["tether_rate_m_s"] > 0.0)
+    # flown: only the reel-power part of the effort is left
+    reel = np.minimum(1.0, np.abs(info["tension_newton"] / 100.0 * info["tether_rate_m_s"])
+                      / (documented_scales(env.config)[1] * env.config.actuators.max_reel_rate_m_s))
+    assert info["reward_effort"] == pytest.approx(
+        -unit / sum(weights) * rw.reel_power_weight * reel.mean(), rel=1e-9)
+    plain = TetherFormationEnv("halo_retrieval", **over)
+    plain.reset(seed=1)
+    ret, *_ = fly(plain, lambda o: np.array([-1.0, -1.0, 0.0, 0.0, 0.0], np.float32), seed=1)
+    assert np.isfinite(ret)

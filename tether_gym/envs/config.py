@@ -392,6 +392,14 @@ class RewardConfig(_Section):
     reel_power_weight: float = _spec(0.01, "float", 0.0, 1e3,
                                      doc="relative weight: reel power |T_i l_i'| against max "
                                          "tension x max rate")
+    reel_limit_weight: float = _spec(0.0, "float", 0.0, 1e3,
+                                     doc="relative weight: the part of each reel command "
+                                         "(over the full rate) that the length limits, the "
+                                         "braking curve and the spread limit removed; 0 "
+                                         "(off) in every shipped task, a training setting "
+                                         "(train_reward): at a length floor any further "
+                                         "reel-in command does the same, and this is the "
+                                         "only term that tells a policy so")
 
     @property
     def rank_margin(self) -> float:

@@ -91,6 +91,7 @@ class Params(NamedTuple):
     length_scale_m: float
     w_thrust: float
     w_reel: float
+    w_limit: float  # the part of the reel commands the limits removed (0: off)
     # success criterion
     length_tol_m: float
     length_tol_frac: float
@@ -436,7 +437,7 @@ def _failures(b, s, out, p, task, reason):
 
 
 @njit(cache=True)
-def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
+def _reward(b, s, out, p, task, thrust_frac, limited, reason, at_end, sc):
     """Reward terms of formation b from its fresh metrics (see the env's docstring)."""
     n = s.l.shape[1]
     terms = out.terms
@@ -450,7 +451,7 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
     else:
         # bounded per-step quality: unit x (1 - weighted mean badness), each badness in [0, 1]
         wsum = (p.w_spin + p.w_floor + p.w_plane + p.w_config + p.w_halo + p.w_length
-                + p.w_thrust + p.w_reel)
+                + p.w_thrust + p.w_reel + p.w_limit)
         unit = p.quality_budget / p.horizon
         c = unit / wsum if wsum > 0.0 else 0.0
         spin_min = math.inf
@@ -476,7 +477,8 @@ def _reward(b, s, out, p, task, thrust_frac, reason, at_end, sc):
         terms[b, R_CONFIG] = -c * p.w_config * config / n
         terms[b, R_HALO] = -c * p.w_halo * _halo_badness(b, out, p)
         terms[b, R_LENGTH] = -c * p.w_length * length / n
-        terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n)
+        terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n
+                                   + p.w_limit * limited)
         terms[b, R_ALIVE] = unit
         if at_end:
             k_last = task.wt.shape[0] - 1
@@ -522,6 +524,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
     #    the speed toward the limit; braking an inward motion is an outward acceleration)
     acc = np.empty(n)
+    limited = 0.0
     l_short = s.l[b, 0]
     l_long = s.l[b, 0]
     for i in range(1, n):
@@ -554,6 +557,10 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
         hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
         c = max(min(c, hi), lo)
+        # the part of the command the limits removed (reward.reel_limit_weight): at a length
+        # floor every further reel-in command flies the same, so without it nothing in the
+        # return tells a policy parked there that its command is wasted
+        limited += min(1.0, abs(min(1.0, max(-1.0, a[i])) * p.vmax - c) / p.vmax) / n
         # 2. reel actuator: the rate ramps linearly over the interval toward the command,
         #    -a_in <= l'' <= a_out (one smooth polynomial piece per interval)
         acc[i] = min(a_out, max(-a_in, (c - ldi) / dt))
@@ -666,7 +673,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         init_geometry(s.y[b], s.l[b], geo)
         _observe(b, s, out, p, sc, task, 0.0, geo)
         out.reason[b] = REASON_NUMERICAL
-        _reward(b, s, out, p, task, 0.0, REASON_NUMERICAL, False, sc)
+        _reward(b, s, out, p, task, 0.0, 0.0, REASON_NUMERICAL, False, sc)
         return
     s.hs[b] = h
     for i in range(n):
@@ -695,7 +702,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             if not math.isfinite(out.obs[b, k]):
                 r = REASON_NUMERICAL
     out.reason[b] = r
-    _reward(b, s, out, p, task, thrust_frac, r, s.steps[b] >= p.horizon, sc)
+    _reward(b, s, out, p, task, thrust_frac, limited, r, s.steps[b] >= p.horizon, sc)
 
 
 @njit(cache=True)
@@ -857,6 +864,7 @@ class FormationBatch:
             mode_scale_km=rw.halo_mode_scale_km,
             w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
             w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
+            w_limit=rw.reel_limit_weight,
             length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
             max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
             min_final_spin_nmean=sc.min_final_spin_nmean, max_halo_km=sc.halo_tolerance_km,

@@ -225,7 +225,11 @@ class TetherFormationEnv(gym.Env):
     - length: w_length mean_i g(|l_i - l_sched,i(t)|), the schedule badness g(e) = min(1,
       e/L_i)/2 + e/(e + ``length_scale_m``)/2 (linear over the tether's largest leg L_i, and
       steep within the success tolerance, about ``length_scale_m``);
-    - effort: w_thrust |F|/F_max + w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max));
+    - effort: w_thrust |F|/F_max + w_reel mean_i min(1, |T_i l_i'|/(T_ref l'_max)) + w_limit
+      mean_i min(1, |c_i - c'_i|/l'_max), c_i the commanded rate and c'_i what the length
+      limits, the braking curve and the spread limit left of it (``reel_limit_weight``, 0 in
+      every shipped task: a training setting, since at a length floor every further reel-in
+      command flies the same and nothing else in the return says so);
     - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i g(|l_i -
       l_sched,i|)/2 + h/2): potential-based shaping
       toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
