@@ -61,8 +61,24 @@ HaloRetrieval:
                             # small entropy bonus keeps the std up: first validation successes at
                             # 1.25e6 steps (results/scouting/s6/).
 HaloStationkeeping:
-  total_timesteps: !!float 7e6  # here: ~3,900 env-steps/s with another run on the other
-                                # core, so ~30 minutes (the issue's training budget)
+  total_timesteps: !!float 7e6  # here: ~3,900-5,900 env-steps/s with another run on the
+                                # other core, so 20-30 minutes (the issue's training budget)
+  action_frame: project     # here: the thrust vector's part along the tether line is fired,
+                            # as the classical controller fires its LQR force; in the env's
+                            # frame the agent's thrust scissored the pair (spacing lost on
+                            # 100/100 held-out episodes, results/scouting/s8/), with the scalar
+                            # along-line thrust it never learned the orbit (s9/, s10/); this
+                            # frame: 54 % held-out on seed 0, 70 % for its best validation
+                            # model (s11/)
+  use_sde: true             # zoo (pybullet PPO): state-dependent exploration; here it learned
+  sde_sample_freq: 4        # the station-keeping where plain Gaussian noise did not (s8/)
+  policy_kwargs:
+    net_arch: [64, 64]      # SB3
+    log_std_init: -2.0      # zoo (pybullet PPO with gSDE)
+    ortho_init: false       # zoo (pybullet PPO with gSDE)
+  # tried on top (seed 0, s11/, stopped at 3.75e6 steps): learning_rate lin_3e-4, with and
+  # without train_reward {potential_budget: 2, final_length_budget: 3}: no validation
+  # success by 3.75e6 steps in either, where the constant rate had 44-66 % from 3.5e6
 
 L2StaticReconfiguration:
   total_timesteps: !!float 6e6
