@@ -89,6 +89,35 @@ def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
     assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
 
 
+def test_ship_best_ships_the_best_validation_model(tmp_path):
+    """``ship --best``: best_model.zip with its own statistics, the held-out rate of the
+    "<algo>-best" row, the run's training config kept; a run without one is refused."""
+    import pytest
+
+    d = fake_run(tmp_path / "runs", "HaloStationkeeping", "ppo", 0, 0.54, 5.8,
+                 [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.6, 6.0)])
+    with (d / "evaluation.csv").open("a") as f:
+        f.write("x,ppo-best,100,0.7,7.4\n")
+    for name, body in (("model", b"final"), ("best_model", b"best")):
+        (d / f"{name}.zip").write_bytes(body)
+        (d / f"{name}.vecnormalize.pkl").write_bytes(body + b" stats")
+    (d / "model.json").write_text(json.dumps({
+        "num_timesteps": 1000, "residual": None, "vecnormalize": "model.vecnormalize.pkl",
+        "train_config": {"config_file": "configs/train/ppo.yaml"}}))
+    with pytest.raises(ValueError, match="save_best"):
+        benchmark.ship(d, tmp_path / "pretrained", best=True)
+    (d / "best_model.json").write_text(json.dumps({
+        "num_timesteps": 600, "model": "best_model.zip",
+        "vecnormalize": "best_model.vecnormalize.pkl"}))
+    out = benchmark.ship(d, tmp_path / "pretrained", best=True)
+    assert out.name == "halo_stationkeeping_ppo.zip" and out.read_bytes() == b"best"
+    meta = json.loads((tmp_path / "pretrained" / "halo_stationkeeping_ppo.json").read_text())
+    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == b"best stats"
+    assert meta["held_out_success_rate"] == 0.7 and meta["num_timesteps"] == 600
+    assert meta["model"] == "best_model.zip"
+    assert meta["train_config"]["config_file"] == "configs/train/ppo.yaml"
+
+
 def test_reevaluate_rewrites_the_evaluation_on_the_current_env(tmp_path):
     """A run dir holding the shipped from-scratch agent, with a short evaluation in its
     config: ``reevaluate`` writes the same numbers as evaluating that model directly."""

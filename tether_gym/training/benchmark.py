@@ -365,10 +365,12 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
     return codes
 
 
-def ship(run_dir: Path, dest: Path | None = None) -> Path:
+def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     """Copy a finished run's model into ``agents/pretrained/<task>_<algo>[_residual].zip``
     with its VecNormalize statistics and JSON sidecar (``"vecnormalize"`` renamed to match,
-    ``"run"`` naming where it came from); every file written atomically."""
+    ``"run"`` naming where it came from); every file written atomically.  With ``best``, the
+    model of the run's best validation point (``best_model.zip``, ``save_best``) and its
+    held-out success rate instead of the final model's (``"model": "best_model.zip"``)."""
     import shutil
 
     from tether_gym.agents.evaluate import PRETRAINED_DIR, task_stem
@@ -377,11 +379,17 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
     run = read_run(Path(run_dir))
     if run is None or not run.finished:
         raise ValueError(f"{run_dir}: not a finished train.py run (no model.json)")
+    name = "best_model" if best else "model"
+    if not (run.path / f"{name}.json").is_file():
+        raise ValueError(f"{run_dir}: no {name}.zip with its sidecar (--best needs a run "
+                         "trained with save_best: true)")
     meta = json.loads((run.path / "model.json").read_text())
+    if best:  # the run's sidecar (training config, times), with the best model's own fields
+        meta.update(json.loads((run.path / "best_model.json").read_text()))
     stem = f"{task_stem(run.task)}_{run.algo}" + ("_residual" if meta.get("residual") else "")
     dest = Path(dest) if dest is not None else PRETRAINED_DIR
     with atomic_path(dest / f"{stem}.zip") as tmp:
-        shutil.copyfile(run.path / "model.zip", tmp)
+        shutil.copyfile(run.path / f"{name}.zip", tmp)
     if meta.get("vecnormalize"):
         with atomic_path(dest / f"{stem}.vecnormalize.pkl") as tmp:
             shutil.copyfile(run.path / meta["vecnormalize"], tmp)
@@ -390,7 +398,8 @@ def ship(run_dir: Path, dest: Path | None = None) -> Path:
         meta["run"] = str(run.path.resolve().relative_to(Path.cwd()))
     except ValueError:
         meta["run"] = str(run.path)
-    meta["held_out_success_rate"] = run.success if np.isfinite(run.success) else None
+    rate = run.best_success if best else run.success
+    meta["held_out_success_rate"] = rate if np.isfinite(rate) else None
     atomic_write_json(dest / f"{stem}.json", meta)
     return dest / f"{stem}.zip"
 
@@ -421,9 +430,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ev.add_argument("runs", type=Path, nargs="+")
     sh = sub.add_parser("ship", help="copy a finished run into agents/pretrained/")
     sh.add_argument("run", type=Path)
+    sh.add_argument("--best", action="store_true",
+                    help="ship the model of the run's best validation point (save_best)")
     args = parser.parse_args(argv)
     if args.command == "ship":
-        print(ship(args.run))
+        print(ship(args.run, best=args.best))
         return 0
     if args.command == "reevaluate":
         from tether_gym.training.evaluation import reevaluate
