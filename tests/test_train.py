@@ -458,6 +458,28 @@ def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
 
 
 @pytest.mark.slow
+def test_project_frame_run_fires_only_the_along_line_part(tmp_path):
+    """action_frame: project: the model has the env's N + 3 actions, its sidecar says
+    project, and the loaded policy gives the env the along-line part of the model's own thrust
+    vector (the map itself: tests/agents/test_line_frame.py)."""
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
+                                     "--set", "action_frame=project", "--set", "use_sde=true"))
+    assert json.loads((run_dir / "model.json").read_text())["action_frame"] == "project"
+    policy = SB3Policy.load(run_dir / "model.zip")
+    assert policy.action_size == 5 and policy.n_tethers == 2
+    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
+    obs, _ = env.reset(seed=4)
+    for _ in range(3):
+        action = policy.act(obs[None])[0].astype(np.float64)
+        aim = policy.frame.aim(obs[None])[0]
+        assert np.linalg.norm(np.cross(action[2:5], aim)) < 1e-6
+        obs, *_ = env.step(action)
+
+
+@pytest.mark.slow
 def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
     """action_frame: line_obs: the model observes the env's observation plus 4 numbers, the
     halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s; checked
