@@ -24,8 +24,20 @@ from tether_gym import training as train
 REPO = Path(__file__).resolve().parents[1]
 
 # settings of every test run: small and fast
-SMALL = ["--set", "n_steps=64", "--set", "batch_size=64", "--set", "n_eval_episodes=2",
-         "--env-override", "horizon_days=20", "--no-progress-bar"]
+#: a small retrieval run (the default task, `python train.py` with no flags, is
+#: HaloStationkeeping: test_default_job_is_station_keeping_in_the_project_frame)
+SMALL = ["--scenario", "HaloRetrieval", "--set", "n_steps=64", "--set", "batch_size=64",
+         "--set", "n_eval_episodes=2", "--env-override", "horizon_days=20", "--no-progress-bar"]
+
+
+def test_default_job_is_station_keeping_in_the_project_frame():
+    """`python train.py` with no flags: PPO from scratch on HaloStationkeeping-v1 with the
+    committed ppo.yaml block (the project action frame, gSDE, 7e6 steps)."""
+    args = train.parse_args([])
+    assert args.scenario == "HaloStationkeeping" and args.algo == "ppo"
+    cfg = train.resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
+    assert cfg["action_frame"] == "project" and cfg["use_sde"] is True
+    assert cfg["residual"] == "none" and cfg["total_timesteps"] == 7_000_000
 
 
 def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:

@@ -47,9 +47,8 @@ default:
   residual: none
 
 HaloRetrieval:
-  # `python train.py` with no arguments (the task where learning from scratch is most
-  # convincing: the paper's law and the controller both succeed, so success is reachable, and
-  # the agent must learn the orbit, the schedule and the 1 m final tolerance at once).
+  # (`python train.py` trained this task until the project frame made station-keeping the
+  # task where learning from scratch goes furthest.)
   # Retrieval steps are the dearest (the spin reaches ~3000 n): 1,300-2,500 env-steps/s here
   # with another training on the other core, so 3e6 steps is ~25-40 minutes.
   total_timesteps: !!float 3e6
@@ -61,6 +60,9 @@ HaloRetrieval:
                             # small entropy bonus keeps the std up: first validation successes at
                             # 1.25e6 steps (results/scouting/s6/).
 HaloStationkeeping:
+  # `python train.py` with no arguments: the task where learning from scratch goes furthest
+  # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
+  # no controller underneath).
   total_timesteps: !!float 7e6  # here: ~3,900-5,900 env-steps/s with another run on the
                                 # other core, so 20-30 minutes (the issue's training budget)
   action_frame: project     # here: the thrust vector's part along the tether line is fired,

@@ -29,8 +29,9 @@ class Args:
     """The flags of one training run (field name = flag name with ``-`` for ``_``)."""
 
     algo: str = _arg("ppo", "the SB3 algorithm", choices=tuple(sorted(ALGOS)))
-    scenario: str = _arg("HaloRetrieval", "the env: a short name (HaloDeployment, HaloRetrieval, "
-                         "HaloStationkeeping, L2StaticReconfiguration, Formation), its id "
+    scenario: str = _arg("HaloStationkeeping", "the env: a short name (HaloDeployment, "
+                         "HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, "
+                         "Formation), its id "
                          "(TetherGym/HaloDeployment-v1) or scenario name", metavar="NAME")
     config: str | None = _arg(None, "training YAML keyed by scenario: a path, or the name of a "
                               "shipped one (ppo_residual) (default: the shipped "
