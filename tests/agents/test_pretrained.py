@@ -11,6 +11,8 @@ import pytest
 
 from tether_gym.agents.evaluate import evaluate
 from tether_gym.agents.sb3_policy import SB3Policy
+from tether_gym.envs import load_scenario
+from tether_gym.registration import resolve_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 PRETRAINED = REPO / "agents" / "pretrained"
@@ -51,7 +53,7 @@ def test_deployment_acceptance():
 
 #: the agents trained from scratch (no controller underneath), shipped by
 #: ``python -m tether_gym.training.benchmark ship RUN`` (the README's "Benchmark")
-SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo"}
+SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo", "HaloStationkeeping": "halo_stationkeeping_ppo"}
 
 
 @pytest.mark.parametrize("short, stem", SCRATCH.items())
@@ -84,4 +86,8 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
     assert agent.success_rate == pytest.approx(meta["held_out_success_rate"], abs=1e-12)
     assert agent.success_rate > 0.0
     won = agent.values("success") > 0.5
-    assert np.all(agent.values("final_length_error_m")[won] <= 1.0)
+    # the success section's tolerance, max(1 m, 2 % of the final target)
+    cfg = load_scenario(resolve_scenario(f"TetherGym/{short}-v1")[1])
+    final = float(np.max(cfg.task.length_schedule[-1][1]))
+    tol = max(cfg.success.length_tolerance_m, cfg.success.length_tolerance_fraction * final)
+    assert np.all(agent.values("final_length_error_m")[won] <= tol)
