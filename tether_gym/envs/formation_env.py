@@ -331,8 +331,9 @@ class TetherFormationEnv(gym.Env):
       (``halo_mode_scale_km``, ``info["halo_unstable_mode_km"]``), the length errors in
       the observation are asinh-scaled (1 m resolved on every leg) and the length terms of
       the reward never saturate (added before v1 was
-      released, in the session that started the from-scratch agents).  v0 is no longer
-      registered.
+      released, in the session that started the from-scratch agents).  Later, with no
+      change to any task's numbers: the reward key ``reel_limit_weight`` (default 0, a
+      training setting).  v0 is no longer registered.
     - v0: initial release (corrected equations, reel actuator with bounded acceleration,
       parent thrust, CoM injection on the reference halo).
     """
