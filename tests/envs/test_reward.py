@@ -161,7 +161,8 @@ def test_reel_limit_term_is_the_command_the_floor_removed():
     _, _, _, _, info = env.step(np.array([0.5, 0.5, 0.0, 0.0, 0.0], dtype=np.float32))
     assert np.all(info["tether_rate_m_s"] > 0.0)
     # flown: only the reel-power part of the effort is left
-    reel = np.minimum(1.0, np.abs(info["tension_newton"] / 100.0 * info["tether_rate_m_s"])
+    m_i = np.asarray(env.config.formation.sub_masses_kg)
+    reel = np.minimum(1.0, np.abs(info["tension_newton"] / m_i * info["tether_rate_m_s"])
                       / (documented_scales(env.config)[1] * env.config.actuators.max_reel_rate_m_s))
     assert info["reward_effort"] == pytest.approx(
         -unit / sum(weights) * rw.reel_power_weight * reel.mean(), rel=1e-9)

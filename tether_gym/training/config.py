@@ -37,6 +37,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 
+from tether_gym.envs.config import RewardConfig
 from tether_gym.overrides import parse_assignment, yaml_number
 from tether_gym.replay import short_name
 from tether_gym.resources import train_config_dir
@@ -166,8 +167,6 @@ class TrainSettings(BaseModel):
     @field_validator("train_reward")
     @classmethod
     def _reward_keys(cls, v: dict[str, Any]) -> dict[str, Any]:
-        from tether_gym.envs.config import RewardConfig
-
         allowed = list(RewardConfig.model_fields)
         for key in v:
             if key not in allowed:
