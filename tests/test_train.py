@@ -514,3 +514,18 @@ def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
         action = policy.act(obs[None])[0]
         assert action.shape == (5,)
         obs, _, _, _, info = env.step(action)
+
+
+def test_runs_started_together_get_their_own_directories(tmp_path):
+    """Parallel runs (Tune trials) of one scenario, algorithm and seed started in the same
+    second: each gets its own run directory (the name is claimed by an atomic mkdir; a check
+    before creating it let two trials collide in CI)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tether_gym.training.run import _new_run_dir
+
+    with ThreadPoolExecutor(8) as pool:
+        dirs = list(pool.map(lambda _: _new_run_dir(tmp_path / "runs", "TetherGym/HaloRetrieval-v1",
+                                                     "ppo", 0), range(8)))
+    assert len(set(dirs)) == 8 and all(d.is_dir() for d in dirs)
+    assert all(d.name.startswith("HaloRetrieval__ppo__0__") for d in dirs)

@@ -90,11 +90,14 @@ def _progress_bar_available() -> bool:
 def _new_run_dir(out: Path, env_id: str, algo: str, seed: int) -> Path:
     stamp = f"{dt.datetime.now():%Y%m%d-%H%M%S}"
     base = out / f"{short_name(env_id)}__{algo}__{seed}__{stamp}"
+    out.mkdir(parents=True, exist_ok=True)
     run_dir, k = base, 1
-    while run_dir.exists():  # two runs started within the same second
-        run_dir, k = base.with_name(f"{base.name}-{k}"), k + 1
-    run_dir.mkdir(parents=True)
-    return run_dir
+    while True:  # two runs (e.g. parallel Tune trials) started within the same second
+        try:
+            run_dir.mkdir()  # atomic: exactly one process creates each name
+            return run_dir
+        except FileExistsError:
+            run_dir, k = base.with_name(f"{base.name}-{k}"), k + 1
 
 
 def _is_rllib_run(run_dir: str | None) -> bool:
