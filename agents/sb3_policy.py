@@ -9,6 +9,9 @@ Next to ``run/model.zip`` the loader looks for
   (a dict of config keys) refine ``"scenario"`` when the loader has to build the scenario;
 - ``"action_frame": "line"`` in the sidecar: the model's action is (reels, thrust along the
   tether line), mapped to the env's by :class:`agents.line_frame.LineFrameActions`;
+- ``"reel_action": "delta"`` (with ``"reel_delta_scale"``): the model's reel actions are
+  changes of the observed reel rate, mapped to the env's rate commands by
+  :class:`agents.reel_delta.ReelDeltaActions`;
 - ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
   ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
   obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
@@ -124,7 +127,8 @@ class SB3Policy(Policy):
                  clip_obs: float = 10.0, base: Policy | None = None,
                  residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
                  metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
-                 action_frame: str = "env"):
+                 action_frame: str = "env", reel_action: str = "rate",
+                 reel_delta_scale: float = 1.0):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
@@ -151,6 +155,19 @@ class SB3Policy(Policy):
                              f"{', '.join(repr(f) for f in LINE_FRAMES)}")
         self.n_tethers = (self.action_size - 3 if self.frame is None
                           else self.frame.n)
+        #: "rate" (the model's reel actions are the env's rate commands) or "delta" (changes
+        #: of the observed rate, :mod:`agents.reel_delta`)
+        self.reel_action = str(reel_action)
+        self.reel = None
+        if self.reel_action == "delta":
+            if cfg is None:
+                raise ValueError(f"the model {path} commands reel-rate changes: it needs its "
+                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
+            from tether_gym.agents.reel_delta import ReelDeltaActions
+
+            self.reel = ReelDeltaActions(cfg, reel_delta_scale)
+        elif self.reel_action != "rate":
+            raise ValueError(f"reel_action = {reel_action!r}: allowed 'rate', 'delta'")
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
@@ -210,10 +227,12 @@ class SB3Policy(Policy):
 
             base = ClassicalController(cfg)
         frame = meta.get("action_frame") or "env"
-        if frame != "env" and cfg is None:
+        reel_action = meta.get("reel_action") or "rate"
+        if (frame != "env" or reel_action != "rate") and cfg is None:
             cfg = cls._scenario_from_metadata(meta, meta_path)
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
-                   path=zip_path, action_frame=frame, **norm)
+                   path=zip_path, action_frame=frame, reel_action=reel_action,
+                   reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0), **norm)
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):
@@ -317,6 +336,8 @@ class SB3Policy(Policy):
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
+            if self.reel is not None:
+                actions = self.reel.to_env(x, actions)
             if self.frame is not None:
                 return self.frame.to_env(x, actions), state
             return np.clip(actions, -1.0, 1.0).astype(np.float32), state

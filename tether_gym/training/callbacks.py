@@ -195,7 +195,10 @@ class ValidationCallback(BaseCallback):
         if self.residual == "classical" and self._base is None:
             self._base = make_base_policy(self._env().config)
         return SB3Policy(self.model, base=self._base, residual_scale=self.residual_scale,
-                         cfg=self._env().config, action_frame=self.action_frame, **stats)
+                         cfg=self._env().config, action_frame=self.action_frame,
+                         reel_action=self.policy_meta.get("reel_action", "rate"),
+                         reel_delta_scale=self.policy_meta.get("reel_delta_scale", 1.0),
+                         **stats)
 
     def _env(self):
         if self._venv is None:

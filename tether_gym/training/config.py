@@ -149,6 +149,15 @@ class TrainSettings(BaseModel):
                            "line_obs: the same, observing the halo deviation in the line's "
                            "frame as well; project: the env's action, its thrust vector "
                            "projected on the tether line")
+    reel_action: Literal["rate", "delta"] = Field(
+        "rate", description="rate: the model's reel actions are the env's rate commands; "
+                            "delta: they are changes of the observed rate, at most "
+                            "reel_delta_scale x the outward acceleration bound x the control "
+                            "interval (agents/reel_delta.py), so that exploration cannot "
+                            "ratchet the tethers inward")
+    reel_delta_scale: _float("with reel_action delta: the largest rate change per interval, "
+                             "in units of max_reel_accel_m_s2 x the control interval",
+                             gt=0.0, le=100.0) = 1.0
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
@@ -273,6 +282,10 @@ def _check_policy_kwargs(self, info: ValidationInfo):
         raise TrainConfigError(f"action_frame = {self.action_frame!r} with residual = "
                                f"{self.residual!r}: a residual acts in the env's frame (allowed "
                                "action_frame 'env' with a residual)")
+    if self.reel_action != "rate" and self.residual != "none":
+        raise TrainConfigError(f"reel_action = {self.reel_action!r} with residual = "
+                               f"{self.residual!r}: a residual corrects the controller's rate "
+                               "commands (allowed reel_action 'rate' with a residual)")
     if not (info.context or {}).get("partial") and self.val_seed + self.val_episodes > 10_000:
         raise TrainConfigError(f"val_seed = {self.val_seed!r} with val_episodes = "
                                f"{self.val_episodes!r}: allowed val_seed 0 .. 10000 - "

@@ -10,6 +10,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from tether_gym.agents.classical import ClassicalController
 from tether_gym.agents.line_frame import LineFrameActions, LineFrameVecEnv
+from tether_gym.agents.reel_delta import ReelDeltaActions, ReelDeltaVecEnv
 from tether_gym.agents.residual import ResidualVecEnv
 from tether_gym.envs import ConfigError
 from tether_gym.envs.sb3 import SB3VecEnv
@@ -51,6 +52,12 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
             venv = LineFrameVecEnv(venv, LineFrameActions.for_frame(base.config, frame))
         except ValueError as exc:
             raise TrainConfigError(f"action_frame: {exc}") from None
+    if cfg.get("reel_action", "rate") == "delta":
+        try:
+            venv = ReelDeltaVecEnv(venv, ReelDeltaActions(base.config,
+                                                          cfg.get("reel_delta_scale", 1.0)))
+        except ValueError as exc:
+            raise TrainConfigError(f"reel_action: {exc}") from None
     if cfg["residual"] == "classical":
         venv = ResidualVecEnv(venv, make_base_policy(base.config), cfg["residual_scale"])
     return venv, base

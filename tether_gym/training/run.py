@@ -203,6 +203,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "residual_scale": cfg["residual_scale"],
         "overrides": cfg["env_overrides"],  # scenario settings on top of "scenario"
         "action_frame": cfg["action_frame"],
+        "reel_action": cfg["reel_action"],
+        "reel_delta_scale": cfg["reel_delta_scale"],
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
@@ -259,6 +261,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "vecnormalize": "model.vecnormalize.pkl" if vecnorm is not None else None,
         "overrides": policy_meta["overrides"],
         "action_frame": policy_meta["action_frame"],
+        "reel_action": policy_meta["reel_action"],
+        "reel_delta_scale": policy_meta["reel_delta_scale"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         # this session's wall time in model.learn, and the part of it spent on validation
