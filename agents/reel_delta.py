@@ -8,21 +8,34 @@ then followed inward within one interval and outward hardly at all, so a policy'
 alone reels the tethers in: the from-scratch PPO runs on that task went from 10 km to 4 km by
 day 50 while the schedule asked for 49 km (``results/scouting/README.md``, s11).
 
-With ``reel_action: delta`` (a training key) the policy's reel component a_i in [-1, 1]
+With ``reel_action: delta`` (a training key) the policy's reel component r_i in [-1, 1]
 commands the *change* of the reel rate over the interval, relative to the rate it observes:
 
-    command_i = l_i' + a_i x delta,    delta = reel_delta_scale x a_max x dt,
+    command_i = l_i' + r_i x reach_i,
+    reach_i = reel_delta_scale x clip(T_i/m_i + dT_i/m_i, 1e-3 a_max, a_max) x dt   (r_i > 0),
 
-where a_max is the scenario's outward bound ``max_reel_accel_m_s2`` and dt the control
-interval, so a_i = 0 holds the rate, +-1 changes it by at most what a payout may, and the
-inward and outward reach per interval are the same: the noise's effect on the rate is a
-zero-mean random walk (the governor may still lower a payout below its command where the
-tension is short of a_max).  The env receives ``command / max_reel_rate`` (clipped to
-[-1, 1]) as its own reel action, so the env, its limits and its reward are unchanged; this
-is an action parameterisation of the agent, like :mod:`agents.line_frame`, with no feedback
-law in it.  A model trained with it acts in the standard env through
-:class:`agents.sb3_policy.SB3Policy`, which applies the same map (its sidecar says
-``"reel_action": "delta"``).
+and ``reel_delta_inward`` x that for r_i < 0, where T_i/m_i is the observed tension per unit
+mass and dT_i the tension the reel accelerations a of the last interval took off it (the
+parent recoils along the tethers: dT = A^-1 a, A_ij = delta_ij/m_i + u_i . u_j/m_P), so
+that T_i + dT_i is the tension the tether would carry at l'' = 0; a_max the scenario's outward bound
+``max_reel_accel_m_s2`` and dt the control interval.  So r_i = 0 holds the rate, +1 pays out
+as fast as the tension allows, and with the default symmetric reach (inward 1) zero-mean
+exploration noise leaves the rate a zero-mean random walk.  Measured on L2StaticReconfiguration,
+32 episodes of 50 days under Gaussian reel noise of std 0.37 (PPO's initial std): the mean
+length stays at 9.8 km (from 10 km) with this map, and falls to 2.3 km with rate commands and
+to 7.9 km with a fixed reach of a_max x dt (``tests/agents/test_reel_delta.py``).
+
+The reach is the tether's, not the reel's: a braked payout or a reel-in is limited only by
+the hardware (1e-6 m/s^2), and the classical controller's plan, which brakes its payout in a
+few days at 45 km, does not fit in a symmetric reach.  A policy that brakes earlier does: the
+rest-to-rest leg 10 -> 50 km at l'' = +-9 n^2 l takes 52.7 d, and the waypoint (within 1 km
+at 51.79 d) is met 0.9 d before the peak, at 49.94 km.
+
+The env receives ``command / max_reel_rate`` (clipped to [-1, 1]) as its own reel action, so
+the env, its limits and its reward are unchanged; this is an action parameterisation of the
+agent, like :mod:`agents.line_frame`, with no feedback law in it.  A model trained with it
+acts in the standard env through :class:`agents.sb3_policy.SB3Policy`, which applies the same
+map (its sidecar says ``"reel_action": "delta"``).
 """
 
 from __future__ import annotations
@@ -30,6 +43,7 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
+from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.envs.observation import OBS_PER_TETHER, T_RATE, TETHER_BASE
 
@@ -40,39 +54,95 @@ REEL_ACTIONS = ("rate", "delta")
 
 
 class ReelDeltaActions:
-    """The map from rate-change reel actions to the env's rate commands.
+    """The map from rate-change reel actions to the env's rate commands (module docstring).
+
+    The map keeps one piece of state per batch row, the reel rates it last observed, to know
+    the reel acceleration a_i of the last interval (the actuator holds it constant over an
+    interval, so a_i = (l_i' - previous l_i') / dt); a row whose observation is an episode's
+    first (horizon fraction left = 1) starts from rest (a_i = 0, as the env's reset).  Call it
+    once per control step, on the whole batch, in order (as the VecEnv wrapper, the evaluator
+    and the replay do); :meth:`reset` forgets the state.
 
     Args:
-        cfg: the scenario (its actuator bounds and control interval).
-        scale: ``reel_delta_scale``, delta in units of the outward bound x the interval
-            (> 0).
+        cfg: the scenario (its actuator bounds, control interval and masses).
+        scale: ``reel_delta_scale``, the outward reach per interval in units of the
+            tension-safe acceleration x dt (> 0).
+        inward: ``reel_delta_inward``, the inward reach in units of the outward one (>= 1):
+            braking a payout does not unload the tether, and a turnaround needs it faster.
     """
 
-    def __init__(self, cfg: ScenarioConfig, scale: float = 1.0):
+    def __init__(self, cfg: ScenarioConfig, scale: float = 1.0, inward: float = 1.0):
         scale = float(scale)
         if not (np.isfinite(scale) and scale > 0.0):
             raise ValueError(f"reel_delta_scale = {scale!r}: allowed > 0")
+        inward = float(inward)
+        if not (np.isfinite(inward) and inward >= 1.0):
+            raise ValueError(f"reel_delta_inward = {inward!r}: allowed >= 1")
         act = cfg.actuators
         self.cfg = cfg
         self.n = cfg.n_tethers
         self.scale = scale
-        dt_s = cfg.task.control_interval_days * 86400.0
-        #: the largest rate change per interval [m/s]
-        self.delta_m_s = scale * act.max_reel_accel_m_s2 * dt_s
-        #: the same in env action units (rate / max_reel_rate_m_s)
-        self.delta = self.delta_m_s / act.max_reel_rate_m_s
+        self.inward = inward
+        self.dt_s = cfg.task.control_interval_days * 86400.0
+        self.vmax = act.max_reel_rate_m_s
+        #: the outward hardware bound [m/s^2]: the reach never exceeds it
+        self.accel_max = act.max_reel_accel_m_s2
+        #: the smallest tension-safe acceleration the reach assumes (a slack or nearly slack
+        #: tether still gets 1e-3 of the bound, so that its reel can move) [m/s^2]
+        self.accel_min = 1e-3 * act.max_reel_accel_m_s2
         self.rate_index = TETHER_BASE + OBS_PER_TETHER * np.arange(self.n) + T_RATE
+        self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
+        self.parent_mass_kg = float(cfg.formation.parent_mass_kg)
+        self.sub_masses_kg = np.asarray(cfg.formation.sub_masses_kg, dtype=np.float64)
+        self._prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the observed rates (the next call starts every row from rest)."""
+        self._prev = None
+
+    def reach(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The outward and inward reach (B, N) of a +-1 action [m/s per interval], from the
+        tension the tether would carry at l'' = 0: T_i/m_i + a_i (the governor's own
+        estimate), clipped to [accel_min, accel_max]; updates the state."""
+        x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        d = self.decoder.decode(x)
+        rate = d.length_rate_m_s.reshape(len(x), self.n)
+        start = np.asarray(d.horizon_fraction_left).reshape(len(x)) >= 1.0
+        if self._prev is None or self._prev.shape != rate.shape:
+            accel = np.zeros_like(rate)
+        else:
+            accel = np.where(start[:, None], 0.0, (rate - self._prev) / self.dt_s)
+        self._prev = rate.copy()
+        free = d.tension_per_mass_m_s2.reshape(len(x), self.n) + self._recoil(d, accel)
+        out = self.scale * np.clip(free, self.accel_min, self.accel_max) * self.dt_s
+        return out, out * self.inward
+
+    def _recoil(self, d, accel: np.ndarray) -> np.ndarray:
+        """(B, N) the tension per unit mass the reel accelerations ``accel`` took off each
+        tether: the radial equations T_i/m_i + sum_j (u_i . u_j) T_j/m_P = G_i - l_i''
+        (the parent recoils along the tethers) give dT = A^-1 l'', A_ij = delta_ij/m_i +
+        u_i . u_j/m_P, with the scenario's nominal masses."""
+        theta = np.asarray(d.theta_rad).reshape(accel.shape)
+        phi = np.asarray(d.phi_rad).reshape(accel.shape)
+        sp = np.sin(phi)
+        u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, np.cos(phi)], axis=-1)
+        a_mat = np.einsum("bik,bjk->bij", u, u) / self.parent_mass_kg
+        a_mat += np.eye(self.n) / self.sub_masses_kg
+        return np.linalg.solve(a_mat, accel[..., None])[..., 0] / self.sub_masses_kg
 
     def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Env actions for raw env observations (B, D) (or (D,)) and agent actions whose
-        first N components are rate changes; the other components pass unchanged.  float32
-        in [-1, 1]."""
+        first N components are rate changes in units of :meth:`reach`; the other components
+        pass unchanged.  float32 in [-1, 1]."""
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         squeeze = a.ndim == 1
         a = np.atleast_2d(a).copy()
         x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        out_reach, in_reach = self.reach(x)
         rate = x[:, self.rate_index]  # l_i' / max_reel_rate (observation.py, +8)
-        a[:, :self.n] = np.clip(rate + a[:, :self.n] * self.delta, -1.0, 1.0)
+        r = a[:, :self.n]
+        change = np.where(r < 0.0, r * in_reach, r * out_reach) / self.vmax
+        a[:, :self.n] = np.clip(rate + change, -1.0, 1.0)
         out = a.astype(np.float32)
         return out[0] if squeeze else out
 
@@ -90,6 +160,7 @@ class ReelDeltaVecEnv(VecEnvWrapper):
         self._obs: np.ndarray | None = None
 
     def reset(self):
+        self.reel.reset()
         self._obs = self.venv.reset()
         return self._obs
 

@@ -9,9 +9,10 @@ Next to ``run/model.zip`` the loader looks for
   (a dict of config keys) refine ``"scenario"`` when the loader has to build the scenario;
 - ``"action_frame": "line"`` in the sidecar: the model's action is (reels, thrust along the
   tether line), mapped to the env's by :class:`agents.line_frame.LineFrameActions`;
-- ``"reel_action": "delta"`` (with ``"reel_delta_scale"``): the model's reel actions are
-  changes of the observed reel rate, mapped to the env's rate commands by
-  :class:`agents.reel_delta.ReelDeltaActions`;
+- ``"reel_action": "delta"`` (with ``"reel_delta_scale"``, ``"reel_delta_inward"``): the
+  model's reel actions are changes of the observed reel rate, mapped to the env's rate
+  commands by :class:`agents.reel_delta.ReelDeltaActions` (which keeps the rates it last
+  saw: call the policy once per control step, on the whole batch);
 - ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
   ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
   obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
@@ -128,7 +129,7 @@ class SB3Policy(Policy):
                  residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
                  metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
                  action_frame: str = "env", reel_action: str = "rate",
-                 reel_delta_scale: float = 1.0):
+                 reel_delta_scale: float = 1.0, reel_delta_inward: float = 1.0):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
@@ -165,7 +166,7 @@ class SB3Policy(Policy):
                                  "scenario (cfg=, or \"scenario\" in its sidecar)")
             from tether_gym.agents.reel_delta import ReelDeltaActions
 
-            self.reel = ReelDeltaActions(cfg, reel_delta_scale)
+            self.reel = ReelDeltaActions(cfg, reel_delta_scale, reel_delta_inward)
         elif self.reel_action != "rate":
             raise ValueError(f"reel_action = {reel_action!r}: allowed 'rate', 'delta'")
         #: a model trained on the observation before the unstable-mode coordinate (the v0
@@ -232,7 +233,8 @@ class SB3Policy(Policy):
             cfg = cls._scenario_from_metadata(meta, meta_path)
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
                    path=zip_path, action_frame=frame, reel_action=reel_action,
-                   reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0), **norm)
+                   reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0),
+                   reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0), **norm)
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):

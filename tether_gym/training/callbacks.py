@@ -198,6 +198,7 @@ class ValidationCallback(BaseCallback):
                          cfg=self._env().config, action_frame=self.action_frame,
                          reel_action=self.policy_meta.get("reel_action", "rate"),
                          reel_delta_scale=self.policy_meta.get("reel_delta_scale", 1.0),
+                         reel_delta_inward=self.policy_meta.get("reel_delta_inward", 1.0),
                          **stats)
 
     def _env(self):

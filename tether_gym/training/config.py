@@ -152,12 +152,17 @@ class TrainSettings(BaseModel):
     reel_action: Literal["rate", "delta"] = Field(
         "rate", description="rate: the model's reel actions are the env's rate commands; "
                             "delta: they are changes of the observed rate, at most "
-                            "reel_delta_scale x the outward acceleration bound x the control "
-                            "interval (agents/reel_delta.py), so that exploration cannot "
-                            "ratchet the tethers inward")
-    reel_delta_scale: _float("with reel_action delta: the largest rate change per interval, "
-                             "in units of max_reel_accel_m_s2 x the control interval",
-                             gt=0.0, le=100.0) = 1.0
+                            "reel_delta_scale x the tension-safe acceleration x the control "
+                            "interval either way (agents/reel_delta.py), so that exploration "
+                            "cannot ratchet the tethers inward")
+    reel_delta_scale: _float("with reel_action delta: the outward reach of a +1 reel action "
+                             "per interval, in units of the tension-safe acceleration (the "
+                             "tension at l'' = 0 per unit mass) x the control interval",
+                             gt=0.0, le=10.0) = 1.0
+    reel_delta_inward: _float("with reel_action delta: the inward reach of a -1 reel action, "
+                              "in units of the outward one (1: symmetric, zero-mean noise "
+                              "leaves the rate a zero-mean random walk)", ge=1.0,
+                              le=1000.0) = 1.0
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")

@@ -54,8 +54,8 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
             raise TrainConfigError(f"action_frame: {exc}") from None
     if cfg.get("reel_action", "rate") == "delta":
         try:
-            venv = ReelDeltaVecEnv(venv, ReelDeltaActions(base.config,
-                                                          cfg.get("reel_delta_scale", 1.0)))
+            venv = ReelDeltaVecEnv(venv, ReelDeltaActions(
+                base.config, cfg.get("reel_delta_scale", 1.0), cfg.get("reel_delta_inward", 1.0)))
         except ValueError as exc:
             raise TrainConfigError(f"reel_action: {exc}") from None
     if cfg["residual"] == "classical":

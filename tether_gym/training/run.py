@@ -205,6 +205,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "action_frame": cfg["action_frame"],
         "reel_action": cfg["reel_action"],
         "reel_delta_scale": cfg["reel_delta_scale"],
+        "reel_delta_inward": cfg["reel_delta_inward"],
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
@@ -263,6 +264,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "action_frame": policy_meta["action_frame"],
         "reel_action": policy_meta["reel_action"],
         "reel_delta_scale": policy_meta["reel_delta_scale"],
+        "reel_delta_inward": policy_meta["reel_delta_inward"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         # this session's wall time in model.learn, and the part of it spent on validation

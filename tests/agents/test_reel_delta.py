@@ -1,0 +1,109 @@
+"""Reel actions as rate changes (agents/reel_delta.py): the map, its reach, and what it does
+to exploration noise on the static round trip."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+from tether_gym.agents.reel_delta import ReelDeltaActions
+from tether_gym.envs import core, load_scenario
+from tether_gym.envs.vector_env import TetherFormationVectorEnv
+from tether_gym.physics import units
+
+TASK = "l2_static_reconfiguration"
+
+
+def _rest_tension_m_s2(venv: TetherFormationVectorEnv) -> np.ndarray:
+    """(B, N) tension per unit mass the core computes with l'' = 0 and no thrust, from the
+    batch's state (an independent route to the map's estimate T/m + a)."""
+    batch = venv._batch
+    st = batch.state
+    n = st.l.shape[1]
+    out = np.empty_like(st.l)
+    for b in range(st.l.shape[0]):
+        tens = np.empty(n)
+        status = core._tensions_now(st.y[b].copy(), st.l[b].copy(), st.ld[b].copy(), st.mu[b],
+                                    batch.model, tens, np.zeros(3), np.zeros((n, 3)))
+        assert status == 0
+        out[b] = units.nd_to_m_s2(tens)
+    return out
+
+
+def test_zero_holds_the_observed_rate_and_the_reach_is_the_tension_at_rest():
+    """r = 0 commands the rate the reel has; r = +-1 changes it by the tension the tether
+    would carry at l'' = 0 times dt, which the map estimates as T/m + a from the observation
+    and its memory of the last rate: checked against the core's own tension with l'' = 0."""
+    venv = TetherFormationVectorEnv(4, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
+    cfg = venv.config
+    reel = ReelDeltaActions(cfg)
+    dec = reel.decoder
+    obs, _ = venv.reset(seed=11)
+    rng = np.random.default_rng(0)
+    for k in range(6):
+        actions = np.zeros((4, 5))
+        actions[:, :2] = rng.uniform(-1.0, 1.0, (4, 2))
+        if k == 0:
+            actions[:, :2] = 0.0
+        rest = _rest_tension_m_s2(venv)
+        rate = dec.decode(obs).length_rate_m_s
+        probe = ReelDeltaActions(cfg)  # the same state history, to read the reach
+        probe._prev = None if reel._prev is None else reel._prev.copy()
+        out_reach, in_reach = probe.reach(obs)
+        env_actions = reel.to_env(obs, actions).astype(np.float64)
+        np.testing.assert_allclose(out_reach, in_reach)  # symmetric by default
+        np.testing.assert_allclose(out_reach / reel.dt_s, np.clip(rest, reel.accel_min,
+                                                                 reel.accel_max), rtol=1e-6)  # float32 obs
+        expected = np.clip(rate + actions[:, :2] * out_reach, -reel.vmax, reel.vmax)
+        np.testing.assert_allclose(env_actions[:, :2] * reel.vmax, expected, rtol=1e-5,
+                                   atol=1e-9 * reel.vmax)
+        if k == 0:  # r = 0: the observed rate (at rest after the reset)
+            np.testing.assert_allclose(env_actions[:, :2], rate / reel.vmax, atol=1e-7)
+        np.testing.assert_array_equal(env_actions[:, 2:], actions[:, 2:])
+        obs, *_ = venv.step(env_actions)
+
+
+def test_a_new_episode_starts_from_rest():
+    """The memory of the last rates is not carried into a new episode (the horizon fraction
+    left is 1 in an episode's first observation)."""
+    venv = TetherFormationVectorEnv(2, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
+    reel = ReelDeltaActions(venv.config)
+    obs, _ = venv.reset(seed=3)
+    obs, *_ = venv.step(reel.to_env(obs, np.tile([1.0, 1.0, 0, 0, 0], (2, 1))))
+    reel.to_env(obs, np.zeros((2, 5)))  # remembers a rate > 0
+    obs, _ = venv.reset(seed=3)
+    fresh = ReelDeltaActions(venv.config)
+    np.testing.assert_array_equal(reel.reach(obs)[0], fresh.reach(obs)[0])
+
+
+def test_zero_mean_noise_does_not_ratchet_the_static_tethers_inward():
+    """Gaussian reel noise of std 0.37 (PPO's initial std) for 50 days from 10 km, 16
+    episodes: with rate commands the tension-limited payout and the hardware-limited reel-in
+    (300 x faster) reel the tethers in to a few km; with the symmetric rate-change map the
+    mean length stays within 10 % of 10 km (measured 9.8 km on 32 episodes)."""
+    means = {}
+    for mode in ("rate", "delta"):
+        venv = TetherFormationVectorEnv(16, scenario=TASK,
+                                        autoreset_mode=AutoresetMode.DISABLED)
+        reel = ReelDeltaActions(venv.config)
+        obs, _ = venv.reset(seed=100)
+        rng = np.random.default_rng(1)
+        for _ in range(100):
+            a = np.zeros((16, 5))
+            a[:, :2] = 0.37 * rng.standard_normal((16, 2))
+            if mode == "delta":
+                a = reel.to_env(obs, a)
+            obs, _, terminated, truncated, info = venv.step(np.clip(a, -1.0, 1.0))
+            assert not (terminated | truncated).any()
+        means[mode] = float(np.mean(info["tether_length_m"]))
+    assert means["rate"] < 5000.0
+    assert means["delta"] == pytest.approx(10_000.0, rel=0.1)
+
+
+def test_bad_settings_name_the_field():
+    cfg = load_scenario(TASK)
+    with pytest.raises(ValueError, match="reel_delta_scale"):
+        ReelDeltaActions(cfg, scale=0.0)
+    with pytest.raises(ValueError, match="reel_delta_inward"):
+        ReelDeltaActions(cfg, inward=0.5)
