@@ -492,6 +492,51 @@ def test_project_frame_run_fires_only_the_along_line_part(tmp_path):
 
 
 @pytest.mark.slow
+def test_reel_delta_run_commands_rate_changes_in_the_standard_env(tmp_path):
+    """reel_action: delta: the sidecar says so, and the loaded policy gives the env the
+    observed rate plus the model's reel action times the map's reach (the reach itself:
+    tests/agents/test_reel_delta.py), on top of the project frame; the validation rows use
+    the same map (the run's validation.csv is written)."""
+    from tether_gym.agents.reel_delta import ReelDeltaActions
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
+                                     "--set", "reel_action=delta", "--set",
+                                     "action_frame=project", "--set", "val_freq=1024",
+                                     "--set", "val_episodes=2"))
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert (meta["reel_action"], meta["reel_delta_scale"], meta["reel_delta_inward"]) == \
+        ("delta", 1.0, 1.0)
+    with open(run_dir / "logs" / "validation.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) >= 2
+    policy = SB3Policy.load(run_dir / "model.zip")
+    assert policy.reel is not None and policy.action_size == 5
+    env = TetherFormationEnv(scenario="l2_static_reconfiguration", horizon_days=10)
+    mirror = ReelDeltaActions(env.config)
+    obs, _ = env.reset(seed=6)
+    for _ in range(4):
+        raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
+        expected = policy.frame.to_env(obs[None], mirror.to_env(obs[None], raw))[0]
+        action = policy.act(obs[None])[0]
+        np.testing.assert_allclose(action, expected, atol=1e-6)
+        obs, *_ = env.step(action)
+
+
+def test_reel_delta_settings_are_checked():
+    with pytest.raises(train.TrainConfigError, match="residual"):
+        train.resolve_train_config(train.Args(set=["reel_action=delta", "residual=classical"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")
+    with pytest.raises(train.TrainConfigError, match="reel_delta_inward"):
+        train.resolve_train_config(train.Args(set=["reel_action=delta",
+                                                   "reel_delta_inward=0.5"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")
+    with pytest.raises(train.TrainConfigError, match="reel_action"):
+        train.resolve_train_config(train.Args(set=["reel_action=jerk"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")
+
+
+@pytest.mark.slow
 def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
     """action_frame: line_obs: the model observes the env's observation plus 4 numbers, the
     halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s; checked

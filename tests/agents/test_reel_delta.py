@@ -53,8 +53,9 @@ def test_zero_holds_the_observed_rate_and_the_reach_is_the_tension_at_rest():
         out_reach, in_reach = probe.reach(obs)
         env_actions = reel.to_env(obs, actions).astype(np.float64)
         np.testing.assert_allclose(out_reach, in_reach)  # symmetric by default
+        # to the float32 observation's precision
         np.testing.assert_allclose(out_reach / reel.dt_s, np.clip(rest, reel.accel_min,
-                                                                 reel.accel_max), rtol=1e-6)  # float32 obs
+                                                                 reel.accel_max), rtol=1e-6)
         expected = np.clip(rate + actions[:, :2] * out_reach, -reel.vmax, reel.vmax)
         np.testing.assert_allclose(env_actions[:, :2] * reel.vmax, expected, rtol=1e-5,
                                    atol=1e-9 * reel.vmax)
