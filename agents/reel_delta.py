@@ -100,14 +100,18 @@ class ReelDeltaActions:
         """Forget the observed rates (the next call starts every row from rest)."""
         self._prev = None
 
-    def reach(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def reach(self, obs: np.ndarray, episode_start: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
         """The outward and inward reach (B, N) of a +-1 action [m/s per interval], from the
         tension the tether would carry at l'' = 0: T_i/m_i + a_i (the governor's own
-        estimate), clipped to [accel_min, accel_max]; updates the state."""
+        estimate), clipped to [accel_min, accel_max]; updates the state.  Rows flagged in
+        ``episode_start`` (SB3's convention) start from rest too."""
         x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
         d = self.decoder.decode(x)
         rate = d.length_rate_m_s.reshape(len(x), self.n)
         start = np.asarray(d.horizon_fraction_left).reshape(len(x)) >= 1.0
+        if episode_start is not None:
+            start |= np.asarray(episode_start, dtype=bool).reshape(len(x))
         if self._prev is None or self._prev.shape != rate.shape:
             accel = np.zeros_like(rate)
         else:
@@ -130,7 +134,8 @@ class ReelDeltaActions:
         a_mat += np.eye(self.n) / self.sub_masses_kg
         return np.linalg.solve(a_mat, accel[..., None])[..., 0] / self.sub_masses_kg
 
-    def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    def to_env(self, obs: np.ndarray, actions: np.ndarray,
+               episode_start: np.ndarray | None = None) -> np.ndarray:
         """Env actions for raw env observations (B, D) (or (D,)) and agent actions whose
         first N components are rate changes in units of :meth:`reach`; the other components
         pass unchanged.  float32 in [-1, 1]."""
@@ -138,7 +143,7 @@ class ReelDeltaActions:
         squeeze = a.ndim == 1
         a = np.atleast_2d(a).copy()
         x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
-        out_reach, in_reach = self.reach(x)
+        out_reach, in_reach = self.reach(x, episode_start)
         rate = x[:, self.rate_index]  # l_i' / max_reel_rate (observation.py, +8)
         r = a[:, :self.n]
         change = np.where(r < 0.0, r * in_reach, r * out_reach) / self.vmax

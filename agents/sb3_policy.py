@@ -339,7 +339,7 @@ class SB3Policy(Policy):
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
             if self.reel is not None:
-                actions = self.reel.to_env(x, actions)
+                actions = self.reel.to_env(x, actions, episode_start)
             if self.frame is not None:
                 return self.frame.to_env(x, actions), state
             return np.clip(actions, -1.0, 1.0).astype(np.float32), state

@@ -76,6 +76,17 @@ def test_a_new_episode_starts_from_rest():
     obs, _ = venv.reset(seed=3)
     fresh = ReelDeltaActions(venv.config)
     np.testing.assert_array_equal(reel.reach(obs)[0], fresh.reach(obs)[0])
+    # SB3's episode_start flag does the same for a row whose clock is not at its start
+    obs, *_ = venv.step(reel.to_env(obs, np.tile([1.0, 1.0, 0, 0, 0], (2, 1))))
+    remembered = ReelDeltaActions(venv.config)
+    remembered._prev = np.zeros((2, 2))  # as if the last rates were 0: a = l'/dt > 0
+    flagged = remembered.reach(obs, episode_start=np.array([True, False]))[0]
+    unflagged = ReelDeltaActions(venv.config)
+    unflagged._prev = np.zeros((2, 2))
+    plain = unflagged.reach(obs)[0]
+    np.testing.assert_array_equal(flagged[0], ReelDeltaActions(venv.config).reach(obs)[0][0])
+    np.testing.assert_array_equal(flagged[1], plain[1])
+    assert not np.allclose(flagged[0], plain[0])
 
 
 def test_zero_mean_noise_does_not_ratchet_the_static_tethers_inward():
