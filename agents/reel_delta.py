@@ -27,9 +27,13 @@ to 7.9 km with a fixed reach of a_max x dt (``tests/agents/test_reel_delta.py``)
 
 The reach is the tether's, not the reel's: a braked payout or a reel-in is limited only by
 the hardware (1e-6 m/s^2), and the classical controller's plan, which brakes its payout in a
-few days at 45 km, does not fit in a symmetric reach.  A policy that brakes earlier does: the
-rest-to-rest leg 10 -> 50 km at l'' = +-9 n^2 l takes 52.7 d, and the waypoint (within 1 km
-at 51.79 d) is met 0.9 d before the peak, at 49.94 km.
+few days at 45 km, does not fit in a symmetric reach: its commands limited to that reach
+miss the waypoint on every seed, and limited to an inward reach of 3 x the outward one
+(``reel_delta_inward: 3``) they succeed on every seed tried (the test).  A plan that brakes
+earlier fits the symmetric reach on the way out: the rest-to-rest leg 10 -> 50 km at
+l'' = +-9 n^2 l takes 52.7 d, and the waypoint (within 1 km at 51.79 d) is met 0.9 d before
+the peak, at 49.94 km.  The inward reach trades against the ratchet: with 3, the same noise
+as above takes the mean length from 10 km to 6.5 km in 50 days.
 
 The env receives ``command / max_reel_rate`` (clipped to [-1, 1]) as its own reel action, so
 the env, its limits and its reward are unchanged; this is an action parameterisation of the

@@ -119,3 +119,37 @@ def test_bad_settings_name_the_field():
         ReelDeltaActions(cfg, scale=0.0)
     with pytest.raises(ValueError, match="reel_delta_inward"):
         ReelDeltaActions(cfg, inward=0.5)
+
+
+class _ClassicalThroughTheMap:
+    """The classical controller's rate commands, each turned into the rate-change action
+    that asks for it (clipped to +-1), flown through the map: what the map lets a policy do."""
+
+    def __init__(self, cfg, inward):
+        from tether_gym.agents.classical import ClassicalController
+
+        self.base = ClassicalController(cfg)
+        self.reel = ReelDeltaActions(cfg, inward=inward)
+        self.probe = ReelDeltaActions(cfg, inward=inward)  # the same state, to read the reach
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        a = np.array(self.base.predict(obs)[0], dtype=np.float64)
+        out_reach, in_reach = self.probe.reach(obs)
+        n = self.reel.n
+        change = (a[:, :n] - np.atleast_2d(obs)[:, self.reel.rate_index]) * self.reel.vmax
+        a[:, :n] = np.clip(np.where(change < 0.0, change / in_reach, change / out_reach),
+                           -1.0, 1.0)
+        return self.reel.to_env(obs, a), state
+
+
+@pytest.mark.parametrize(("inward", "success"), [(3.0, 1.0), (1.0, 0.0)])
+def test_the_classical_plan_fits_an_inward_reach_of_three(inward, success):
+    """The static round trip stays winnable through the map with reel_delta_inward = 3: the
+    classical controller, its commands limited to the map's reach, succeeds on every one of 8
+    validation seeds; with the symmetric reach its payout brake at 45 km (-0.0127 m/s in one
+    interval) is too slow and it misses the waypoint on all of them."""
+    from tether_gym.agents.evaluate import run_policy_batch
+
+    venv = TetherFormationVectorEnv(8, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
+    ev = run_policy_batch(_ClassicalThroughTheMap(venv.config, inward), venv, 5000)
+    assert np.mean([e.success for e in ev.episodes]) == success
