@@ -32,12 +32,13 @@ SMALL = ["--scenario", "HaloRetrieval", "--set", "n_steps=64", "--set", "batch_s
 
 def test_default_job_is_station_keeping_in_the_project_frame():
     """`python train.py` with no flags: PPO from scratch on HaloStationkeeping-v1 with the
-    committed ppo.yaml block (the project action frame, gSDE, 7e6 steps)."""
+    committed ppo.yaml block (the project action frame, gSDE, rate-change reels, 1e7 steps)."""
     args = train.parse_args([])
     assert args.scenario == "HaloStationkeeping" and args.algo == "ppo"
     cfg = train.resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
     assert cfg["action_frame"] == "project" and cfg["use_sde"] is True
-    assert cfg["residual"] == "none" and cfg["total_timesteps"] == 7_000_000
+    assert cfg["residual"] == "none" and cfg["total_timesteps"] == 10_000_000
+    assert cfg["reel_action"] == "delta" and cfg["train_reward"] == {"potential_budget": 1.0}
 
 
 def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:

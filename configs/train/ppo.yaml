@@ -64,8 +64,19 @@ HaloStationkeeping:
   # `python train.py` with no arguments: the task where learning from scratch goes furthest
   # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
   # no controller underneath).
-  total_timesteps: !!float 7e6  # here: ~3,900-5,900 env-steps/s with another run on the
-                                # other core, so 20-30 minutes (the issue's training budget)
+  total_timesteps: !!float 1e7  # here: ~8,000 env-steps/s with another run on the other
+                                # core, so about 21 minutes (the issue's ~30-minute budget);
+                                # seed 1's validation rate was still rising at 7e6 (s12/)
+  reel_action: delta        # here: the reel action is the rate's change, up to the tension-
+                            # safe acceleration either way (agents/reel_delta.py): with rate
+                            # commands the 5,000x faster reel-in turns zero-mean exploration
+                            # into an inward drift (200 -> 183 m in 100 days at std 0.135)
+  target_kl: 0.03           # here: late updates reached approx. KL 0.1-0.35 without it (s11/)
+  train_reward:
+    potential_budget: 1.0   # here: 10x the task's shaping, in training only (validation and
+                            # held-out use the task's reward): seed 1 went from 0 % (7e6
+                            # steps, the committed block before) to 32 % held-out with the
+                            # three settings above (s12/)
   action_frame: project     # here: the thrust vector's part along the tether line is fired,
                             # as the classical controller fires its LQR force; in the env's
                             # frame the agent's thrust scissored the pair (spacing lost on
