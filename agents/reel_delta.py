@@ -107,8 +107,9 @@ class ReelDeltaActions:
     def reach(self, obs: np.ndarray, episode_start: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
         """The outward and inward reach (B, N) of a +-1 action [m/s per interval], from the
-        tension the tether would carry at l'' = 0: T_i/m_i + a_i (the governor's own
-        estimate), clipped to [accel_min, accel_max]; updates the state.  Rows flagged in
+        tension the tether would carry at l'' = 0: the observed T_i/m_i plus what the last
+        interval's reel accelerations took off it (:meth:`_recoil`), clipped to
+        [accel_min, accel_max]; updates the state.  Rows flagged in
         ``episode_start`` (SB3's convention) start from rest too."""
         x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
         d = self.decoder.decode(x)
