@@ -111,7 +111,8 @@ class ReelDeltaActions:
         interval's reel accelerations took off it (:meth:`_recoil`), clipped to
         [accel_min, accel_max]; updates the state.  Rows flagged in
         ``episode_start`` (SB3's convention) start from rest too."""
-        x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        # the env's observation (a line_obs frame appends its features after it)
+        x = np.atleast_2d(np.asarray(obs, dtype=np.float64))[:, :self.decoder.obs_size]
         d = self.decoder.decode(x)
         rate = d.length_rate_m_s.reshape(len(x), self.n)
         start = np.asarray(d.horizon_fraction_left).reshape(len(x)) >= 1.0

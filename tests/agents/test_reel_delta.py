@@ -153,3 +153,14 @@ def test_the_classical_plan_fits_an_inward_reach_of_three(inward, success):
     venv = TetherFormationVectorEnv(8, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
     ev = run_policy_batch(_ClassicalThroughTheMap(venv.config, inward), venv, 5000)
     assert np.mean([e.success for e in ev.episodes]) == success
+
+
+def test_observations_with_appended_features_are_read_as_the_envs():
+    """Under a line_obs frame the wrapper sees the env's observation plus 4 features: the map
+    reads the env's part and gives the same actions."""
+    venv = TetherFormationVectorEnv(2, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
+    obs, _ = venv.reset(seed=8)
+    a = np.tile([0.5, -0.5, 0.1, 0.0, 0.0], (2, 1))
+    plain = ReelDeltaActions(venv.config).to_env(obs, a)
+    extended = np.concatenate([obs, np.ones((2, 4), dtype=obs.dtype)], axis=1)
+    np.testing.assert_array_equal(ReelDeltaActions(venv.config).to_env(extended, a), plain)
