@@ -47,9 +47,10 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
-from tether_gym.envs import core
+from tether_gym.agents.base import observation_decoder
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.envs.observation import OBS_PER_TETHER, T_RATE, TETHER_BASE
+from tether_gym.physics.eom import unit_vectors
 
 __all__ = ["REEL_ACTIONS", "ReelDeltaActions", "ReelDeltaVecEnv"]
 
@@ -95,7 +96,7 @@ class ReelDeltaActions:
         #: tether still gets 1e-3 of the bound, so that its reel can move) [m/s^2]
         self.accel_min = 1e-3 * act.max_reel_accel_m_s2
         self.rate_index = TETHER_BASE + OBS_PER_TETHER * np.arange(self.n) + T_RATE
-        self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
+        self.decoder = observation_decoder(cfg)  # cached per scenario
         self.parent_mass_kg = float(cfg.formation.parent_mass_kg)
         self.sub_masses_kg = np.asarray(cfg.formation.sub_masses_kg, dtype=np.float64)
         self._prev: np.ndarray | None = None
@@ -132,10 +133,8 @@ class ReelDeltaActions:
         tether: the radial equations T_i/m_i + sum_j (u_i . u_j) T_j/m_P = G_i - l_i''
         (the parent recoils along the tethers) give dT = A^-1 l'', A_ij = delta_ij/m_i +
         u_i . u_j/m_P, with the scenario's nominal masses."""
-        theta = np.asarray(d.theta_rad).reshape(accel.shape)
-        phi = np.asarray(d.phi_rad).reshape(accel.shape)
-        sp = np.sin(phi)
-        u = np.stack([np.cos(theta) * sp, np.sin(theta) * sp, np.cos(phi)], axis=-1)
+        u, _ = unit_vectors(np.asarray(d.theta_rad).reshape(accel.shape),
+                            np.asarray(d.phi_rad).reshape(accel.shape), 0.0, 0.0)
         a_mat = np.einsum("bik,bjk->bij", u, u) / self.parent_mass_kg
         a_mat += np.eye(self.n) / self.sub_masses_kg
         return np.linalg.solve(a_mat, accel[..., None])[..., 0] / self.sub_masses_kg
