@@ -122,3 +122,8 @@ def test_optuna_search_and_rllib_trials(tmp_path):
     best = rl.resolve_config("HaloRetrieval", str(out / "best.yaml"), [], [])
     assert best["lr"] == 1e-4 and best["num_env_runners"] == 0
     assert best["env_overrides"] == {"horizon_days": 20}
+
+
+def test_default_scenario_is_train_py_s():
+    """A bare ``tether-gym sweep`` sweeps the task ``python train.py`` trains."""
+    assert sweep.build_parser().parse_args([]).scenario == Args().scenario

@@ -355,7 +355,8 @@ def _write_best(out: Path, env_id: str, algo: str, best: dict, rows: list[dict],
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tether-gym sweep", description=__doc__.split("\n\n")[0])
-    p.add_argument("--scenario", default="HaloRetrieval")
+    p.add_argument("--scenario", default="HaloStationkeeping",
+                   help="the env, as train.py takes it (default: train.py's, HaloStationkeeping)")
     p.add_argument("--algo", default="ppo", choices=("ppo", "sac", "td3"))
     p.add_argument("--backend", default="sb3", choices=("sb3", "rllib"),
                    help="the trials' trainer: SB3 (default) or RLlib PPO")
