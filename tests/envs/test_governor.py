@@ -96,3 +96,37 @@ def test_length_spread_limit_holds_the_reels():
     assert rate[0] == pytest.approx(-vmax) and rate[1] > 0.0, rate
     rate, _ = rates([80.0, 60.0], [1.0, -1.0])  # 80/60 < 1.5: allowed
     assert rate[0] > 0.0 and rate[1] == pytest.approx(-vmax), rate
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["random", "bang"])
+def test_reel_in_pace_keeps_the_static_round_trip_taut(mode):
+    """With ``governor_reel_in_pace: 1`` a reel-in speeds up no faster than the tension could
+    brake it, and the static round trip's random and bang-bang reels slacken nothing (43-44 %
+    without it). It is off in the task: the classical controller's plan then ends 1-2 km
+    short of its final 10 km (docs/environments.md)."""
+    reasons = end_reasons("l2_static_reconfiguration", mode, governor_reel_in_pace=1.0)
+    assert reasons["slack_tether"] == 0 and reasons["subsatellite_collision"] == 0, reasons
+
+
+def test_reel_in_pace_is_the_static_tension():
+    """From rest at the static equilibrium, a full reel-in command speeds the reel up by the
+    tension-safe acceleration x dt: the static tension per unit mass 9 n^2 l (U_xx = 9 at
+    L2, docs/physics.md) x 0.5 d at 10 km, 1.54e-4 m/s, times the pace."""
+    from tether_gym.envs.formation_env import TetherFormationEnv
+    from tether_gym.physics import units
+
+    def rate(**kw):
+        env = TetherFormationEnv(scenario="l2_static_reconfiguration", theta_noise_deg=0.0,
+                                 phi_noise_deg=0.0, phi_deg=[90.0, 90.0],
+                                 theta_deg=[0.0, 180.0], **kw)
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.array([-1.0, -1.0, 0.0, 0.0, 0.0], np.float32))
+        return info["tether_rate_m_s"]
+
+    dt_s = 0.5 * 86400.0
+    expected = -9.0 * units.N_RAD_S**2 * 10_000.0 * dt_s
+    assert rate(governor_reel_in_pace=1.0) == pytest.approx([expected] * 2, rel=0.02)
+    assert rate(governor_reel_in_pace=2.0) == pytest.approx([2 * expected] * 2, rel=0.02)
+    # off: the hardware's 1e-6 m/s^2, held back only by the braking curve toward the floor
+    assert np.all(rate() < 5 * expected)

@@ -306,6 +306,14 @@ class ActuatorConfig(_Section):
             "shorter than the longest); unequal lengths swing the parent about the centre "
             "of mass, which can slacken the short tether whatever its reel does; null: no "
             "limit")
+    governor_reel_in_pace: float | None = _spec(
+        None, "float", 0.0, 1e3, lo_open=True, optional=True,
+        doc="with reel_governor: a reel-in may speed up, over an interval, by at most this "
+            "many times the tension-safe outward acceleration (the tension the tether would "
+            "carry at l'' = 0, per unit mass, capped at max_reel_accel_m_s2), the pace at "
+            "which the tension can brake it again; braking a payout stays at the hardware "
+            "limit.  A fast reel-in the tension cannot brake runs on to the floor and spins "
+            "the tether up by Coriolis (l^2 (theta'+1) is kept); null: the hardware limit")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",

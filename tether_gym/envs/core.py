@@ -65,6 +65,7 @@ class Params(NamedTuple):
     governor: bool
     governor_min_tension_newton: float
     governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
+    governor_reel_in_pace: float  # reel-in speed-up / tension-safe acceleration (0: off)
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
@@ -552,6 +553,13 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         if p.governor:
             t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
             b_in = min(a_out, max(0.5 * t0_i * min(1.0, p.lmin / li), 1e-6 * a_out))
+        # the governor's reel-in pace: a reel-in speeds up by at most pace x the tension-
+        # safe outward acceleration over the interval, the pace at which the tension can
+        # brake it again (braking a payout stays at the hardware limit); the tension at
+        # l'' = 0 is T/m_i + l'' as for the braking curve
+        if p.governor and p.governor_reel_in_pace > 0.0:
+            a_safe = min(a_out, max(s.tens[b, i] + s.ldd[b, i], 1e-3 * a_out))
+            c = max(c, min(ldi, 0.0) - p.governor_reel_in_pace * a_safe * dt)
         s_in = b_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / b_in) - 1.5 * dt)
         s_out = a_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / a_in) - 1.5 * dt)
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
@@ -849,6 +857,9 @@ class FormationBatch:
             governor_max_ratio=(float(act.governor_max_length_ratio)
                                 if act.reel_governor and act.governor_max_length_ratio
                                 else 0.0),
+            governor_reel_in_pace=(float(act.governor_reel_in_pace)
+                                   if act.reel_governor and act.governor_reel_in_pace
+                                   else 0.0),
             srp_on=bool(cfg.srp.srp_enabled),
             period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
             t_ref0=-cfg.orbit.start_phase * float(self.reference.period),

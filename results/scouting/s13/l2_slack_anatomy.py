@@ -37,7 +37,7 @@ while not done.all():
         end_step[i] = len(hist)
     done |= term | trunc
 print(collections.Counter(reasons))
-L, LD, TH, THD, T, PHI = (np.array(x) for x in zip(*hist))
+L, LD, TH, THD, T, PHI = (np.array(x) for x in zip(*hist, strict=True))
 for b in np.flatnonzero(np.array(reasons) == "slack_tether")[:25]:
     k = end_step[b] - 1
     rows = []
