@@ -70,6 +70,8 @@ reward:
   potential_budget: 0.1
   # paid on the step that reaches the horizon: budget x (1 - mean length error to the final waypoint, e/(e + length_scale_m))
   final_length_budget: 0.1
+  # paid at the intermediate waypoints (split evenly among them), on the first control step at or after each: budget/K x (1 - mean length badness to it); 0 in every task, a training setting (train_reward): the success criterion checks a waypoint at one step, which the per-step terms hardly see
+  waypoint_budget: 0.0
   # cost of a terminating failure (slack, collision, halo limit, numerical failure)
   termination_penalty: 0.1
   # relative weight: shortfall of the mean spin below target_spin_nmean

@@ -60,8 +60,8 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         unit = rw.quality_budget / env.horizon_steps
         c = unit / sum(weights)
         spin = info["tether_spin_nmean"]
-        shortfall = np.clip((task.target_spin_nmean - spin.mean()) / task.target_spin_nmean,
-                            0.0, 1.0)
+        shortfall = (np.clip((task.target_spin_nmean - spin.mean()) / task.target_spin_nmean,
+                             0.0, 1.0) if task.target_spin_nmean > 0 else 0.0)
         floor = np.clip((2.0 * rw.spin_floor_nmean - spin.min()) / rw.spin_floor_nmean, 0.0, 1.0)
         out["spin"] = -c * (rw.spin_weight * shortfall + rw.spin_floor_weight * floor)
         out["plane"] = -c * rw.plane_weight * np.minimum(
@@ -77,10 +77,18 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         thrust_frac = info["thrust_newton"] / cfg.actuators.max_thrust_newton
         out["effort"] = -c * (rw.thrust_weight * thrust_frac + rw.reel_power_weight * reel.mean())
         out["alive"] = unit
+        # intermediate waypoints, on the first control step at or after each
+        wps = task.length_schedule
+        inner = wps[1:-1]
+        t, dt = info["time_days"], task.control_interval_days
+        for tk, lk in inner:
+            if rw.waypoint_budget > 0 and t - dt < tk <= t:
+                err = np.abs(info["tether_length_m"] - np.asarray(lk))
+                out["final"] += rw.waypoint_budget / len(inner) * (1.0 - badness(err).mean())
         if at_end:
             final = np.asarray(task.length_schedule[-1][1])
             err = np.abs(info["tether_length_m"] - final)
-            out["final"] = rw.final_length_budget * (1.0 - badness(err).mean())
+            out["final"] += rw.final_length_budget * (1.0 - badness(err).mean())
     if (terminated or at_end) and info["is_success"]:
         out["success"] = rw.success_bonus
     assert n == len(info["tether_length_m"])
@@ -115,6 +123,36 @@ def test_terms_follow_their_formulas_and_the_success_bonus_is_paid():
     rw = env.config.reward
     assert 10.0 + (phi_end - phi0) <= ret <= 10.0 + rw.quality_budget + (phi_end - phi0) \
         + rw.final_length_budget + 1e-12
+
+
+def test_waypoint_term_is_paid_once_at_the_waypoint():
+    """A training setting (0 in every task): with waypoint_budget 1 the static round trip
+    pays, on the step at or after 51.79 d and on no other, 1 - g(|l - 50 km|): 0.82 for the
+    classical controller, 111 m short at 52.0 d (g = 0.5 x 111/40000 + 0.5 x 111/311);
+    the rest is unchanged."""
+    finals = {}
+    for budget in (0.0, 1.0):
+        env = TetherFormationEnv("l2_static_reconfiguration", horizon_days=60.0,
+                                 waypoint_budget=budget)
+        ctl = ClassicalController(env.config)
+        obs, info = env.reset(seed=1)
+        per_step, steps = [], 0
+        while True:
+            obs, r, term, trunc, info = env.step(ctl.predict(obs)[0])
+            steps += 1
+            per_step.append(info["reward_final"])
+            if term or trunc:
+                break
+        finals[budget] = np.array(per_step)
+    extra = finals[1.0] - finals[0.0]
+    assert np.count_nonzero(extra) == 1 and np.flatnonzero(extra)[0] == 103  # day 52.0
+    assert extra.sum() == pytest.approx(1.0 - 0.5 * 111 / 40000 - 0.5 * 111 / 311,
+                                        abs=0.005)
+    env = TetherFormationEnv("l2_static_reconfiguration", horizon_days=60.0,
+                             waypoint_budget=1.0)
+    ctl = ClassicalController(env.config)
+    fly(env, lambda o: ctl.predict(o)[0], seed=2)  # every term by its formula
+    assert env.config.reward.rank_margin == pytest.approx(1.0 - 0.5 - 0.2 - 0.1 - 1.0 - 0.1)
 
 
 def test_terms_follow_their_formulas_under_random_actions():

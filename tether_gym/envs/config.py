@@ -337,6 +337,9 @@ class RewardConfig(_Section):
       gamma = 1, so it telescopes to Phi(s_T) - Phi(s_0));
     - F in [0, ``final_length_budget``]: on the step that reaches the horizon, how close the
       lengths are to the final waypoint;
+    - W in [0, ``waypoint_budget``]: on the first control step at or after each
+      intermediate waypoint, how close the lengths are to it (0 in every task: a training
+      setting);
     - T = -``termination_penalty`` on a terminating step (slack, collision, halo, numerics);
     - S = ``success_bonus`` on the last step of a successful episode (``info["is_success"]``).
 
@@ -358,6 +361,13 @@ class RewardConfig(_Section):
                                        doc="paid on the step that reaches the horizon: budget "
                                            "x (1 - mean length error to the final waypoint, "
                                            "e/(e + length_scale_m))")
+    waypoint_budget: float = _spec(0.0, "float", 0.0, 1e6,
+                                   doc="paid at the intermediate waypoints (split evenly among "
+                                       "them), on the first control step at or after each: "
+                                       "budget/K x (1 - mean length badness to it); 0 in every "
+                                       "task, a training setting (train_reward): the success "
+                                       "criterion checks a waypoint at one step, which the "
+                                       "per-step terms hardly see")
     termination_penalty: float = _spec(0.1, "float", 0.0, 1e6,
                                        doc="cost of a terminating failure (slack, collision, "
                                            "halo limit, numerical failure)")
@@ -417,7 +427,8 @@ class RewardConfig(_Section):
         return (see the class docstring).
         """
         spread = (self.quality_budget + 2.0 * self.potential_budget
-                  + self.final_length_budget + self.termination_penalty)
+                  + self.final_length_budget + self.waypoint_budget
+                  + self.termination_penalty)
         return 0.1 * self.success_bonus - spread
 
 

@@ -77,6 +77,7 @@ class Params(NamedTuple):
     quality_budget: float
     potential_budget: float
     final_length_budget: float
+    waypoint_budget: float
     termination_penalty: float
     w_spin: float
     w_floor: float
@@ -481,13 +482,25 @@ def _reward(b, s, out, p, task, thrust_frac, limited, reason, at_end, sc):
         terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n
                                    + p.w_limit * limited)
         terms[b, R_ALIVE] = unit
+        k_last = task.wt.shape[0] - 1
+        if p.waypoint_budget > 0.0 and k_last > 1:
+            # the intermediate waypoints checked on this step (the success criterion's
+            # instant: the first control step at or after each), paid into the final term
+            t1 = s.steps[b] * p.dt
+            t0 = t1 - p.dt
+            for k in range(1, k_last):
+                if t0 * (1.0 + 1e-12) < task.wt[k] <= t1 * (1.0 + 1e-12):
+                    bad = 0.0
+                    for i in range(n):
+                        err_m = abs(s.l[b, i] - task.wl[k, i]) * units.LENGTH_UNIT_M
+                        bad += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
+                    terms[b, R_FINAL] += p.waypoint_budget / (k_last - 1) * (1.0 - bad / n)
         if at_end:
-            k_last = task.wt.shape[0] - 1
             final = 0.0
             for i in range(n):
                 err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
                 final += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
-            terms[b, R_FINAL] = p.final_length_budget * (1.0 - final / n)
+            terms[b, R_FINAL] += p.final_length_budget * (1.0 - final / n)
     ended = at_end or reason != REASON_NONE
     if ended:
         mask = _failures(b, s, out, p, task, reason)
@@ -866,6 +879,7 @@ class FormationBatch:
             target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,
             success_bonus=rw.success_bonus, quality_budget=rw.quality_budget,
             potential_budget=rw.potential_budget, final_length_budget=rw.final_length_budget,
+            waypoint_budget=rw.waypoint_budget,
             termination_penalty=rw.termination_penalty,
             w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight,
             spin_floor_nmean=rw.spin_floor_nmean,

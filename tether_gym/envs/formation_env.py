@@ -235,12 +235,16 @@ class TetherFormationEnv(gym.Env):
       toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
     - final = ``final_length_budget`` (1 - mean_i g(|l_i - l_final,i|)) on the step that
       reaches the horizon;
+    - waypoint (in the final term) = ``waypoint_budget``/K (1 - mean_i g(|l_i - l_k,i|)) on
+      the first control step at or after each of the K intermediate waypoints l_k (0 in
+      every task: a training setting);
     - termination = -``termination_penalty`` on a terminating step (no quality is paid there);
     - success = ``success_bonus`` on the last step of a successful episode
       (``info["is_success"]``).
 
     Per episode: quality in [0, ``quality_budget``], potential in [-``potential_budget``,
-    ``potential_budget``], final in [0, ``final_length_budget``]. With the defaults (bonus 10,
+    ``potential_budget``], final in [0, ``final_length_budget`` + ``waypoint_budget``]. With
+    the defaults (bonus 10,
     budgets 0.5, 0.1, 0.1, penalty 0.1) a successful episode returns at least 9.9 and a failed
     one at most 0.7, and two policies whose success rates differ by 10 points or more always
     rank by success (``RewardConfig.rank_margin`` > 0); ending early never pays.
