@@ -53,7 +53,7 @@ actuators:
   governor_min_tension_newton: 1.0e-11
   # with reel_governor: the longest tether may be at most this many times the shortest (no payout beyond it, no reel-in of a tether already this much shorter than the longest); unequal lengths swing the parent about the centre of mass, which can slacken the short tether whatever its reel does; null: no limit
   governor_max_length_ratio: null
-  # with reel_governor: a reel-in may speed up, over an interval, by at most this many times the tension-safe outward acceleration (the tension the tether would carry at l'' = 0, per unit mass, capped at max_reel_accel_m_s2), the pace at which the tension can brake it again; braking a payout stays at the hardware limit.  A fast reel-in the tension cannot brake runs on to the floor and spins the tether up by Coriolis (l^2 (theta'+1) is kept); null: the hardware limit
+  # with reel_governor: a reel-in may speed up, over an interval, by at most this many times the tension-safe outward acceleration (the tension the tether would carry at l'' = 0, per unit mass, capped at max_reel_accel_m_s2), the pace at which the tension can brake it again; braking a payout stays at the hardware limit.  A fast reel-in the tension cannot brake runs on to the floor and spins the tether up by Coriolis (l^2 (theta'+1) is kept).  With the pace, the braking curve toward the floor assumes the static tension's mean over the path, (1 + l_min/l)/2 of the present one, not its value at the floor; null: the hardware limit and the floor's tension
   governor_reel_in_pace: null
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0

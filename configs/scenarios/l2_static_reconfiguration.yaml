@@ -30,6 +30,7 @@ actuators:
   max_reel_inward_accel_m_s2: 1.0e-6   # reeling in or braking a payout raises the tension: the reel's own limit
   reel_governor: true
   governor_min_tension_newton: 1.0e-8   # 3 % of the 3.6e-7 N tension of the 10 km formation
+  governor_reel_in_pace: 0.5   # a reel-in speeds up at most at half the tension's pace (so it can be braked), or random reels ratchet the tethers to the floor and slacken 43 % of episodes (docs/environments.md)
   min_tether_length_m: 1000.0
   max_tether_length_m: 60000.0
   max_thrust_newton: 1.0e-7

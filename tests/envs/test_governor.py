@@ -6,10 +6,10 @@ random nor bang-bang reels slacken a tether. Bang-bang reels did on 8-10 % of th
 and retrieval episodes with the tension margin alone (one tether at its floor, the other 3-12x
 longer); the governor's length-spread limit (``governor_max_length_ratio: 1.5``) removed
 them (``test_length_spread_limit_cures_the_bang_bang_slack`` keeps the comparison). The
-static round trip still slackens in 43-44 % of its random and bang-bang episodes (tethers
-tumbling at the 1 km floor after fast reel-ins; the spread limit does not help there): the
-issue's goal, not met. Those cases are marked ``xfail(strict=True)``, so the test fails if
-they start passing unnoticed, and the goal is not lowered.
+static round trip slackened in 43-44 % of its random and bang-bang episodes (tethers
+ratcheted down to the 1 km floor by reel-ins 300x faster than payouts, tumbling there); its
+reel-in pace (``governor_reel_in_pace: 0.5``) removed them
+(``test_without_the_pace_the_static_round_trip_slackens`` keeps the comparison).
 """
 
 from __future__ import annotations
@@ -23,9 +23,6 @@ from gymnasium.vector import AutoresetMode
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 
 EPISODES = 100
-
-NOT_MET = pytest.mark.xfail(strict=True, reason="issue 10 part 4 goal not met: see docs")
-
 
 def end_reasons(scenario: str, mode: str, seed: int = 0, **overrides) -> collections.Counter:
     venv = TetherFormationVectorEnv(EPISODES, scenario=scenario,
@@ -60,8 +57,8 @@ def end_reasons(scenario: str, mode: str, seed: int = 0, **overrides) -> collect
     ("halo_stationkeeping", "bang"),
     ("halo_deployment", "bang"),
     ("halo_retrieval", "bang"),
-    pytest.param("l2_static_reconfiguration", "random", marks=NOT_MET),
-    pytest.param("l2_static_reconfiguration", "bang", marks=NOT_MET),
+    ("l2_static_reconfiguration", "random"),
+    ("l2_static_reconfiguration", "bang"),
 ])
 def test_no_slack_under_random_reels(scenario, mode):
     reasons = end_reasons(scenario, mode)
@@ -99,20 +96,18 @@ def test_length_spread_limit_holds_the_reels():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["random", "bang"])
-def test_reel_in_pace_keeps_the_static_round_trip_taut(mode):
-    """With ``governor_reel_in_pace: 1`` a reel-in speeds up no faster than the tension could
-    brake it, and the static round trip's random and bang-bang reels slacken nothing (43-44 %
-    without it). It is off in the task: the classical controller's plan then ends 1-2 km
-    short of its final 10 km (docs/environments.md)."""
-    reasons = end_reasons("l2_static_reconfiguration", mode, governor_reel_in_pace=1.0)
-    assert reasons["slack_tether"] == 0 and reasons["subsatellite_collision"] == 0, reasons
+def test_without_the_pace_the_static_round_trip_slackens():
+    """With the reel's hardware limit on reel-ins (and the braking curve at the floor's
+    tension) random reels slacken the static round trip: 44 of 100 measured; with the pace,
+    none (the test above)."""
+    reasons = end_reasons("l2_static_reconfiguration", "random", governor_reel_in_pace=None)
+    assert reasons["slack_tether"] >= 20, reasons
 
 
 def test_reel_in_pace_is_the_static_tension():
     """From rest at the static equilibrium, a full reel-in command speeds the reel up by the
-    tension-safe acceleration x dt: the static tension per unit mass 9 n^2 l (U_xx = 9 at
-    L2, docs/physics.md) x 0.5 d at 10 km, 1.54e-4 m/s, times the pace."""
+    pace x the tension-safe acceleration x dt: the static tension per unit mass 9 n^2 l
+    (U_xx = 9 at L2, docs/physics.md) x 0.5 d at 10 km, 1.54e-4 m/s, x 0.5 in the task."""
     from tether_gym.envs.formation_env import TetherFormationEnv
     from tether_gym.physics import units
 
@@ -126,7 +121,41 @@ def test_reel_in_pace_is_the_static_tension():
 
     dt_s = 0.5 * 86400.0
     expected = -9.0 * units.N_RAD_S**2 * 10_000.0 * dt_s
+    assert rate() == pytest.approx([0.5 * expected] * 2, rel=0.02)  # the task's 0.5
     assert rate(governor_reel_in_pace=1.0) == pytest.approx([expected] * 2, rel=0.02)
     assert rate(governor_reel_in_pace=2.0) == pytest.approx([2 * expected] * 2, rel=0.02)
     # off: the hardware's 1e-6 m/s^2, held back only by the braking curve toward the floor
-    assert np.all(rate() < 5 * expected)
+    # (at the floor's tension, 1.8e-3 m/s here)
+    assert np.all(rate(governor_reel_in_pace=None) < 5 * expected)
+
+
+def test_pace_braking_curve_is_the_path_mean():
+    """From rest at 20 km, a full reel-in command, with the pace out of the way (1000): the
+    reel reaches the braking curve toward the 1 km floor, s = b (sqrt(2.25 dt^2 + 2 d/b) -
+    1.5 dt) (stop within the distance d left, one interval late), with b = half the static
+    tension 9 n^2 l per unit mass times (1 + l_min/l)/2, the mean over the path; without the
+    pace, times l_min/l, its value at the floor: 8.3 against 2.6 mm/s."""
+    from tether_gym.envs.formation_env import TetherFormationEnv
+    from tether_gym.physics import units
+
+    def rate(**kw):
+        env = TetherFormationEnv(scenario="l2_static_reconfiguration", theta_noise_deg=0.0,
+                                 phi_noise_deg=0.0, phi_deg=[90.0, 90.0],
+                                 theta_deg=[0.0, 180.0], tether_length_m=20_000.0,
+                                 length_schedule=[[0.0, 20_000.0]], **kw)
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.array([-1.0, -1.0, 0.0, 0.0, 0.0], np.float32))
+        return info["tether_rate_m_s"]
+
+    dt = 0.5 * 86400.0
+    length, floor = 20_000.0, 1_000.0
+    tension = 9.0 * units.N_RAD_S**2 * length  # per unit mass [m/s^2]
+
+    def curve(scale):
+        b = 0.5 * tension * scale
+        return b * (np.sqrt(2.25 * dt * dt + 2.0 * (length - floor) / b) - 1.5 * dt)
+
+    path, at_floor = curve(0.5 * (1.0 + floor / length)), curve(floor / length)
+    assert path == pytest.approx(8.3e-3, rel=0.01) and at_floor == pytest.approx(2.6e-3, rel=0.02)
+    assert rate(governor_reel_in_pace=1000.0) == pytest.approx([-path] * 2, rel=0.02)
+    assert rate(governor_reel_in_pace=None) == pytest.approx([-at_floor] * 2, rel=0.02)

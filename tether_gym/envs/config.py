@@ -313,7 +313,10 @@ class ActuatorConfig(_Section):
             "carry at l'' = 0, per unit mass, capped at max_reel_accel_m_s2), the pace at "
             "which the tension can brake it again; braking a payout stays at the hardware "
             "limit.  A fast reel-in the tension cannot brake runs on to the floor and spins "
-            "the tether up by Coriolis (l^2 (theta'+1) is kept); null: the hardware limit")
+            "the tether up by Coriolis (l^2 (theta'+1) is kept).  With the pace, the braking "
+            "curve toward the floor assumes the static tension's mean over the path, "
+            "(1 + l_min/l)/2 of the present one, not its value at the floor; null: the "
+            "hardware limit and the floor's tension")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",

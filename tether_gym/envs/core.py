@@ -565,7 +565,14 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         b_in = a_out
         if p.governor:
             t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
-            b_in = min(a_out, max(0.5 * t0_i * min(1.0, p.lmin / li), 1e-6 * a_out))
+            scale = min(1.0, p.lmin / li)
+            if p.governor_reel_in_pace > 0.0:
+                # with the reel-in pace: the static tension's mean over the path to the
+                # floor, (1 + l_min/l)/2 of today's, for T ~ l (the exact braking distance of
+                # a static tether braked at half its tension; the value at the floor is 1/48
+                # of it at 48 km and held the static round trip's return to ~4 mm/s)
+                scale = 0.5 * (1.0 + scale)
+            b_in = min(a_out, max(0.5 * t0_i * scale, 1e-6 * a_out))
         # the governor's reel-in pace: a reel-in speeds up by at most pace x the tension-
         # safe outward acceleration over the interval, the pace at which the tension can
         # brake it again (braking a payout stays at the hardware limit); the tension at

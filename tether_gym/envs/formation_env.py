@@ -167,7 +167,10 @@ class TetherFormationEnv(gym.Env):
     step is flown again with less outward acceleration on that tether, down to the inward
     limit (docs/environments.md); with ``governor_max_length_ratio`` (1.5 in the halo tasks)
     it also refuses a payout on a tether already that many times longer than the shortest and
-    a reel-in on one that many times shorter than the longest; ``info["reel_accel_m_s2"]`` is
+    a reel-in on one that many times shorter than the longest; with
+    ``governor_reel_in_pace`` (0.5 on L2StaticReconfiguration) a reel-in speeds up by at most
+    that many times the tension-safe outward acceleration, and its braking curve assumes the
+    static tension's mean over the path to the floor; ``info["reel_accel_m_s2"]`` is
     what was flown.  The thrust
     is held constant over the interval (in the rotating frame).
 
@@ -337,7 +340,11 @@ class TetherFormationEnv(gym.Env):
       the reward never saturate (added before v1 was
       released, in the session that started the from-scratch agents).  Later, with no
       change to any task's numbers: the reward key ``reel_limit_weight`` (default 0, a
-      training setting).  v0 is no longer registered.
+      training setting), and later ``waypoint_budget`` (default 0, a training setting).
+      v1's last revision: L2StaticReconfiguration's governor paces its reel-ins
+      (``governor_reel_in_pace: 0.5``; random and bang-bang reels slackened 43-44 % of its
+      episodes, none now; the classical controller's row stays at 100 %); the halo tasks
+      are unchanged.  v0 is no longer registered.
     - v0: initial release (corrected equations, reel actuator with bounded acceleration,
       parent thrust, CoM injection on the reference halo).
     """
