@@ -121,13 +121,15 @@ def test_describe_success_is_built_from_the_config():
     assert "turnaround" in text
 
 
-@pytest.mark.parametrize("spec", ["random", "classical:noise=0.1"])
-def test_the_batch_gives_the_scalar_envs_episodes_exactly(spec):
-    """Episodes of different lengths (the frozen rows of the batch), and noise seeded per
+@pytest.mark.parametrize("spec, scenario", [("random", "halo_stationkeeping"),
+                                            ("classical:noise=0.1", "l2_static_reconfiguration")])
+def test_the_batch_gives_the_scalar_envs_episodes_exactly(spec, scenario):
+    """Episodes of different lengths (the frozen rows of the batch; random actions leave the
+    station-keeping's halo or slacken its tethers at different steps), and noise seeded per
     episode: each row of the batch is the scalar episode of its seed, bit for bit."""
-    res = evaluate([spec], "L2StaticReconfiguration", n_episodes=3, seed=0)
+    res = evaluate([spec], scenario, n_episodes=3, seed=0)
     batch = res.policies[spec].episodes
-    env = TetherFormationEnv("l2_static_reconfiguration")
+    env = TetherFormationEnv(scenario)
     policy = make_policy(spec, env.config)
     for i, ep in enumerate(batch):
         scalar = run_scalar_episode(policy, env, i)

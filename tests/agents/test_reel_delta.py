@@ -91,13 +91,15 @@ def test_a_new_episode_starts_from_rest():
 
 def test_zero_mean_noise_does_not_ratchet_the_static_tethers_inward():
     """Gaussian reel noise of std 0.37 (PPO's initial std) for 50 days from 10 km, 16
-    episodes: with rate commands the tension-limited payout and the hardware-limited reel-in
-    (300 x faster) reel the tethers in to a few km; with the symmetric rate-change map the
-    mean length stays within 10 % of 10 km (measured 9.8 km on 32 episodes)."""
+    episodes: with rate commands and the reel's hardware limit on reel-ins (300 x faster than
+    the tension-limited payout) the tethers are reeled in to a few km (2.2 km); the task's
+    reel-in pace (the governor, on in the env) and the symmetric rate-change map (on the
+    agent's side) each keep the mean length within 10 % of 10 km (10.2 and 9.8 km)."""
     means = {}
-    for mode in ("rate", "delta"):
+    for mode, kw in (("rate", {"governor_reel_in_pace": None}), ("paced", {}),
+                     ("delta", {"governor_reel_in_pace": None})):
         venv = TetherFormationVectorEnv(16, scenario=TASK,
-                                        autoreset_mode=AutoresetMode.DISABLED)
+                                        autoreset_mode=AutoresetMode.DISABLED, **kw)
         reel = ReelDeltaActions(venv.config)
         obs, _ = venv.reset(seed=100)
         rng = np.random.default_rng(1)
@@ -110,6 +112,7 @@ def test_zero_mean_noise_does_not_ratchet_the_static_tethers_inward():
             assert not (terminated | truncated).any()
         means[mode] = float(np.mean(info["tether_length_m"]))
     assert means["rate"] < 5000.0
+    assert means["paced"] == pytest.approx(10_000.0, rel=0.1)
     assert means["delta"] == pytest.approx(10_000.0, rel=0.1)
 
 

@@ -127,27 +127,31 @@ def test_terms_follow_their_formulas_and_the_success_bonus_is_paid():
 
 def test_waypoint_term_is_paid_once_at_the_waypoint():
     """A training setting (0 in every task): with waypoint_budget 1 the static round trip
-    pays, on the step at or after 51.79 d and on no other, 1 - g(|l - 50 km|): 0.82 for the
-    classical controller, 111 m short at 52.0 d (g = 0.5 x 111/40000 + 0.5 x 111/311);
-    the rest is unchanged."""
-    finals = {}
+    pays, on the step at or after 51.79 d (day 52.0) and on no other, 1 - g(|l - 50 km|),
+    g(e) = min(1, e/40 km)/2 + e/(e + 200 m)/2; the classical controller passes a few tens
+    of metres short, so about 0.9; the rest is unchanged."""
+    finals, at_waypoint = {}, {}
     for budget in (0.0, 1.0):
         env = TetherFormationEnv("l2_static_reconfiguration", horizon_days=60.0,
                                  waypoint_budget=budget)
         ctl = ClassicalController(env.config)
         obs, info = env.reset(seed=1)
-        per_step, steps = [], 0
+        per_step = []
         while True:
             obs, r, term, trunc, info = env.step(ctl.predict(obs)[0])
-            steps += 1
             per_step.append(info["reward_final"])
+            if info["time_days"] == 52.0:
+                at_waypoint[budget] = info["tether_length_m"].copy()
             if term or trunc:
                 break
         finals[budget] = np.array(per_step)
     extra = finals[1.0] - finals[0.0]
     assert np.count_nonzero(extra) == 1 and np.flatnonzero(extra)[0] == 103  # day 52.0
-    assert extra.sum() == pytest.approx(1.0 - 0.5 * 111 / 40000 - 0.5 * 111 / 311,
-                                        abs=0.005)
+    np.testing.assert_array_equal(at_waypoint[0.0], at_waypoint[1.0])  # same flight
+    err = np.abs(at_waypoint[1.0] - 50_000.0)
+    g = 0.5 * np.minimum(1.0, err / 40_000.0) + 0.5 * err / (err + 200.0)
+    assert extra.sum() == pytest.approx(1.0 - g.mean(), rel=1e-9)
+    assert 0.8 < extra.sum() < 1.0
     env = TetherFormationEnv("l2_static_reconfiguration", horizon_days=60.0,
                              waypoint_budget=1.0)
     ctl = ClassicalController(env.config)
