@@ -6,7 +6,9 @@ asymmetrically: a payout (l'' > 0 unloads the tether) is limited by the tension,
 reel's hardware, 1e-6 m/s^2, 300 x more.  Zero-mean exploration noise on the rate command is
 then followed inward within one interval and outward hardly at all, so a policy's noise
 alone reels the tethers in: the from-scratch PPO runs on that task went from 10 km to 4 km by
-day 50 while the schedule asked for 49 km (``results/scouting/README.md``, s11).
+day 50 while the schedule asked for 49 km (``results/scouting/README.md``, s11).  (Since
+then that task's governor paces its reel-ins, ``governor_reel_in_pace: 0.5``, and rate
+commands no longer ratchet there; on the halo tasks they still do.)
 
 With ``reel_action: delta`` (a training key) the policy's reel component r_i in [-1, 1]
 commands the *change* of the reel rate over the interval, relative to the rate it observes:
