@@ -392,19 +392,29 @@ def _length_ok(l_nd, target_nd, p):
 
 
 @njit(cache=True)
-def _check_waypoints(b, s, p, task, t_check):
-    """Check every intermediate waypoint whose time is at or before t_check (once)."""
+def _check_waypoints(b, s, p, task, t_check, sc):
+    """Check every intermediate waypoint whose time is at or before t_check (once).
+
+    Returns the closeness to the waypoints checked now, sum_k (1 - mean_i g(|l_i - l_k,i|))
+    / K over the K intermediate waypoints (``waypoint_budget`` pays budget x this)."""
     n = s.l.shape[1]
     k_last = task.wt.shape[0] - 1
+    close = 0.0
     while s.wp_next[b] < k_last and task.wt[s.wp_next[b]] <= t_check * (1.0 + 1e-12):
         k = s.wp_next[b]
         ok = True
+        bad = 0.0
         for i in range(n):
             if not _length_ok(s.l[b, i], task.wl[k, i], p):
                 ok = False
+            err_m = abs(s.l[b, i] - task.wl[k, i]) * units.LENGTH_UNIT_M
+            bad += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
         if not ok:
             s.wp_fail[b] += 1
+        if k > 0:  # the first waypoint is the start, checked at the reset
+            close += (1.0 - bad / n) / (k_last - 1)
         s.wp_next[b] += 1
+    return close
 
 
 @njit(cache=True)
@@ -439,7 +449,7 @@ def _failures(b, s, out, p, task, reason):
 
 
 @njit(cache=True)
-def _reward(b, s, out, p, task, thrust_frac, limited, reason, at_end, sc):
+def _reward(b, s, out, p, task, thrust_frac, limited, waypoint_close, reason, at_end, sc):
     """Reward terms of formation b from its fresh metrics (see the env's docstring)."""
     n = s.l.shape[1]
     terms = out.terms
@@ -482,20 +492,11 @@ def _reward(b, s, out, p, task, thrust_frac, limited, reason, at_end, sc):
         terms[b, R_EFFORT] = -c * (p.w_thrust * thrust_frac + p.w_reel * reel / n
                                    + p.w_limit * limited)
         terms[b, R_ALIVE] = unit
-        k_last = task.wt.shape[0] - 1
-        if p.waypoint_budget > 0.0 and k_last > 1:
-            # the intermediate waypoints checked on this step (the success criterion's
-            # instant: the first control step at or after each), paid into the final term
-            t1 = s.steps[b] * p.dt
-            t0 = t1 - p.dt
-            for k in range(1, k_last):
-                if t0 * (1.0 + 1e-12) < task.wt[k] <= t1 * (1.0 + 1e-12):
-                    bad = 0.0
-                    for i in range(n):
-                        err_m = abs(s.l[b, i] - task.wl[k, i]) * units.LENGTH_UNIT_M
-                        bad += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
-                    terms[b, R_FINAL] += p.waypoint_budget / (k_last - 1) * (1.0 - bad / n)
+        # the intermediate waypoints the success criterion checked on this step (the first
+        # control step at or after each, _check_waypoints), paid into the final term
+        terms[b, R_FINAL] = p.waypoint_budget * waypoint_close
         if at_end:
+            k_last = task.wt.shape[0] - 1
             final = 0.0
             for i in range(n):
                 err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
@@ -567,19 +568,17 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
             scale = min(1.0, p.lmin / li)
             if p.governor_reel_in_pace > 0.0:
-                # with the reel-in pace: the static tension's mean over the path to the
+                # the reel-in pace: a reel-in speeds up by at most pace x the tension-safe
+                # outward acceleration over the interval, the pace at which the tension can
+                # brake it again (braking a payout stays at the hardware limit)
+                a_safe = min(a_out, max(t0_i, 1e-3 * a_out))
+                c = max(c, min(ldi, 0.0) - p.governor_reel_in_pace * a_safe * dt)
+                # and its braking curve takes the static tension's mean over the path to the
                 # floor, (1 + l_min/l)/2 of today's, for T ~ l (the exact braking distance of
                 # a static tether braked at half its tension; the value at the floor is 1/48
                 # of it at 48 km and held the static round trip's return to ~4 mm/s)
                 scale = 0.5 * (1.0 + scale)
             b_in = min(a_out, max(0.5 * t0_i * scale, 1e-6 * a_out))
-        # the governor's reel-in pace: a reel-in speeds up by at most pace x the tension-
-        # safe outward acceleration over the interval, the pace at which the tension can
-        # brake it again (braking a payout stays at the hardware limit); the tension at
-        # l'' = 0 is T/m_i + l'' as for the braking curve
-        if p.governor and p.governor_reel_in_pace > 0.0:
-            a_safe = min(a_out, max(s.tens[b, i] + s.ldd[b, i], 1e-3 * a_out))
-            c = max(c, min(ldi, 0.0) - p.governor_reel_in_pace * a_safe * dt)
         s_in = b_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / b_in) - 1.5 * dt)
         s_out = a_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / a_in) - 1.5 * dt)
         lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
@@ -701,7 +700,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         init_geometry(s.y[b], s.l[b], geo)
         _observe(b, s, out, p, sc, task, 0.0, geo)
         out.reason[b] = REASON_NUMERICAL
-        _reward(b, s, out, p, task, 0.0, 0.0, REASON_NUMERICAL, False, sc)
+        _reward(b, s, out, p, task, 0.0, 0.0, 0.0, REASON_NUMERICAL, False, sc)
         return
     s.hs[b] = h
     for i in range(n):
@@ -716,7 +715,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         mu_p -= s.mu[b, i]
     s.dv[b] += thrust_frac * p.fmax / mu_p * dt  # parent Delta-v: |F|/m_P dt
     _observe(b, s, out, p, sc, task, thrust_frac, geo)
-    _check_waypoints(b, s, p, task, s.steps[b] * dt)
+    close = _check_waypoints(b, s, p, task, s.steps[b] * dt, sc)
     r = REASON_NONE
     mt = out.metrics
     if mt[b, M_MIN_TENSION] <= p.slack_tension_newton:
@@ -730,7 +729,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             if not math.isfinite(out.obs[b, k]):
                 r = REASON_NUMERICAL
     out.reason[b] = r
-    _reward(b, s, out, p, task, thrust_frac, limited, r, s.steps[b] >= p.horizon, sc)
+    _reward(b, s, out, p, task, thrust_frac, limited, close, r, s.steps[b] >= p.horizon, sc)
 
 
 @njit(cache=True)
@@ -771,7 +770,7 @@ def observe_member(b, s, out, p, sc, task):
     init_geometry(s.y[b], s.l[b], geo)
     _observe(b, s, out, p, sc, task, 0.0, geo)
     s.potential[b] = _potential(b, out, p, sc, n)
-    _check_waypoints(b, s, p, task, 0.0)
+    _check_waypoints(b, s, p, task, 0.0, sc)
     for k in range(out.terms.shape[1]):
         out.terms[b, k] = 0.0
     out.success[b] = False
