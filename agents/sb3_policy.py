@@ -13,6 +13,9 @@ Next to ``run/model.zip`` the loader looks for
   model's reel actions are changes of the observed reel rate, mapped to the env's rate
   commands by :class:`agents.reel_delta.ReelDeltaActions` (which keeps the rates it last
   saw: call the policy once per control step, on the whole batch);
+- ``"reel_frame": "modes"`` (with ``"reel_differential_scale"``): the model's reel actions
+  are a common and differential modes, mapped to per-tether actions by
+  :class:`agents.reel_modes.ReelModeActions` (before the rate-change map, if any);
 - ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
   ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
   obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
@@ -129,7 +132,8 @@ class SB3Policy(Policy):
                  residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
                  metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
                  action_frame: str = "env", reel_action: str = "rate",
-                 reel_delta_scale: float = 1.0, reel_delta_inward: float = 1.0):
+                 reel_delta_scale: float = 1.0, reel_delta_inward: float = 1.0,
+                 reel_frame: str = "tether", reel_differential_scale: float = 1.0):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
@@ -169,6 +173,16 @@ class SB3Policy(Policy):
             self.reel = ReelDeltaActions(cfg, reel_delta_scale, reel_delta_inward)
         elif self.reel_action != "rate":
             raise ValueError(f"reel_action = {reel_action!r}: allowed 'rate', 'delta'")
+        #: "tether" (one reel action per tether) or "modes" (a common and differential reel
+        #: modes, :mod:`agents.reel_modes`)
+        self.reel_frame = str(reel_frame)
+        self.modes = None
+        if self.reel_frame == "modes":
+            from tether_gym.agents.reel_modes import ReelModeActions
+
+            self.modes = ReelModeActions(self.n_tethers, reel_differential_scale)
+        elif self.reel_frame != "tether":
+            raise ValueError(f"reel_frame = {reel_frame!r}: allowed 'tether', 'modes'")
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
@@ -234,7 +248,10 @@ class SB3Policy(Policy):
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
                    path=zip_path, action_frame=frame, reel_action=reel_action,
                    reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0),
-                   reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0), **norm)
+                   reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0),
+                   reel_frame=meta.get("reel_frame") or "tether",
+                   reel_differential_scale=float(meta.get("reel_differential_scale") or 1.0),
+                   **norm)
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):
@@ -338,6 +355,8 @@ class SB3Policy(Policy):
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
+            if self.modes is not None:
+                actions = self.modes.to_env(actions)
             if self.reel is not None:
                 actions = self.reel.to_env(x, actions, episode_start)
             if self.frame is not None:

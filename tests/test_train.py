@@ -575,3 +575,48 @@ def test_runs_started_together_get_their_own_directories(tmp_path):
                                                      "ppo", 0), range(8)))
     assert len(set(dirs)) == 8 and all(d.is_dir() for d in dirs)
     assert all(d.name.startswith("HaloRetrieval__ppo__0__") for d in dirs)
+
+
+@pytest.mark.slow
+def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path):
+    """reel_frame: modes: the sidecar says so, and the loaded policy gives the env the
+    rate-change map of the mode map of the model's action (common c, differential d: reels
+    c -/+ s d), as the training env did."""
+    from tether_gym.agents.reel_delta import ReelDeltaActions
+    from tether_gym.agents.reel_modes import ReelModeActions
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
+                                     "--set", "reel_action=delta", "--set",
+                                     "reel_frame=modes", "--set",
+                                     "reel_differential_scale=0.25"))
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert (meta["reel_frame"], meta["reel_differential_scale"]) == ("modes", 0.25)
+    policy = SB3Policy.load(run_dir / "model.zip")
+    assert policy.modes is not None and policy.modes.scale == 0.25
+    env = TetherFormationEnv(scenario="l2_static_reconfiguration", horizon_days=10)
+    delta, modes = ReelDeltaActions(env.config), ReelModeActions(2, 0.25)
+    obs, _ = env.reset(seed=6)
+    for _ in range(4):
+        raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
+        raw = np.clip(raw, -1.0, 1.0)
+        reels = np.clip([raw[0, 0] - 0.25 * raw[0, 1], raw[0, 0] + 0.25 * raw[0, 1]], -1, 1)
+        np.testing.assert_allclose(modes.to_env(raw)[0, :2], reels, atol=1e-6)
+        expected = delta.to_env(obs[None], modes.to_env(raw))[0]
+        action = policy.act(obs[None])[0]
+        np.testing.assert_allclose(action, expected, atol=1e-6)
+        obs, *_ = env.step(action)
+
+
+def test_reel_modes_settings_are_checked():
+    with pytest.raises(train.TrainConfigError, match="residual"):
+        train.resolve_train_config(train.Args(set=["reel_frame=modes", "residual=classical"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")
+    with pytest.raises(train.TrainConfigError, match="reel_differential_scale"):
+        train.resolve_train_config(train.Args(set=["reel_frame=modes",
+                                                   "reel_differential_scale=1.5"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")
+    with pytest.raises(train.TrainConfigError, match="reel_frame"):
+        train.resolve_train_config(train.Args(set=["reel_frame=polar"]),
+                                   "TetherGym/L2StaticReconfiguration-v1")

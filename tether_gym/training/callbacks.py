@@ -199,6 +199,9 @@ class ValidationCallback(BaseCallback):
                          reel_action=self.policy_meta.get("reel_action", "rate"),
                          reel_delta_scale=self.policy_meta.get("reel_delta_scale", 1.0),
                          reel_delta_inward=self.policy_meta.get("reel_delta_inward", 1.0),
+                         reel_frame=self.policy_meta.get("reel_frame", "tether"),
+                         reel_differential_scale=self.policy_meta.get(
+                             "reel_differential_scale", 1.0),
                          **stats)
 
     def _env(self):

@@ -163,6 +163,15 @@ class TrainSettings(BaseModel):
                               "in units of the outward one (1: symmetric, zero-mean noise "
                               "leaves the rate a zero-mean random walk)", ge=1.0,
                               le=1000.0) = 1.0
+    reel_frame: Literal["tether", "modes"] = Field(
+        "tether", description="tether: one reel action per tether; modes: a common reel and "
+                              "N - 1 differential modes, each differential at most "
+                              "reel_differential_scale of the full scale "
+                              "(agents/reel_modes.py), so that exploration noise splits the "
+                              "tethers less")
+    reel_differential_scale: _float("with reel_frame modes: the reach of each differential "
+                                    "reel mode, in units of the full reel scale", gt=0.0,
+                                    le=1.0) = 1.0
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
@@ -287,6 +296,11 @@ def _check_policy_kwargs(self, info: ValidationInfo):
         raise TrainConfigError(f"action_frame = {self.action_frame!r} with residual = "
                                f"{self.residual!r}: a residual acts in the env's frame (allowed "
                                "action_frame 'env' with a residual)")
+    if self.reel_frame != "tether" and self.residual != "none":
+        raise TrainConfigError(f"reel_frame = {self.reel_frame!r} with residual = "
+                               f"{self.residual!r}: a residual corrects the controller's "
+                               "per-tether commands (allowed reel_frame 'tether' with a "
+                               "residual)")
     if self.reel_action != "rate" and self.residual != "none":
         raise TrainConfigError(f"reel_action = {self.reel_action!r} with residual = "
                                f"{self.residual!r}: a residual corrects the controller's rate "

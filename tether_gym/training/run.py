@@ -206,6 +206,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "reel_action": cfg["reel_action"],
         "reel_delta_scale": cfg["reel_delta_scale"],
         "reel_delta_inward": cfg["reel_delta_inward"],
+        "reel_frame": cfg["reel_frame"],
+        "reel_differential_scale": cfg["reel_differential_scale"],
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
@@ -265,6 +267,8 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "reel_action": policy_meta["reel_action"],
         "reel_delta_scale": policy_meta["reel_delta_scale"],
         "reel_delta_inward": policy_meta["reel_delta_inward"],
+        "reel_frame": policy_meta["reel_frame"],
+        "reel_differential_scale": policy_meta["reel_differential_scale"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         # this session's wall time in model.learn, and the part of it spent on validation
