@@ -1,11 +1,12 @@
 # SAC settings for `python train.py --algo sac`, one block per scenario (short names:
 # HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, Formation) on top
-# of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward,
-# clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer, n_eval_episodes,
-# eval_seed, val_freq, val_episodes, val_seed, save_best, action_frame, reel_action,
-# reel_delta_scale, reel_delta_inward, residual, residual_scale, device, env_overrides,
-# train_reward) and the arguments of SB3's SAC constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
-# need a dot or the !!float tag.
+# of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs,
+# norm_reward, clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer,
+# n_eval_episodes, eval_seed, val_freq, val_episodes, val_seed, save_best, action_frame,
+# reel_action, reel_delta_scale, reel_delta_inward, reel_frame, reel_differential_scale,
+# residual, residual_scale, device, env_overrides, train_reward) and the arguments of SB3's
+# SAC constructor; anything else is an error.  Read with yaml.safe_load: numbers with an
+# exponent need a dot or the !!float tag.
 #
 # Sources: "SB3" = the SAC constructor's default in stable-baselines3 2.9; "zoo" =
 # rl-baselines3-zoo hyperparams/sac.yml, its tuned pybullet entries (HalfCheetahBulletEnv-v0
