@@ -61,6 +61,15 @@ HaloRetrieval:
                             # command does the same, so nothing told the policy to reel out.  A
                             # small entropy bonus keeps the std up: first validation successes at
                             # 1.25e6 steps (results/scouting/s6/).
+  train_reward:
+    quality_budget: 5.0     # here: the per-step terms worth half the success bonus, in
+    length_weight: 1.0      # training only, with the schedule error weighted 5x the other
+                            # badnesses (~40 % of them): the agents of the block before parked a
+                            # tether on the 45 m floor ~20 days early and missed the 1 m final
+                            # tolerance by 1-4 m, which the per-step terms at the task's 0.5
+                            # hardly priced.  Seeds 0 and 1: 28 % and 0 % held-out with the block
+                            # before, 76 % and 9 % (best validation model 24 %) with this
+                            # (results/scouting/s14/)
 HaloStationkeeping:
   # `python train.py` with no arguments: the task where learning from scratch goes furthest
   # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
