@@ -52,8 +52,10 @@ HaloRetrieval:
   # (`python train.py` trained this task until the project frame made station-keeping the
   # task where learning from scratch goes furthest.)
   # Retrieval steps are the dearest (the spin reaches ~3000 n): 1,300-2,500 env-steps/s here
-  # with another training on the other core, so 3e6 steps is ~25-40 minutes.
-  total_timesteps: !!float 3e6
+  # with another training on the other core, so 4e6 steps is ~28-50 minutes (2,381 env-steps/s
+  # measured with one other training, ~28 min plus validation; 45 min with two others).
+  total_timesteps: !!float 4e6  # here: with the tracking below, seed 0 had 76 % held-out at
+                                # 3e6 and 93 % at 4e6 (its validation rate 84 % -> 94-100 %)
   ent_coef: 0.005           # here: with 0 (SB3, zoo) the reel std collapsed to 0.05-0.08 by
                             # 2e6 steps and one tether stayed at the 45 m floor, 5 m short of
                             # the 50 m target, in every validation episode (0 % success in 3.2e6
@@ -68,8 +70,8 @@ HaloRetrieval:
                             # tether on the 45 m floor ~20 days early and missed the 1 m final
                             # tolerance by 1-4 m, which the per-step terms at the task's 0.5
                             # hardly priced.  Seeds 0 and 1: 28 % and 0 % held-out with the block
-                            # before, 76 % and 9 % (best validation model 24 %) with this
-                            # (results/scouting/s14/)
+                            # before, 76 % and 9 % (best validation model 24 %) with this at
+                            # 3e6 steps (results/scouting/s14/)
 HaloStationkeeping:
   # `python train.py` with no arguments: the task where learning from scratch goes furthest
   # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
