@@ -312,13 +312,21 @@ def test_train_reward_reaches_the_training_envs_only():
     args = train.parse_args(["--set", "train_reward.final_length_budget=3.0",
                              "--env-override", "horizon_days=20", "--n-envs", "2"])
     cfg = train.resolve_train_config(args, "TetherGym/HaloRetrieval-v1")
-    assert cfg["train_reward"] == {"final_length_budget": 3.0}
+    default = train.resolve_train_config(train.parse_args([]), "TetherGym/HaloRetrieval-v1")
+    # the --set key joins the block's own training reward (the retrieval's schedule tracking)
+    assert default["train_reward"] == {"quality_budget": 5.0, "length_weight": 1.0}
+    assert cfg["train_reward"] == {**default["train_reward"], "final_length_budget": 3.0}
     assert "final_length_budget" not in cfg["env_overrides"]
     _, base = make_env(cfg, seed=0)
     assert base.config.reward.final_length_budget == 3.0
+    assert base.config.reward.quality_budget == 5.0
     assert base.config.task.horizon_days == 20.0
-    default = train.resolve_train_config(train.parse_args([]), "TetherGym/HaloRetrieval-v1")
     assert make_env(default, seed=0)[1].config.reward.final_length_budget == 0.1
+    # the validation and held-out envs: the scenario's own reward
+    from tether_gym.envs import load_scenario
+
+    own = load_scenario("halo_retrieval", **cfg["env_overrides"]).reward
+    assert (own.quality_budget, own.length_weight, own.final_length_budget) == (0.5, 0.2, 0.1)
     with pytest.raises(train.TrainConfigError, match="'final_budget'.*final_length_budget"):
         train.resolve_train_config(train.parse_args(["--set", "train_reward.final_budget=3"]),
                                    "TetherGym/HaloRetrieval-v1")
