@@ -3,7 +3,7 @@ train:
   scenario: TetherGym/HaloRetrieval-v1
   seed: 1
   config_file: configs/train/ppo.yaml
-  total_timesteps: 3000000
+  total_timesteps: 4000000
   n_envs: 16
   policy: MlpPolicy
   norm_obs: true
@@ -22,6 +22,8 @@ train:
   reel_action: rate
   reel_delta_scale: 1.0
   reel_delta_inward: 1.0
+  reel_frame: tether
+  reel_differential_scale: 1.0
   residual: none
   residual_scale: 0.25
   device: cpu
