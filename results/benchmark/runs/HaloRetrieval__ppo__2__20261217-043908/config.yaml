@@ -3,7 +3,7 @@ train:
   scenario: TetherGym/HaloRetrieval-v1
   seed: 2
   config_file: configs/train/ppo.yaml
-  total_timesteps: 3000000
+  total_timesteps: 4000000
   n_envs: 16
   policy: MlpPolicy
   norm_obs: true
