@@ -108,3 +108,24 @@ def test_core_pumps_the_action_at_the_local_gain_on_the_halo_slow(omega):
     orbit = halo.paper_orbit("genesis_south")
     m = pumping.measure_gain_action(omega, orbit)
     assert m.measured == pytest.approx(m.pendulum, rel=0.01)
+
+
+@pytest.mark.slow
+def test_no_steady_gain_on_the_halo_at_low_spin():
+    """Why the halo's gain is predicted only from Omega ~ 20 (docs/physics.md): at Omega = 30
+    one period of the southern Genesis halo gives the window mean of gain_pendulum x
+    action_factor whether the window starts at apogee or at perigee (within 2 %); at Omega = 8
+    the response is still first order in e (the same to 1e-4 for e = 1e-4 and 1e-5), but the
+    two windows differ by more than 15 % of the prediction: a linear response that is not a
+    steady rate, so no first-order gain exists there to be matched."""
+    orbit = halo.paper_orbit("genesis_south")
+    for phase in (0.5, 0.0):  # apogee, perigee
+        m = pumping.measure_gain_action(30.0, orbit, periods=1.0, start_phase=phase)
+        assert m.measured == pytest.approx(m.pendulum, rel=0.02)
+    ratios = {}
+    for phase in (0.5, 0.0):
+        r = [pumping.measure_gain_action(8.0, orbit, periods=1.0, start_phase=phase, depth=e)
+             for e in (1e-4, 1e-5)]
+        assert r[0].measured == pytest.approx(r[1].measured, rel=1e-4)
+        ratios[phase] = r[0].measured / r[0].pendulum
+    assert abs(ratios[0.5] - ratios[0.0]) > 0.15
