@@ -532,16 +532,17 @@ def test_reel_delta_run_commands_rate_changes_in_the_standard_env(tmp_path):
         obs, *_ = env.step(action)
 
 
-def test_reel_delta_settings_are_checked():
-    with pytest.raises(train.TrainConfigError, match="residual"):
-        train.resolve_train_config(train.Args(set=["reel_action=delta", "residual=classical"]),
-                                   "TetherGym/L2StaticReconfiguration-v1")
-    with pytest.raises(train.TrainConfigError, match="reel_delta_inward"):
-        train.resolve_train_config(train.Args(set=["reel_action=delta",
-                                                   "reel_delta_inward=0.5"]),
-                                   "TetherGym/L2StaticReconfiguration-v1")
-    with pytest.raises(train.TrainConfigError, match="reel_action"):
-        train.resolve_train_config(train.Args(set=["reel_action=jerk"]),
+@pytest.mark.parametrize(("settings", "match"), [
+    (["reel_action=delta", "residual=classical"], "residual"),
+    (["reel_action=delta", "reel_delta_inward=0.5"], "reel_delta_inward"),
+    (["reel_action=jerk"], "reel_action"),
+    (["reel_frame=modes", "residual=classical"], "residual"),
+    (["reel_frame=modes", "reel_differential_scale=1.5"], "reel_differential_scale"),
+    (["reel_frame=polar"], "reel_frame"),
+])
+def test_reel_settings_are_checked(settings, match):
+    with pytest.raises(train.TrainConfigError, match=match):
+        train.resolve_train_config(train.Args(set=settings),
                                    "TetherGym/L2StaticReconfiguration-v1")
 
 
@@ -615,16 +616,3 @@ def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path):
         action = policy.act(obs[None])[0]
         np.testing.assert_allclose(action, expected, atol=1e-6)
         obs, *_ = env.step(action)
-
-
-def test_reel_modes_settings_are_checked():
-    with pytest.raises(train.TrainConfigError, match="residual"):
-        train.resolve_train_config(train.Args(set=["reel_frame=modes", "residual=classical"]),
-                                   "TetherGym/L2StaticReconfiguration-v1")
-    with pytest.raises(train.TrainConfigError, match="reel_differential_scale"):
-        train.resolve_train_config(train.Args(set=["reel_frame=modes",
-                                                   "reel_differential_scale=1.5"]),
-                                   "TetherGym/L2StaticReconfiguration-v1")
-    with pytest.raises(train.TrainConfigError, match="reel_frame"):
-        train.resolve_train_config(train.Args(set=["reel_frame=polar"]),
-                                   "TetherGym/L2StaticReconfiguration-v1")
