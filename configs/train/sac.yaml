@@ -63,3 +63,8 @@ HaloDeployment:
   # settings trained 12,000 steps (2,000 of them warm-up) in 43.3 s, 277 env-steps/s, so
   # 4.5e5 steps is ~27 minutes, as long as the default PPO run.
   total_timesteps: !!float 4.5e5
+
+L2StaticReconfiguration:
+  # here: the same ~30-minute budget as HaloDeployment (the static task's env step costs about
+  # the same; SAC's cost is the gradient steps, 8 per 32 transitions).
+  total_timesteps: !!float 4.5e5
