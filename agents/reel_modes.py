@@ -20,14 +20,17 @@ amplitudes m = (c, d_1 .. d_{N-1}) in [-1, 1]:
 
 H the N x (N-1) Helmert basis of the zero-sum vectors (orthonormal columns; for N = 2,
 H = (-1, 1)/sqrt(2), so r_1 = c - s d, r_2 = c + s d) and s = ``reel_differential_scale``
-in (0, 1].  So c moves every reel alike and the differential modes reach at most s of the
+in [0, 1].  So c moves every reel alike and the differential modes reach at most s of the
 full scale: exploration noise of the policy's std then splits the tethers s times less,
-while a policy that needs a differential reel (a damper) still has one.  The result r is the
-per-tether reel action the next map takes (the env's rate command, or with ``reel_action:
-delta`` the rate change of :mod:`agents.reel_delta`).  Like :mod:`agents.line_frame` this is
-an action parameterisation, with no feedback law in it; a model trained with it acts in the
-standard env through :class:`agents.sb3_policy.SB3Policy` (its sidecar says ``"reel_frame":
-"modes"`` and the scale).
+while a policy that needs a differential reel (a damper) still has one.  With s = 0 every
+reel takes the common action c and the differential components are ignored (the policy
+keeps N reel outputs, so a model's action space does not depend on s): the tethers differ
+only where the env's per-tether limits (tension reach, governor, floor) act differently.
+The result r is the per-tether reel action the next map takes (the env's rate command, or
+with ``reel_action: delta`` the rate change of :mod:`agents.reel_delta`).  Like
+:mod:`agents.line_frame` this is an action parameterisation, with no feedback law in it; a
+model trained with it acts in the standard env through :class:`agents.sb3_policy.SB3Policy`
+(its sidecar says ``"reel_frame": "modes"`` and the scale).
 """
 
 from __future__ import annotations
@@ -62,15 +65,15 @@ class ReelModeActions:
 
     Args:
         n_tethers: N, the number of reels (the first N action components).
-        differential_scale: ``reel_differential_scale`` s in (0, 1], the reach of each
-            differential mode in units of the full reel scale.
+        differential_scale: ``reel_differential_scale`` s in [0, 1], the reach of each
+            differential mode in units of the full reel scale (0: common reels only).
     """
 
     def __init__(self, n_tethers: int, differential_scale: float = 1.0):
         scale = float(differential_scale)
-        if not (np.isfinite(scale) and 0.0 < scale <= 1.0):
+        if not (np.isfinite(scale) and 0.0 <= scale <= 1.0):
             raise ValueError(f"reel_differential_scale = {differential_scale!r}: allowed "
-                             "(0, 1]")
+                             "[0, 1]")
         self.n = int(n_tethers)
         self.scale = scale
         #: (N, N): the columns map (c, d_1 .. d_{N-1}) to per-tether reel actions
@@ -90,9 +93,13 @@ class ReelModeActions:
 
     def from_env(self, reels: np.ndarray) -> np.ndarray:
         """The mode amplitudes (..., N) of per-tether reel actions (..., N) (the inverse of
-        the linear part, before clipping; may fall outside [-1, 1])."""
-        return np.linalg.solve(self.matrix, np.asarray(reels, dtype=np.float64)[..., None]
-                               )[..., 0]
+        the linear part, before clipping; may fall outside [-1, 1]).  With s = 0 the least-
+        squares one: c the mean reel, the differential amplitudes 0."""
+        r = np.asarray(reels, dtype=np.float64)
+        if self.scale == 0.0:
+            return np.concatenate([r.mean(axis=-1, keepdims=True),
+                                   np.zeros(r.shape[:-1] + (self.n - 1,))], axis=-1)
+        return np.linalg.solve(self.matrix, r[..., None])[..., 0]
 
 
 class ReelModeVecEnv(VecEnvWrapper):

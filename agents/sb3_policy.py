@@ -250,7 +250,8 @@ class SB3Policy(Policy):
                    reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0),
                    reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0),
                    reel_frame=meta.get("reel_frame") or "tether",
-                   reel_differential_scale=float(meta.get("reel_differential_scale") or 1.0),
+                   reel_differential_scale=float(1.0 if meta.get("reel_differential_scale") is None
+                                                 else meta["reel_differential_scale"]),
                    **norm)
 
     @staticmethod

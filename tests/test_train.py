@@ -587,10 +587,11 @@ def test_runs_started_together_get_their_own_directories(tmp_path):
 
 
 @pytest.mark.slow
-def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path):
+@pytest.mark.parametrize("scale", [0.25, 0.0])
+def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path, scale):
     """reel_frame: modes: the sidecar says so, and the loaded policy gives the env the
     rate-change map of the mode map of the model's action (common c, differential d: reels
-    c -/+ s d), as the training env did."""
+    c -/+ s d), as the training env did; s = 0 (common reels only) survives the sidecar."""
     from tether_gym.agents.reel_delta import ReelDeltaActions
     from tether_gym.agents.reel_modes import ReelModeActions
     from tether_gym.agents.sb3_policy import SB3Policy
@@ -599,18 +600,18 @@ def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path):
     run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
                                      "--set", "reel_action=delta", "--set",
                                      "reel_frame=modes", "--set",
-                                     "reel_differential_scale=0.25"))
+                                     f"reel_differential_scale={scale}"))
     meta = json.loads((run_dir / "model.json").read_text())
-    assert (meta["reel_frame"], meta["reel_differential_scale"]) == ("modes", 0.25)
+    assert (meta["reel_frame"], meta["reel_differential_scale"]) == ("modes", scale)
     policy = SB3Policy.load(run_dir / "model.zip")
-    assert policy.modes is not None and policy.modes.scale == 0.25
+    assert policy.modes is not None and policy.modes.scale == scale
     env = TetherFormationEnv(scenario="l2_static_reconfiguration", horizon_days=10)
-    delta, modes = ReelDeltaActions(env.config), ReelModeActions(2, 0.25)
+    delta, modes = ReelDeltaActions(env.config), ReelModeActions(2, scale)
     obs, _ = env.reset(seed=6)
     for _ in range(4):
         raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
         raw = np.clip(raw, -1.0, 1.0)
-        reels = np.clip([raw[0, 0] - 0.25 * raw[0, 1], raw[0, 0] + 0.25 * raw[0, 1]], -1, 1)
+        reels = np.clip([raw[0, 0] - scale * raw[0, 1], raw[0, 0] + scale * raw[0, 1]], -1, 1)
         np.testing.assert_allclose(modes.to_env(raw)[0, :2], reels, atol=1e-6)
         expected = delta.to_env(obs[None], modes.to_env(raw))[0]
         action = policy.act(obs[None])[0]

@@ -51,7 +51,18 @@ def test_noise_splits_the_reels_s_times_less():
     assert np.std(modes.mean(axis=1)) == pytest.approx(sigma, rel=0.01)
 
 
-@pytest.mark.parametrize("scale", [0.0, -0.5, 1.5, float("nan")])
+def test_zero_scale_is_common_reels_only():
+    """s = 0: every reel takes the common action whatever the differential components say;
+    from_env gives the mean reel and zero differentials."""
+    modes = ReelModeActions(3, 0.0)
+    out = modes.to_env(np.array([[0.4, 0.9, -0.7, 0.2, 0.2, 0.2], [-1.0, 1.0, 1.0, 0, 0, 0]]))
+    np.testing.assert_allclose(out[:, :3], [[0.4] * 3, [-1.0] * 3], atol=1e-7)
+    np.testing.assert_allclose(out[0, 3:], 0.2, atol=1e-7)
+    np.testing.assert_allclose(modes.from_env(np.array([0.1, 0.2, 0.6])), [0.3, 0.0, 0.0],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [-0.5, 1.5, float("nan")])
 def test_scale_out_of_range_is_named(scale):
-    with pytest.raises(ValueError, match=r"reel_differential_scale.*\(0, 1\]"):
+    with pytest.raises(ValueError, match=r"reel_differential_scale.*\[0, 1\]"):
         ReelModeActions(2, scale)

@@ -170,8 +170,8 @@ class TrainSettings(BaseModel):
                               "(agents/reel_modes.py), so that exploration noise splits the "
                               "tethers less")
     reel_differential_scale: _float("with reel_frame modes: the reach of each differential "
-                                    "reel mode, in units of the full reel scale", gt=0.0,
-                                    le=1.0) = 1.0
+                                    "reel mode, in units of the full reel scale (0: every "
+                                    "reel takes the common action)", ge=0.0, le=1.0) = 1.0
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
