@@ -11,7 +11,13 @@ waypoint (``results/scouting/s13/``, 1e7 steps) lost the spacing on every valida
 and ended with unequal tethers (3.3 and 9.8 km against 10 km each).  The task needs no
 differential reeling: the classical controller keeps the spacing error at 3.4 deg at worst
 with its differential damper switched off, the same as with it and as zero action (the
-initial condition's own scatter; ``results/scouting/s14/l2_spacing_anatomy.py``).
+initial condition's own scatter; ``results/scouting/s14/l2_spacing_anatomy.py``).  Later
+(``results/scouting/s16/l2_noise_spacing.md``) the spacing loss of those runs was traced to
+the rate-change map they trained through: its random walk of the rates loses the spacing under
+zero-mean noise even with common reels, while through the env's rate commands independent
+noise on each reel keeps it within 6.4 deg.  The modes still help a policy keep its reels
+together: with rate commands and s = 0.1 the static agent's tethers end within 1.5 km of each
+other, with s = 0 up to 1.6 km apart (the per-tether limits split common commands).
 
 With ``reel_frame: modes`` (a training key) the policy's N reel components are mode
 amplitudes m = (c, d_1 .. d_{N-1}) in [-1, 1]:
