@@ -16,8 +16,8 @@ initial condition's own scatter; ``results/scouting/s14/l2_spacing_anatomy.py``)
 the rate-change map they trained through: its random walk of the rates loses the spacing under
 zero-mean noise even with common reels, while through the env's rate commands independent
 noise on each reel keeps it within 6.4 deg.  The modes still help a policy keep its reels
-together: with rate commands and s = 0.1 the static agent's tethers end within 1.5 km of each
-other, with s = 0 up to 1.6 km apart (the per-tether limits split common commands).
+together: with rate commands the static agent's tethers end a median 0.36 km apart with
+s = 0.1 and 1.1 km with s = 0 (the per-tether limits split common commands).
 
 With ``reel_frame: modes`` (a training key) the policy's N reel components are mode
 amplitudes m = (c, d_1 .. d_{N-1}) in [-1, 1]:

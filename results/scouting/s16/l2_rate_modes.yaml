@@ -1,7 +1,7 @@
 # s16 scouting: l2_rate_common.yaml (rate commands, common reels, s13's tracking settings) with
 # the differential reels back at a tenth of full scale.  Why: with common reels only, seed 0's
-# best validation model met the 50 km waypoint on 32/32 validation episodes and held the
-# spacing (worst 8 deg), but its two tethers ended 0.1-1.6 km apart (the first 7.0-10.1 km,
+# best validation model met the 50 km waypoint on 26/32 validation episodes and held the
+# spacing (worst 8 deg), but its two tethers ended up to 1.8 km apart (the first 7.0-10.1 km,
 # the second 8.8-11.1 km, against 10 km +- 200 m): the per-tether limits (tension reach,
 # governor) split common commands, and nothing can take the split back.  Through rate commands
 # a differential reach of 1 kept the noise-driven spacing error at 6.4 deg at worst
