@@ -107,7 +107,29 @@ HaloStationkeeping:
   # success by 3.75e6 steps in either, where the constant rate had 44-66 % from 3.5e6
 
 L2StaticReconfiguration:
-  total_timesteps: !!float 6e6
+  # here (results/scouting/s16/): seed 0 of this block had 62 % validation success at 3.5e6
+  # steps, where every earlier block had 0-6 %.  Three changes made it: the env's own rate
+  # commands (the rate-change map's random walk lost the spacing even with common reels,
+  # s16/l2_noise_spacing.md), reels in modes, and a 2 km length scale in training.
+  total_timesteps: !!float 6e6  # here: ~25 min alone, 35-45 min with two to three other jobs
+  action_frame: project     # here: the thrust vector's part along the tether line is fired,
+                            # as on HaloStationkeeping
+  reel_frame: modes         # here: a common reel and a differential one at a tenth of full
+  reel_differential_scale: 0.1  # scale: the task needs no differential reeling (s14/), and
+                            # with common reels only (0) the tethers ended up to 1.8 km apart
+  ent_coef: 0.005           # here: as on HaloRetrieval, keeps the reel std from collapsing
+  train_reward:             # in training only; validation and held-out use the task's reward
+    length_scale_m: 2000.0  # here: 10x the task's 200 m; 20 km (needed through the rate-change
+                            # map to reach 50 km) left the final 10 km missed by a median
+                            # 0.84 km; 2 km, once timid through that map (s12), is not here
+    quality_budget: 5.0     # here: per-step schedule tracking worth half the success bonus,
+    length_weight: 1.0      # the schedule error weighted 5x (HaloRetrieval's block, s13/)
+    potential_budget: 1.0   # here: 10x the task's shaping (as on HaloStationkeeping)
+    waypoint_budget: 3.0    # here: the closeness to the 50 km waypoint, paid on the step the
+                            # criterion checks it (s13/: it moved the waypoint to 48-51 km)
+  policy_kwargs:
+    net_arch: [64, 64]      # SB3
+    log_std_init: -1.0      # the default block's
 
 HaloDeployment:
   total_timesteps: !!float 7e6  # here: the issue's ~30-minute budget (HaloStationkeeping's
