@@ -107,8 +107,9 @@ HaloStationkeeping:
   # success by 3.75e6 steps in either, where the constant rate had 44-66 % from 3.5e6
 
 L2StaticReconfiguration:
-  # here (results/scouting/s16/): seed 0 of this block had 62 % validation success at 3.5e6
-  # steps, where every earlier block had 0-6 %.  Three changes made it: the env's own rate
+  # here (results/scouting/s16/): seed 0 of this block, 89 % held-out for its best validation
+  # model (4.5e6 steps), 53 % for the final one; every earlier block had 0-4 %.  Three
+  # changes made it: the env's own rate
   # commands (the rate-change map's random walk lost the spacing even with common reels,
   # s16/l2_noise_spacing.md), reels in modes, and a 2 km length scale in training.
   total_timesteps: !!float 6e6  # here: ~25 min alone, 35-45 min with two to three other jobs
