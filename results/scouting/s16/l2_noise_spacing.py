@@ -50,7 +50,7 @@ def run(
             if d and not done_once[i]:
                 done_once[i] = True
                 worst[i] = info["episode_max_spacing_error_deg"]
-                slack[i] = bool(info.get("slack_tether", False))
+                slack[i] = info.get("termination_reason") == "slack_tether"
     return worst, slack
 
 
