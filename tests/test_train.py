@@ -512,8 +512,8 @@ def test_reel_delta_run_commands_rate_changes_in_the_standard_env(tmp_path):
 
     run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
                                      "--set", "reel_action=delta", "--set",
-                                     "action_frame=project", "--set", "val_freq=1024",
-                                     "--set", "val_episodes=2"))
+                                     "action_frame=project", "--set", "reel_frame=tether",
+                                     "--set", "val_freq=1024", "--set", "val_episodes=2"))
     meta = json.loads((run_dir / "model.json").read_text())
     assert (meta["reel_action"], meta["reel_delta_scale"], meta["reel_delta_inward"]) == \
         ("delta", 1.0, 1.0)
@@ -599,8 +599,8 @@ def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path, scale):
 
     run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
                                      "--set", "reel_action=delta", "--set",
-                                     "reel_frame=modes", "--set",
-                                     f"reel_differential_scale={scale}"))
+                                     "reel_frame=modes", "--set", "action_frame=env",
+                                     "--set", f"reel_differential_scale={scale}"))
     meta = json.loads((run_dir / "model.json").read_text())
     assert (meta["reel_frame"], meta["reel_differential_scale"]) == ("modes", scale)
     policy = SB3Policy.load(run_dir / "model.zip")
