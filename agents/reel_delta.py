@@ -42,6 +42,21 @@ the env, its limits and its reward are unchanged; this is an action parameterisa
 agent, like :mod:`agents.line_frame`, with no feedback law in it.  A model trained with it
 acts in the standard env through :class:`agents.sb3_policy.SB3Policy`, which applies the same
 map (its sidecar says ``"reel_action": "delta"``).
+
+``reel_action: paced`` keeps the env's rate commands and adds to them, on the agent's side,
+the reel-in pace that L2StaticReconfiguration's governor applies in the env
+(``governor_reel_in_pace``, ``tether_gym/envs/core.py``): a reel-in may speed up over an
+interval by at most ``reel_in_pace`` x the tension-safe acceleration x dt,
+
+    command_i = max(r_i x v_max, min(l_i', 0) - pace x clip(T_i/m_i + dT_i/m_i, 1e-3 a_max,
+                    a_max) x dt),
+
+the same tension estimate as the rate-change map's reach (:class:`ReelPaceActions`).  Under
+zero-mean noise a rate command is then followed outward by one tension-safe step and inward
+by ``pace`` of one, so the rate tracks the commands' mean (a little above it) instead of
+ratcheting to the floor, and, unlike the rate-change map, it does not integrate the noise
+into a random walk (``results/scouting/s16/l2_noise_spacing.md``).  The task is unchanged:
+the env, its limits and its reward are the scenario's.
 """
 
 from __future__ import annotations
@@ -54,10 +69,12 @@ from tether_gym.envs.config import ScenarioConfig
 from tether_gym.envs.observation import OBS_PER_TETHER, T_RATE, TETHER_BASE
 from tether_gym.physics.eom import unit_vectors
 
-__all__ = ["REEL_ACTIONS", "ReelDeltaActions", "ReelDeltaVecEnv"]
+__all__ = ["REEL_ACTIONS", "ReelDeltaActions", "ReelDeltaVecEnv", "ReelPaceActions",
+           "reel_actions"]
 
-#: ``reel_action`` values: the env's rate command; a change of the observed rate
-REEL_ACTIONS = ("rate", "delta")
+#: ``reel_action`` values: the env's rate command; a change of the observed rate; the rate
+#: command with the reel-in pace
+REEL_ACTIONS = ("rate", "delta", "paced")
 
 
 class ReelDeltaActions:
@@ -157,6 +174,55 @@ class ReelDeltaActions:
         a[:, :self.n] = np.clip(rate + change, -1.0, 1.0)
         out = a.astype(np.float32)
         return out[0] if squeeze else out
+
+
+class ReelPaceActions(ReelDeltaActions):
+    """Rate commands with the reel-in pace (module docstring): the reel components r_i are
+    the env's rate commands, except that a reel-in may not speed up by more than
+    ``pace`` x the tension-safe acceleration x dt over one interval.  It keeps the same state
+    as :class:`ReelDeltaActions` (call it once per control step, on the whole batch).
+
+    Args:
+        cfg: the scenario.
+        pace: ``reel_in_pace`` (> 0): the reel-in speed-up per interval, in units of the
+            tension-safe acceleration x dt (the env's ``governor_reel_in_pace``).
+    """
+
+    def __init__(self, cfg: ScenarioConfig, pace: float = 0.5):
+        super().__init__(cfg)
+        pace = float(pace)
+        if not (np.isfinite(pace) and 0.0 < pace <= 1000.0):
+            raise ValueError(f"reel_in_pace = {pace!r}: allowed (0, 1000]")
+        self.pace = pace
+
+    def to_env(self, obs: np.ndarray, actions: np.ndarray,
+               episode_start: np.ndarray | None = None) -> np.ndarray:
+        """Env actions for raw env observations (B, D) (or (D,)) and agent actions whose
+        first N components are rate commands; a reel-in command faster than the pace allows
+        is raised to it, the other components pass unchanged.  float32 in [-1, 1]."""
+        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        squeeze = a.ndim == 1
+        a = np.atleast_2d(a).copy()
+        x = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        safe, _ = self.reach(x, episode_start)  # tension-safe acceleration x dt [m/s]
+        rate = x[:, self.rate_index]  # l_i' / max_reel_rate
+        floor = np.minimum(rate, 0.0) - self.pace * safe / self.vmax
+        a[:, :self.n] = np.clip(np.maximum(a[:, :self.n], floor), -1.0, 1.0)
+        out = a.astype(np.float32)
+        return out[0] if squeeze else out
+
+
+def reel_actions(cfg: ScenarioConfig, kind: str, scale: float = 1.0, inward: float = 1.0,
+                 pace: float = 0.5) -> ReelDeltaActions | None:
+    """The reel map of ``reel_action`` = ``kind``: None for "rate" (the env's commands),
+    :class:`ReelDeltaActions` for "delta", :class:`ReelPaceActions` for "paced"."""
+    if kind == "rate":
+        return None
+    if kind == "delta":
+        return ReelDeltaActions(cfg, scale, inward)
+    if kind == "paced":
+        return ReelPaceActions(cfg, pace)
+    raise ValueError(f"reel_action = {kind!r}: allowed {', '.join(map(repr, REEL_ACTIONS))}")
 
 
 class ReelDeltaVecEnv(VecEnvWrapper):

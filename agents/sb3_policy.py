@@ -13,6 +13,8 @@ Next to ``run/model.zip`` the loader looks for
   model's reel actions are changes of the observed reel rate, mapped to the env's rate
   commands by :class:`agents.reel_delta.ReelDeltaActions` (which keeps the rates it last
   saw: call the policy once per control step, on the whole batch);
+- ``"reel_action": "paced"`` (with ``"reel_in_pace"``): rate commands whose reel-in speed-up
+  is limited by :class:`agents.reel_delta.ReelPaceActions` (the same state as above);
 - ``"reel_frame": "modes"`` (with ``"reel_differential_scale"``): the model's reel actions
   are a common and differential modes, mapped to per-tether actions by
   :class:`agents.reel_modes.ReelModeActions` (before the rate-change map, if any);
@@ -133,7 +135,8 @@ class SB3Policy(Policy):
                  metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
                  action_frame: str = "env", reel_action: str = "rate",
                  reel_delta_scale: float = 1.0, reel_delta_inward: float = 1.0,
-                 reel_frame: str = "tether", reel_differential_scale: float = 1.0):
+                 reel_in_pace: float = 0.5, reel_frame: str = "tether",
+                 reel_differential_scale: float = 1.0):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
@@ -160,19 +163,23 @@ class SB3Policy(Policy):
                              f"{', '.join(repr(f) for f in LINE_FRAMES)}")
         self.n_tethers = (self.action_size - 3 if self.frame is None
                           else self.frame.n)
-        #: "rate" (the model's reel actions are the env's rate commands) or "delta" (changes
-        #: of the observed rate, :mod:`agents.reel_delta`)
+        #: "rate" (the model's reel actions are the env's rate commands), "delta" (changes
+        #: of the observed rate) or "paced" (rate commands with the reel-in pace),
+        #: :mod:`agents.reel_delta`
         self.reel_action = str(reel_action)
         self.reel = None
-        if self.reel_action == "delta":
-            if cfg is None:
-                raise ValueError(f"the model {path} commands reel-rate changes: it needs its "
-                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
-            from tether_gym.agents.reel_delta import ReelDeltaActions
+        from tether_gym.agents.reel_delta import REEL_ACTIONS, reel_actions
 
-            self.reel = ReelDeltaActions(cfg, reel_delta_scale, reel_delta_inward)
-        elif self.reel_action != "rate":
-            raise ValueError(f"reel_action = {reel_action!r}: allowed 'rate', 'delta'")
+        if self.reel_action not in REEL_ACTIONS:
+            raise ValueError(f"reel_action = {reel_action!r}: allowed "
+                             f"{', '.join(map(repr, REEL_ACTIONS))}")
+        if self.reel_action != "rate":
+            if cfg is None:
+                raise ValueError(f"the model {path} maps its reel actions by the observed "
+                                 f"rates (reel_action {self.reel_action!r}): it needs its "
+                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
+            self.reel = reel_actions(cfg, self.reel_action, reel_delta_scale,
+                                     reel_delta_inward, reel_in_pace)
         #: "tether" (one reel action per tether) or "modes" (a common and differential reel
         #: modes, :mod:`agents.reel_modes`)
         self.reel_frame = str(reel_frame)
@@ -249,6 +256,7 @@ class SB3Policy(Policy):
                    path=zip_path, action_frame=frame, reel_action=reel_action,
                    reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0),
                    reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0),
+                   reel_in_pace=float(meta.get("reel_in_pace") or 0.5),
                    reel_frame=meta.get("reel_frame") or "tether",
                    reel_differential_scale=float(1.0 if meta.get("reel_differential_scale") is None
                                                  else meta["reel_differential_scale"]),

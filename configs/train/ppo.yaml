@@ -4,10 +4,10 @@
 # train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward, clip_obs,
 # checkpoint_freq, keep_checkpoints, n_eval_episodes, eval_seed, val_freq, val_episodes,
 # val_seed, save_best, action_frame, reel_action, reel_delta_scale, reel_delta_inward,
-# reel_frame, reel_differential_scale, residual, residual_scale, device, env_overrides,
-# train_reward) and the arguments of SB3's PPO constructor; anything else is an error.  Read
-# with yaml.safe_load: numbers with an exponent need a dot or the !!float tag (YAML 1.1
-# reads a bare 3e-4 as a string).  The residual agents on the classical controller are
+# reel_in_pace, reel_frame, reel_differential_scale, residual, residual_scale, device,
+# env_overrides, train_reward) and the arguments of SB3's PPO constructor; anything else is
+# an error.  Read with yaml.safe_load: numbers with an exponent need a dot or the !!float
+# tag (YAML 1.1 reads a bare 3e-4 as a string).  The residual agents on the classical controller are
 # configs/train/ppo_residual.yaml.
 #
 # Sources: "SB3" = the PPO constructor's default in stable-baselines3 2.9; "zoo" =

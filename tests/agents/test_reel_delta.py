@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-from tether_gym.agents.reel_delta import ReelDeltaActions
+from tether_gym.agents.reel_delta import ReelDeltaActions, ReelPaceActions, reel_actions
 from tether_gym.envs import core, load_scenario
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 from tether_gym.physics import units
@@ -167,3 +167,103 @@ def test_observations_with_appended_features_are_read_as_the_envs():
     plain = ReelDeltaActions(venv.config).to_env(obs, a)
     extended = np.concatenate([obs, np.ones((2, 4), dtype=obs.dtype)], axis=1)
     np.testing.assert_array_equal(ReelDeltaActions(venv.config).to_env(extended, a), plain)
+
+
+# --- reel_action: paced (rate commands with the reel-in pace on the agent's side) ---------
+
+def test_paced_reel_in_is_floored_at_the_pace_of_the_rest_tension():
+    """A reel command c passes unless it asks a reel-in to speed up by more than pace x the
+    tension the tether would carry at l'' = 0 x dt: then it is raised to
+    min(l', 0) - pace x T_rest/m x dt, with T_rest from the core's own tension with l'' = 0
+    (an independent route to the map's estimate); payouts and thrusts pass unchanged."""
+    venv = TetherFormationVectorEnv(4, scenario="halo_deployment",
+                                    autoreset_mode=AutoresetMode.DISABLED)
+    reel = ReelPaceActions(venv.config, pace=0.5)
+    obs, _ = venv.reset(seed=21)
+    rng = np.random.default_rng(2)
+    raised = 0
+    for _ in range(8):
+        actions = np.zeros((4, 5))
+        actions[:, :2] = rng.uniform(-1.0, 1.0, (4, 2))
+        actions[:, 2:] = rng.uniform(-0.1, 0.1, (4, 3))
+        rest = np.clip(_rest_tension_m_s2(venv), reel.accel_min, reel.accel_max)
+        rate = reel.decoder.decode(obs).length_rate_m_s
+        env_actions = reel.to_env(obs, actions).astype(np.float64)
+        floor = np.minimum(rate, 0.0) - 0.5 * rest * reel.dt_s
+        expected = np.clip(np.maximum(actions[:, :2] * reel.vmax, floor), -reel.vmax,
+                           reel.vmax)
+        np.testing.assert_allclose(env_actions[:, :2] * reel.vmax, expected, rtol=1e-5,
+                                   atol=1e-9 * reel.vmax)
+        np.testing.assert_allclose(env_actions[:, 2:], actions[:, 2:], rtol=1e-6)
+        raised += int(np.sum(expected > actions[:, :2] * reel.vmax + 1e-12))
+        obs, *_ = venv.step(env_actions)
+    assert raised > 0  # the floor was exercised, not only passed through
+
+
+def test_the_agents_pace_flies_as_the_envs_own_pace():
+    """On L2StaticReconfiguration, whose governor paces reel-ins in the env (0.5): random
+    common reel commands flown raw and flown through the agent-side map with the same pace
+    give the same reel accelerations: to 1e-3 on at least 98 % of the (step, episode,
+    tether) entries and within 10 % on all (measured: 6 of 480 beyond 1e-3, at most 5.4 %,
+    all in the episode farthest from collinear, spacing error 3.7 deg).  The env's governor
+    takes the rest tension as T/m + l'', the map as T/m plus the recoil-corrected A^-1 l''
+    that test_zero_holds_the_observed_rate_... checks against the core; they agree when the
+    tethers are collinear and reel alike."""
+    accels = []
+    for mapped in (False, True):
+        venv = TetherFormationVectorEnv(8, scenario=TASK, autoreset_mode=AutoresetMode.DISABLED)
+        reel = ReelPaceActions(venv.config, pace=0.5)
+        obs, _ = venv.reset(seed=31)
+        rng = np.random.default_rng(3)
+        rows = []
+        for _ in range(30):
+            a = np.zeros((8, 5))
+            a[:, :2] = rng.uniform(-1.0, 1.0, (8, 1))
+            if mapped:
+                a = reel.to_env(obs, a)
+            obs, _, _, _, info = venv.step(a.astype(np.float32))
+            rows.append(np.array(info["reel_accel_m_s2"]))
+        accels.append(np.array(rows))
+    raw, mapped = accels
+    assert np.min(raw) < -1e-9  # reel-ins were commanded and paced
+    scale = np.max(np.abs(raw))
+    close = np.abs(mapped - raw) <= 1e-3 * np.abs(raw) + 1e-3 * scale
+    assert close.mean() >= 0.98, close.mean()
+    np.testing.assert_allclose(mapped, raw, rtol=0.1, atol=1e-3 * scale)
+
+
+def test_zero_mean_noise_on_paced_rate_commands_holds_the_deployment_length():
+    """HaloDeployment (no pace in the env): Gaussian reel noise of std 0.37 for 120 days from
+    50 m, 16 episodes, no thrust.  Raw rate commands follow the noise inward at the reel's
+    hardware limit (5000 x the 2e-10 m/s^2 payout bound) and ratchet the tethers to near the
+    10 m floor; through the paced map the rate tracks the commands' mean and the mean length
+    stays near 50 m (measured: 13.5 m and 45.7 m)."""
+    means = {}
+    for mode in ("rate", "paced"):
+        venv = TetherFormationVectorEnv(16, scenario="halo_deployment",
+                                        autoreset_mode=AutoresetMode.DISABLED)
+        reel = ReelPaceActions(venv.config, pace=0.5)
+        obs, _ = venv.reset(seed=5000)
+        rng = np.random.default_rng(0)
+        for _ in range(120):
+            a = np.zeros((16, 5))
+            a[:, :2] = 0.37 * rng.standard_normal((16, 2))
+            if mode == "paced":
+                a = reel.to_env(obs, a)
+            obs, _, terminated, truncated, info = venv.step(np.clip(a, -1.0, 1.0))
+            assert not (terminated | truncated).any()
+        means[mode] = float(np.mean(info["tether_length_m"]))
+    assert means["rate"] < 20.0
+    assert means["paced"] == pytest.approx(50.0, rel=0.2)
+
+
+def test_paced_settings_name_the_field():
+    cfg = load_scenario(TASK)
+    for bad in (0.0, -1.0, float("nan"), 2000.0):
+        with pytest.raises(ValueError, match=r"reel_in_pace .*allowed \(0, 1000\]"):
+            ReelPaceActions(cfg, pace=bad)
+    with pytest.raises(ValueError, match="reel_action = 'bogus': allowed 'rate', 'delta', "
+                                         "'paced'"):
+        reel_actions(cfg, "bogus")
+    assert reel_actions(cfg, "rate") is None
+    assert type(reel_actions(cfg, "paced", pace=2.0)) is ReelPaceActions

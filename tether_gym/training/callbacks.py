@@ -199,6 +199,7 @@ class ValidationCallback(BaseCallback):
                          reel_action=self.policy_meta.get("reel_action", "rate"),
                          reel_delta_scale=self.policy_meta.get("reel_delta_scale", 1.0),
                          reel_delta_inward=self.policy_meta.get("reel_delta_inward", 1.0),
+                         reel_in_pace=self.policy_meta.get("reel_in_pace", 0.5),
                          reel_frame=self.policy_meta.get("reel_frame", "tether"),
                          reel_differential_scale=self.policy_meta.get(
                              "reel_differential_scale", 1.0),

@@ -149,12 +149,14 @@ class TrainSettings(BaseModel):
                            "line_obs: the same, observing the halo deviation in the line's "
                            "frame as well; project: the env's action, its thrust vector "
                            "projected on the tether line")
-    reel_action: Literal["rate", "delta"] = Field(
+    reel_action: Literal["rate", "delta", "paced"] = Field(
         "rate", description="rate: the model's reel actions are the env's rate commands; "
                             "delta: they are changes of the observed rate, at most "
                             "reel_delta_scale x the tension-safe acceleration x the control "
                             "interval either way (agents/reel_delta.py), so that exploration "
-                            "cannot ratchet the tethers inward")
+                            "cannot ratchet the tethers inward; paced: rate commands whose "
+                            "reel-in may speed up by at most reel_in_pace x that step per "
+                            "interval (the env's governor_reel_in_pace, on the agent's side)")
     reel_delta_scale: _float("with reel_action delta: the outward reach of a +1 reel action "
                              "per interval, in units of the tension-safe acceleration (the "
                              "tension at l'' = 0 per unit mass) x the control interval",
@@ -163,6 +165,9 @@ class TrainSettings(BaseModel):
                               "in units of the outward one (1: symmetric, zero-mean noise "
                               "leaves the rate a zero-mean random walk)", ge=1.0,
                               le=1000.0) = 1.0
+    reel_in_pace: _float("with reel_action paced: the reel-in speed-up per interval, in "
+                         "units of the tension-safe acceleration x the control interval",
+                         gt=0.0, le=1000.0) = 0.5
     reel_frame: Literal["tether", "modes"] = Field(
         "tether", description="tether: one reel action per tether; modes: a common reel and "
                               "N - 1 differential modes, each differential at most "

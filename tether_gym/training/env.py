@@ -10,7 +10,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from tether_gym.agents.classical import ClassicalController
 from tether_gym.agents.line_frame import LineFrameActions, LineFrameVecEnv
-from tether_gym.agents.reel_delta import ReelDeltaActions, ReelDeltaVecEnv
+from tether_gym.agents.reel_delta import ReelDeltaVecEnv, reel_actions
 from tether_gym.agents.reel_modes import ReelModeActions, ReelModeVecEnv
 from tether_gym.agents.residual import ResidualVecEnv
 from tether_gym.envs import ConfigError
@@ -53,10 +53,11 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
             venv = LineFrameVecEnv(venv, LineFrameActions.for_frame(base.config, frame))
         except ValueError as exc:
             raise TrainConfigError(f"action_frame: {exc}") from None
-    if cfg.get("reel_action", "rate") == "delta":
+    if cfg.get("reel_action", "rate") != "rate":
         try:
-            venv = ReelDeltaVecEnv(venv, ReelDeltaActions(
-                base.config, cfg.get("reel_delta_scale", 1.0), cfg.get("reel_delta_inward", 1.0)))
+            venv = ReelDeltaVecEnv(venv, reel_actions(
+                base.config, cfg["reel_action"], cfg.get("reel_delta_scale", 1.0),
+                cfg.get("reel_delta_inward", 1.0), cfg.get("reel_in_pace", 0.5)))
         except ValueError as exc:
             raise TrainConfigError(f"reel_action: {exc}") from None
     if cfg.get("reel_frame", "tether") == "modes":

@@ -206,6 +206,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "reel_action": cfg["reel_action"],
         "reel_delta_scale": cfg["reel_delta_scale"],
         "reel_delta_inward": cfg["reel_delta_inward"],
+        "reel_in_pace": cfg["reel_in_pace"],
         "reel_frame": cfg["reel_frame"],
         "reel_differential_scale": cfg["reel_differential_scale"],
     }
@@ -267,6 +268,7 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "reel_action": policy_meta["reel_action"],
         "reel_delta_scale": policy_meta["reel_delta_scale"],
         "reel_delta_inward": policy_meta["reel_delta_inward"],
+        "reel_in_pace": policy_meta["reel_in_pace"],
         "reel_frame": policy_meta["reel_frame"],
         "reel_differential_scale": policy_meta["reel_differential_scale"],
         "train_config": cfg,
