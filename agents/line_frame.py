@@ -19,6 +19,11 @@ F_z)``, and only the part of its thrust vector along that aimed line, (F . a) a,
 this is how the classical controller fires its LQR force, so a station-keeping thrust that
 depends on the halo state alone is enough (with ``line`` the agent must learn the product of
 that force and the line's angle), and exploration across the line is never fired.
+With ``action_frame: reels`` the agent commands the reels only, ``(reel_1 .. reel_N)``, and
+the parent does not thrust: on a task whose orbit needs no station-keeping (HaloDeployment
+starts on the halo, and the classical controller fires nothing there), every exploratory
+thrust is a disturbance, and an agent with thrust learned to spin the formation with it and
+scissored the pair instead of pumping with the reels (``results/scouting/s17/``).
 Each is an action parameterisation, not a controller: no feedback law, no gain, and the agent
 still has to learn when and how hard to fire, and how to reel.  A model trained with it
 (``action_frame: line`` in a training config) acts in the standard env through
@@ -39,8 +44,8 @@ __all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
 
 #: ``action_frame`` values: the env's own action; thrust along the tether line; the same with
 #: the parent's halo deviation in the line's frame as four more observations; the env's
-#: action with its thrust vector projected on the tether line
-ACTION_FRAMES = ("env", "line", "line_obs", "project")
+#: action with its thrust vector projected on the tether line; the reels alone (no thrust)
+ACTION_FRAMES = ("env", "line", "line_obs", "project", "reels")
 
 #: the line frames' names for :class:`LineFrameActions` (all but "env")
 LINE_FRAMES = ACTION_FRAMES[1:]
@@ -76,11 +81,16 @@ class LineFrameActions:
         project: the action is the env's, its thrust projected on the line (above).
         line_turn_max_rad: with ``project``: project only while the line turns by at most
             this much per interval (1 rad, as the classical controller).
+        reels_only: the action is the reels alone, and the thrust is zero (``reels``; any N).
     """
 
     def __init__(self, cfg: ScenarioConfig, lead: float = 0.5, observe: bool = False,
-                 project: bool = False, line_turn_max_rad: float = 1.0):
-        if cfg.n_tethers != 2:
+                 project: bool = False, line_turn_max_rad: float = 1.0,
+                 reels_only: bool = False):
+        self.reels_only = bool(reels_only)
+        if self.reels_only and (observe or project):
+            raise ValueError("reels_only is a frame of its own: no observe or project with it")
+        if cfg.n_tethers != 2 and not self.reels_only:
             raise ValueError(f"action_frame = 'line' needs a pair of tethers (N = 2), the "
                              f"scenario {cfg.name!r} has N = {cfg.n_tethers}")
         if not 0.0 <= float(lead) <= 1.0:
@@ -104,10 +114,13 @@ class LineFrameActions:
         if frame not in LINE_FRAMES:
             raise ValueError(f"action_frame = {frame!r}: allowed {', '.join(LINE_FRAMES)} "
                              "(or 'env', which needs no map)")
-        return cls(cfg, observe=frame == "line_obs", project=frame == "project")
+        return cls(cfg, observe=frame == "line_obs", project=frame == "project",
+                   reels_only=frame == "reels")
 
     @property
     def action_size(self) -> int:
+        if self.reels_only:
+            return self.n
         return self.n + (3 if self.project else 1)
 
     @property
@@ -158,10 +171,15 @@ class LineFrameActions:
 
     def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions
-        (B, N + 1), or (B, N + 3) with ``project``, float32 in [-1, 1]."""
+        (B, N + 1), (B, N + 3) with ``project`` or (B, N) with ``reels_only`` (zero thrust),
+        float32 in [-1, 1]."""
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         squeeze = a.ndim == 1
         a = np.atleast_2d(a)
+        if self.reels_only:
+            out = np.concatenate([a[:, :self.n], np.zeros((len(a), 3))], axis=1)
+            out = out.astype(np.float32)
+            return out[0] if squeeze else out
         d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
         aim = self._aim(d)
         if self.project:

@@ -537,7 +537,8 @@ def test_reel_paced_run_commands_paced_rates_in_the_standard_env(tmp_path):
     """reel_action: paced: the sidecar says so with its reel_in_pace, and the loaded policy
     gives the unpaced deployment env the model's rate commands with the reel-in floor of
     agents/reel_delta.ReelPaceActions at that pace (the floor itself:
-    tests/agents/test_reel_delta.py), under the reel modes as in training."""
+    tests/agents/test_reel_delta.py), under the reel modes as in training, in the reels-only
+    action frame (two actions, no thrust)."""
     from tether_gym.agents.reel_delta import ReelPaceActions
     from tether_gym.agents.reel_modes import ReelModeActions
     from tether_gym.agents.sb3_policy import SB3Policy
@@ -547,18 +548,21 @@ def test_reel_paced_run_commands_paced_rates_in_the_standard_env(tmp_path):
                                      "reel_action=paced", "--set", "reel_in_pace=0.25",
                                      "--set", "reel_frame=modes", "--set",
                                      "reel_differential_scale=0.1", "--set",
-                                     "action_frame=env"))
+                                     "action_frame=reels"))
     meta = json.loads((run_dir / "model.json").read_text())
-    assert (meta["reel_action"], meta["reel_in_pace"]) == ("paced", 0.25)
+    assert (meta["reel_action"], meta["reel_in_pace"], meta["action_frame"]) == \
+        ("paced", 0.25, "reels")
     policy = SB3Policy.load(run_dir / "model.zip")
     assert type(policy.reel) is ReelPaceActions and policy.reel.pace == 0.25
+    assert policy.action_size == 2
     env = TetherFormationEnv(scenario="halo_deployment", horizon_days=10)
     assert env.config.actuators.governor_reel_in_pace is None  # the task itself is unpaced
     mirror, modes = ReelPaceActions(env.config, 0.25), ReelModeActions(2, 0.1)
     obs, _ = env.reset(seed=6)
     for _ in range(4):
         raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
-        expected = mirror.to_env(obs[None], modes.to_env(np.clip(raw, -1.0, 1.0)))[0]
+        reels = mirror.to_env(obs[None], modes.to_env(np.clip(raw, -1.0, 1.0)))[0]
+        expected = np.concatenate([reels, np.zeros(3, dtype=np.float32)])
         action = policy.act(obs[None])[0]
         np.testing.assert_allclose(action, expected, atol=1e-6)
         obs, *_ = env.step(action)

@@ -107,3 +107,28 @@ def test_project_frame_fires_as_commanded_while_the_line_turns_fast():
     assert np.allclose(fast.to_env(obs, action)[2:], [0.0, 0.0, 1.0])
     with pytest.raises(ValueError, match="allowed"):
         LineFrameActions.for_frame(env.config, "sideways")
+
+
+def test_reels_frame_commands_the_reels_and_fires_nothing():
+    """action_frame: reels: the agent's N reel actions reach the env unchanged (clipped),
+    the thrust components are zero; any N (here a three-tether formation too), and
+    observe / project cannot be combined with it."""
+    from tether_gym.envs import load_scenario
+
+    three = dict(sub_masses_kg=[50.0, 50.0, 50.0], tether_length_m=300.0,
+                 length_schedule=[[0.0, 300.0]])
+    for scenario, over, n in (("halo_deployment", {}, 2), ("formation", three, 3)):
+        cfg = load_scenario(scenario, **over)
+        assert cfg.n_tethers == n
+        frame = LineFrameActions.for_frame(cfg, "reels")
+        assert frame.action_size == n and frame.n_features == 0
+        env = TetherFormationEnv(scenario=scenario, **over)
+        obs, _ = env.reset(seed=4)
+        a = np.linspace(-1.5, 1.5, n)
+        out = frame.to_env(obs, a)
+        assert out.shape == (n + 3,) and out.dtype == np.float32
+        np.testing.assert_array_equal(out[:n], np.clip(a, -1.0, 1.0).astype(np.float32))
+        np.testing.assert_array_equal(out[n:], 0.0)
+        assert frame.observation(obs) is not None and frame.observation(obs).shape == obs.shape
+    with pytest.raises(ValueError, match="reels_only"):
+        LineFrameActions(load_scenario("halo_deployment"), project=True, reels_only=True)
