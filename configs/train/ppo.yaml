@@ -133,5 +133,27 @@ L2StaticReconfiguration:
     log_std_init: -1.0      # the default block's
 
 HaloDeployment:
-  total_timesteps: !!float 7e6  # here: the issue's ~30-minute budget (HaloStationkeeping's
-                                # rate, ~3,900 env-steps/s with another run on the machine)
+  # here (results/scouting/s17/): the block before (rate commands, the env's frame) ended on
+  # the 10 m floor, 0 % over three seeds (results/scouting/benchmark_deploy_before_reels/).
+  # Seed 0 of this block's settings (deploy_paced_reels.yaml, stopped and resumed): 2 %
+  # held-out at 7e6 steps, validation 12-31 % from 1e7.
+  total_timesteps: !!float 1.2e7  # here: ~4,800 env-steps/s with one other training, so
+                                  # ~42 min (over the issue's ~30-minute budget: at 7e6, 2 %)
+  action_frame: reels       # here: the reels only, no thrust: the task needs none (no injection
+                            # error; the classical controller fires none), and agents with
+                            # thrust bent the pair out of line with it to drive the spin
+                            # (spacing lost on every episode, s17/deploy_pace_modes.yaml)
+  reel_action: paced        # here: rate commands with a reel-in pace of 0.5 on the agent's
+  reel_in_pace: 0.5         # side: without it zero-mean reel noise ratchets the tethers from
+                            # 50 m to 13.5 m by day 120 (the reel-in is 5,000x the payout)
+  reel_frame: modes         # here: a common reel and a differential one at a tenth of full
+  reel_differential_scale: 0.1  # scale (the classical controller's differential: < 0.08)
+  ent_coef: 0.005           # here: as on HaloRetrieval and L2StaticReconfiguration
+  train_reward:             # in training only; validation and held-out use the task's reward
+    length_scale_m: 100.0   # here: 10x the task's 10 m, as 2 km is on the static task
+    quality_budget: 5.0     # here: per-step schedule tracking worth half the success bonus,
+    length_weight: 1.0      # the schedule error weighted 5x (HaloRetrieval's block)
+    potential_budget: 1.0   # here: 10x the task's shaping (as on HaloStationkeeping)
+  policy_kwargs:
+    net_arch: [64, 64]      # SB3
+    log_std_init: -1.0      # the default block's
