@@ -3,7 +3,7 @@ train:
   scenario: TetherGym/HaloDeployment-v1
   seed: 0
   config_file: /work/main/results/scouting/s17/deploy_paced_reels.yaml
-  total_timesteps: 7000000
+  total_timesteps: 12000000
   n_envs: 16
   policy: MlpPolicy
   norm_obs: true
