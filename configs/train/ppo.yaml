@@ -136,7 +136,8 @@ HaloDeployment:
   # here (results/scouting/s17/): the block before (rate commands, the env's frame) ended on
   # the 10 m floor, 0 % over three seeds (results/scouting/benchmark_deploy_before_reels/).
   # Seed 0 of this block's settings (deploy_paced_reels.yaml, stopped and resumed): 2 %
-  # held-out at 7e6 steps, validation 12-31 % from 1e7.
+  # held-out at 7e6 steps, validation 12-31 % from 1e7.  The benchmark's seed 0 of this
+  # block: 57 % held-out at 1.2e7 (results/benchmark/runs/).
   total_timesteps: !!float 1.2e7  # here: ~4,800 env-steps/s with one other training, so
                                   # ~42 min (over the issue's ~30-minute budget: at 7e6, 2 %)
   action_frame: reels       # here: the reels only, no thrust: the task needs none (no injection
