@@ -226,7 +226,8 @@ def reel_actions(cfg: ScenarioConfig, kind: str, scale: float = 1.0, inward: flo
 
 
 class ReelDeltaVecEnv(VecEnvWrapper):
-    """SB3 VecEnv wrapper whose reel actions are rate changes (:class:`ReelDeltaActions`).
+    """SB3 VecEnv wrapper whose reel actions go through a reel map (:func:`reel_actions`: the
+    rate changes of :class:`ReelDeltaActions` or the paced rates of :class:`ReelPaceActions`).
 
     Put it on the SB3VecEnv (or on a :class:`agents.line_frame.LineFrameVecEnv`, whose
     observations begin with the env's), under any observation normalisation.

@@ -89,28 +89,36 @@ def test_a_new_episode_starts_from_rest():
     assert not np.allclose(flagged[0], plain[0])
 
 
+def _mean_length_under_reel_noise(scenario, reel_map, steps, seed, noise_seed, **overrides):
+    """Mean tether length [m] after ``steps`` intervals of Gaussian reel noise of std 0.37
+    (PPO's initial std) and no thrust, 16 episodes from ``seed``, the actions passed through
+    ``reel_map(cfg)`` (None: the env's rate commands); no episode may end early."""
+    venv = TetherFormationVectorEnv(16, scenario=scenario,
+                                    autoreset_mode=AutoresetMode.DISABLED, **overrides)
+    reel = None if reel_map is None else reel_map(venv.config)
+    obs, _ = venv.reset(seed=seed)
+    rng = np.random.default_rng(noise_seed)
+    for _ in range(steps):
+        a = np.zeros((16, 5))
+        a[:, :2] = 0.37 * rng.standard_normal((16, 2))
+        if reel is not None:
+            a = reel.to_env(obs, a)
+        obs, _, terminated, truncated, info = venv.step(np.clip(a, -1.0, 1.0))
+        assert not (terminated | truncated).any()
+    return float(np.mean(info["tether_length_m"]))
+
+
 def test_zero_mean_noise_does_not_ratchet_the_static_tethers_inward():
     """Gaussian reel noise of std 0.37 (PPO's initial std) for 50 days from 10 km, 16
     episodes: with rate commands and the reel's hardware limit on reel-ins (300 x faster than
     the tension-limited payout) the tethers are reeled in to a few km (2.2 km); the task's
     reel-in pace (the governor, on in the env) and the symmetric rate-change map (on the
     agent's side) each keep the mean length within 10 % of 10 km (10.2 and 9.8 km)."""
-    means = {}
-    for mode, kw in (("rate", {"governor_reel_in_pace": None}), ("paced", {}),
-                     ("delta", {"governor_reel_in_pace": None})):
-        venv = TetherFormationVectorEnv(16, scenario=TASK,
-                                        autoreset_mode=AutoresetMode.DISABLED, **kw)
-        reel = ReelDeltaActions(venv.config)
-        obs, _ = venv.reset(seed=100)
-        rng = np.random.default_rng(1)
-        for _ in range(100):
-            a = np.zeros((16, 5))
-            a[:, :2] = 0.37 * rng.standard_normal((16, 2))
-            if mode == "delta":
-                a = reel.to_env(obs, a)
-            obs, _, terminated, truncated, info = venv.step(np.clip(a, -1.0, 1.0))
-            assert not (terminated | truncated).any()
-        means[mode] = float(np.mean(info["tether_length_m"]))
+    unpaced = {"governor_reel_in_pace": None}
+    means = {"rate": _mean_length_under_reel_noise(TASK, None, 100, 100, 1, **unpaced),
+             "paced": _mean_length_under_reel_noise(TASK, None, 100, 100, 1),
+             "delta": _mean_length_under_reel_noise(TASK, ReelDeltaActions, 100, 100, 1,
+                                                    **unpaced)}
     assert means["rate"] < 5000.0
     assert means["paced"] == pytest.approx(10_000.0, rel=0.1)
     assert means["delta"] == pytest.approx(10_000.0, rel=0.1)
@@ -238,21 +246,11 @@ def test_zero_mean_noise_on_paced_rate_commands_holds_the_deployment_length():
     hardware limit (5000 x the 2e-10 m/s^2 payout bound) and ratchet the tethers to near the
     10 m floor; through the paced map the rate tracks the commands' mean and the mean length
     stays near 50 m (measured: 13.5 m and 45.7 m)."""
-    means = {}
-    for mode in ("rate", "paced"):
-        venv = TetherFormationVectorEnv(16, scenario="halo_deployment",
-                                        autoreset_mode=AutoresetMode.DISABLED)
-        reel = ReelPaceActions(venv.config, pace=0.5)
-        obs, _ = venv.reset(seed=5000)
-        rng = np.random.default_rng(0)
-        for _ in range(120):
-            a = np.zeros((16, 5))
-            a[:, :2] = 0.37 * rng.standard_normal((16, 2))
-            if mode == "paced":
-                a = reel.to_env(obs, a)
-            obs, _, terminated, truncated, info = venv.step(np.clip(a, -1.0, 1.0))
-            assert not (terminated | truncated).any()
-        means[mode] = float(np.mean(info["tether_length_m"]))
+    def paced(cfg):
+        return ReelPaceActions(cfg, pace=0.5)
+
+    means = {mode: _mean_length_under_reel_noise("halo_deployment", reel, 120, 5000, 0)
+             for mode, reel in (("rate", None), ("paced", paced))}
     assert means["rate"] < 20.0
     assert means["paced"] == pytest.approx(50.0, rel=0.2)
 
