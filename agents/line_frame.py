@@ -24,6 +24,11 @@ the parent does not thrust: on a task whose orbit needs no station-keeping (Halo
 starts on the halo, and the classical controller fires nothing there), every exploratory
 thrust is a disturbance, and an agent with thrust learned to spin the formation with it and
 scissored the pair instead of pumping with the reels (``results/scouting/s17/``).
+With ``action_frame: reels_obs`` the action is the same (reels only), and the agent also
+observes sin 2 theta_i and cos 2 theta_i per tether: the tidal pump modulates each length at
+twice its angle, l_i = l_s (1 - e sin 2 theta_i) (``agents/classical.py``), so a pumping reel
+rate ~ -cos 2 theta_i is linear in these features, where the env's sin theta_i and
+cos theta_i give it only as a product.
 Each is an action parameterisation, not a controller: no feedback law, no gain, and the agent
 still has to learn when and how hard to fire, and how to reel.  A model trained with it
 (``action_frame: line`` in a training config) acts in the standard env through
@@ -44,8 +49,9 @@ __all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
 
 #: ``action_frame`` values: the env's own action; thrust along the tether line; the same with
 #: the parent's halo deviation in the line's frame as four more observations; the env's
-#: action with its thrust vector projected on the tether line; the reels alone (no thrust)
-ACTION_FRAMES = ("env", "line", "line_obs", "project", "reels")
+#: action with its thrust vector projected on the tether line; the reels alone (no thrust);
+#: the same with sin/cos of twice each tether's angle as 2 N more observations
+ACTION_FRAMES = ("env", "line", "line_obs", "project", "reels", "reels_obs")
 
 #: the line frames' names for :class:`LineFrameActions` (all but "env")
 LINE_FRAMES = ACTION_FRAMES[1:]
@@ -82,14 +88,16 @@ class LineFrameActions:
         line_turn_max_rad: with ``project``: project only while the line turns by at most
             this much per interval (1 rad, as the classical controller).
         reels_only: the action is the reels alone, and the thrust is zero (``reels``; any N).
+            With ``observe`` too (``reels_obs``), :meth:`features` are sin 2 theta_i and
+            cos 2 theta_i per tether instead of the halo deviation in the line's frame.
     """
 
     def __init__(self, cfg: ScenarioConfig, lead: float = 0.5, observe: bool = False,
                  project: bool = False, line_turn_max_rad: float = 1.0,
                  reels_only: bool = False):
         self.reels_only = bool(reels_only)
-        if self.reels_only and (observe or project):
-            raise ValueError("reels_only is a frame of its own: no observe or project with it")
+        if self.reels_only and project:
+            raise ValueError("reels_only is a frame of its own: no project with it")
         if cfg.n_tethers != 2 and not self.reels_only:
             raise ValueError(f"action_frame = 'line' needs a pair of tethers (N = 2), the "
                              f"scenario {cfg.name!r} has N = {cfg.n_tethers}")
@@ -114,8 +122,8 @@ class LineFrameActions:
         if frame not in LINE_FRAMES:
             raise ValueError(f"action_frame = {frame!r}: allowed {', '.join(LINE_FRAMES)} "
                              "(or 'env', which needs no map)")
-        return cls(cfg, observe=frame == "line_obs", project=frame == "project",
-                   reels_only=frame == "reels")
+        return cls(cfg, observe=frame in ("line_obs", "reels_obs"), project=frame == "project",
+                   reels_only=frame in ("reels", "reels_obs"))
 
     @property
     def action_size(self) -> int:
@@ -126,7 +134,9 @@ class LineFrameActions:
     @property
     def n_features(self) -> int:
         """How many observations :meth:`features` appends (0 without ``observe``)."""
-        return 4 if self.observe else 0
+        if not self.observe:
+            return 0
+        return 2 * self.n if self.reels_only else 4
 
     def aim(self, obs: np.ndarray) -> np.ndarray:
         """The unit vector (B, 3) the thrust is fired along: the line u_1 - u_2 from the
@@ -150,8 +160,12 @@ class LineFrameActions:
     def features(self, obs: np.ndarray) -> np.ndarray:
         """(B, 4) float32: asinh of the halo deviation's position along the aimed line and
         across it in the x-y plane (z x aim) [/ 1 km], and of its velocity along and across
-        [/ 0.1 mm/s]."""
+        [/ 0.1 mm/s].  With ``reels_only`` (``reels_obs``): (B, 2 N), sin 2 theta_1 ..
+        sin 2 theta_N, cos 2 theta_1 .. cos 2 theta_N."""
         d = self.decoder.decode(np.atleast_2d(np.asarray(obs)))
+        if self.reels_only:
+            two = 2.0 * d.theta_rad
+            return np.concatenate([np.sin(two), np.cos(two)], axis=1).astype(np.float32)
         a = self._aim(d)  # one decode for the aim and the deviation
         across = np.stack([-a[:, 1], a[:, 0], np.zeros(len(a))], axis=1)
         across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
@@ -167,7 +181,7 @@ class LineFrameActions:
         if not self.observe:
             return x
         return np.concatenate([np.atleast_2d(x), self.features(x)], axis=1).reshape(
-            *x.shape[:-1], x.shape[-1] + 4)
+            *x.shape[:-1], x.shape[-1] + self.n_features)
 
     def to_env(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Env actions (B, N + 3) for raw observations (B, D) and line-frame actions

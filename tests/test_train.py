@@ -609,6 +609,37 @@ def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
         obs, _, _, _, info = env.step(action)
 
 
+@pytest.mark.slow
+def test_reels_obs_frame_trains_on_the_double_angle_features(tmp_path):
+    """action_frame: reels_obs: the model observes the env's observation plus sin 2 theta_i
+    and cos 2 theta_i per tether (checked against the double-angle identities in
+    tests/agents/test_line_frame.py), the training VecEnv's space says so, and the loaded
+    policy acts in the standard env with the model's reels on those features and no thrust."""
+    from tether_gym.agents.sb3_policy import SB3Policy
+    from tether_gym.envs import TetherFormationEnv
+
+    # rate reels per tether, so that no reel map of the committed block sits between
+    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloDeployment", "--set",
+                                     "action_frame=reels_obs", "--set", "reel_action=rate",
+                                     "--set", "reel_frame=tether"))
+    assert json.loads((run_dir / "model.json").read_text())["action_frame"] == "reels_obs"
+    policy = SB3Policy.load(run_dir / "model.zip")
+    env = TetherFormationEnv(scenario="halo_deployment", horizon_days=10)
+    assert policy.obs_size == env.observation_space.shape[0] + 4 and policy.extra_obs == 4
+    assert policy.action_size == 2
+    obs, _ = env.reset(seed=3)
+    for _ in range(3):
+        theta = policy.frame.decoder.decode(obs[None]).theta_rad[0]
+        seen = policy.frame.observation(obs[None])[0]
+        np.testing.assert_allclose(seen[-4:], np.r_[np.sin(2 * theta), np.cos(2 * theta)],
+                                   atol=1e-6)
+        raw, _ = policy.model.predict(policy.normalize(seen[None]), deterministic=True)
+        action = policy.act(obs[None])[0]
+        np.testing.assert_allclose(action[:2], np.clip(raw[0], -1.0, 1.0), atol=1e-6)
+        np.testing.assert_array_equal(action[2:], 0.0)
+        obs, *_ = env.step(action)
+
+
 def test_runs_started_together_get_their_own_directories(tmp_path):
     """Parallel runs (Tune trials) of one scenario, algorithm and seed started in the same
     second: each gets its own run directory (the name is claimed by an atomic mkdir; a check

@@ -132,3 +132,35 @@ def test_reels_frame_commands_the_reels_and_fires_nothing():
         assert frame.observation(obs) is not None and frame.observation(obs).shape == obs.shape
     with pytest.raises(ValueError, match="reels_only"):
         LineFrameActions(load_scenario("halo_deployment"), project=True, reels_only=True)
+
+
+def test_reels_obs_frame_observes_twice_each_tether_angle():
+    """action_frame: reels_obs: the reels-only action, and 2 N more observations, sin 2 theta_i
+    then cos 2 theta_i, which the double-angle identities give from the env's own
+    sin theta_i, cos theta_i (2 s c and c^2 - s^2); N = 2 and 3.  The training VecEnv with
+    this frame: tests/test_train.py (slow)."""
+    from tether_gym.envs import load_scenario
+    from tether_gym.envs.observation import OBS_PER_TETHER as K
+    from tether_gym.envs.observation import T_COS, T_SIN, TETHER_BASE, observation_size
+
+    three = dict(sub_masses_kg=[50.0, 50.0, 50.0], tether_length_m=300.0,
+                 length_schedule=[[0.0, 300.0]])
+    for scenario, over, n in (("halo_deployment", {}, 2), ("formation", three, 3)):
+        cfg = load_scenario(scenario, **over)
+        frame = LineFrameActions.for_frame(cfg, "reels_obs")
+        assert frame.action_size == n and frame.n_features == 2 * n
+        env = TetherFormationEnv(scenario=scenario, **over)
+        obs, _ = env.reset(seed=7)
+        for _ in range(3):
+            x = frame.observation(obs)
+            assert x.dtype == np.float32 and x.shape == (observation_size(n) + 2 * n,)
+            np.testing.assert_array_equal(x[:obs.size], obs)
+            base = TETHER_BASE
+            s = obs[base + T_SIN + K * np.arange(n)].astype(np.float64)
+            c = obs[base + T_COS + K * np.arange(n)].astype(np.float64)
+            np.testing.assert_allclose(x[-2 * n:-n], 2 * s * c, atol=2e-6)
+            np.testing.assert_allclose(x[-n:], c * c - s * s, atol=2e-6)
+            # reels only: the thrust is zero whatever the action
+            out = frame.to_env(obs, np.full(n, 0.3))
+            np.testing.assert_array_equal(out[n:], 0.0)
+            obs, *_ = env.step(out)

@@ -143,12 +143,14 @@ class TrainSettings(BaseModel):
     save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
                      "rate, then return) as best_model.zip, and evaluate it beside the final "
                      "model") = False
-    action_frame: Literal["env", "line", "line_obs", "project", "reels"] = Field(
+    action_frame: Literal["env", "line", "line_obs", "project", "reels", "reels_obs"] = Field(
         "env", description="env: the model commands the env's action; line: the reels and the "
                            "thrust along the tether line only (N = 2; agents/line_frame.py); "
                            "line_obs: the same, observing the halo deviation in the line's "
                            "frame as well; project: the env's action, its thrust vector "
-                           "projected on the tether line; reels: the reels only, no thrust")
+                           "projected on the tether line; reels: the reels only, no thrust; "
+                           "reels_obs: the same, observing sin/cos of twice each tether's "
+                           "angle as well")
     reel_action: Literal["rate", "delta", "paced"] = Field(
         "rate", description="rate: the model's reel actions are the env's rate commands; "
                             "delta: they are changes of the observed rate, at most "

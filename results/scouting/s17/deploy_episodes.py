@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tether_gym.agents.sb3_policy import SB3Policy
 from tether_gym.agents.evaluate import evaluate
+from tether_gym.agents.sb3_policy import SB3Policy
 
 path = Path(sys.argv[1])
 n = int(sys.argv[2]) if len(sys.argv) > 2 else 32

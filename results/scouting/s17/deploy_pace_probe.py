@@ -3,8 +3,6 @@ controller's pumping, and does it stop zero-mean noise on rate commands from rat
 tethers to the floor?  32 validation episodes (seeds 5000-5031) each."""
 import sys
 
-import numpy as np
-
 from tether_gym.agents.evaluate import evaluate
 
 SEEDS = 5000

@@ -2,8 +2,8 @@
 thrust components zeroed, 32 validation episodes (the run's env overrides).
 Usage: deploy_zero_thrust.py MODEL.zip"""
 import json
-from collections import Counter
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,8 @@ class NoThrust:
 
 path = Path(sys.argv[1])
 over = json.loads(path.with_suffix(".json").read_text()).get("overrides") or {}
-res = evaluate({"as trained": SB3Policy.load(path), "thrust zeroed": NoThrust(SB3Policy.load(path))},
+res = evaluate({"as trained": SB3Policy.load(path),
+                "thrust zeroed": NoThrust(SB3Policy.load(path))},
                "HaloDeployment", 32, 5000, **over)
 for label, ev in res.policies.items():
     eps = ev.episodes
