@@ -54,7 +54,8 @@ def test_deployment_acceptance():
 #: the agents trained from scratch (no controller underneath), shipped by
 #: ``python -m tether_gym.training.benchmark ship RUN`` (the README's "Benchmark")
 SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo", "HaloStationkeeping": "halo_stationkeeping_ppo",
-           "L2StaticReconfiguration": "l2_static_reconfiguration_ppo"}
+           "L2StaticReconfiguration": "l2_static_reconfiguration_ppo",
+           "HaloDeployment": "halo_deployment_ppo"}
 
 
 @pytest.mark.parametrize("short, stem", SCRATCH.items())
