@@ -113,10 +113,11 @@ L2StaticReconfiguration:
   # commands (the rate-change map's random walk lost the spacing even with common reels,
   # s16/l2_noise_spacing.md), reels in modes, and a 2 km length scale in training.
   total_timesteps: !!float 6e6  # here: ~25 min alone, 35-45 min with two to three other jobs
-  learning_rate: lin_3e-4   # zoo (its "lin_" schedules; SB3's 3e-4 decayed linearly to 0):
-                            # with the constant rate the validation swung between 19 and 88 %
-                            # over the last 2e6 steps; decayed, seed 0 held 91-100 % from 4.75e6
-                            # to 5.5e6 (s18/), its best validation model 98 % held-out
+  # tried (s18/): learning_rate lin_3e-4 (the zoo's linear decay to 0). Seed 0: validation
+  # 91-100 % from 4.75e6 to 5.5e6 steps, best validation model 98 % held-out (the shipped
+  # agent, rebuilt with --set learning_rate=lin_3e-4); seeds 1 and 2: 0 %, the 50 km waypoint
+  # missed on 32/32 at every point (the decay freezes a policy that has not found it by
+  # ~4e6 steps). Kept the constant rate: 83 +- 5 % over three seeds against 33 +- 57 %.
   action_frame: project     # here: the thrust vector's part along the tether line is fired,
                             # as on HaloStationkeeping
   reel_frame: modes         # here: a common reel and a differential one at a tenth of full
