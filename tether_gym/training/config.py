@@ -37,6 +37,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 
+from tether_gym.agents.line_frame import ACTION_FRAMES
+from tether_gym.agents.reel_delta import REEL_ACTIONS
+from tether_gym.agents.reel_modes import REEL_FRAMES
 from tether_gym.envs.config import RewardConfig
 from tether_gym.overrides import parse_assignment, yaml_number
 from tether_gym.replay import short_name
@@ -143,7 +146,7 @@ class TrainSettings(BaseModel):
     save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
                      "rate, then return) as best_model.zip, and evaluate it beside the final "
                      "model") = False
-    action_frame: Literal["env", "line", "line_obs", "project", "reels", "reels_obs"] = Field(
+    action_frame: Literal[ACTION_FRAMES] = Field(
         "env", description="env: the model commands the env's action; line: the reels and the "
                            "thrust along the tether line only (N = 2; agents/line_frame.py); "
                            "line_obs: the same, observing the halo deviation in the line's "
@@ -151,7 +154,7 @@ class TrainSettings(BaseModel):
                            "projected on the tether line; reels: the reels only, no thrust; "
                            "reels_obs: the same, observing sin/cos of twice each tether's "
                            "angle as well")
-    reel_action: Literal["rate", "delta", "paced"] = Field(
+    reel_action: Literal[REEL_ACTIONS] = Field(
         "rate", description="rate: the model's reel actions are the env's rate commands; "
                             "delta: they are changes of the observed rate, at most "
                             "reel_delta_scale x the tension-safe acceleration x the control "
@@ -170,7 +173,7 @@ class TrainSettings(BaseModel):
     reel_in_pace: _float("with reel_action paced: the reel-in speed-up per interval, in "
                          "units of the tension-safe acceleration x the control interval",
                          gt=0.0, le=1000.0) = 0.5
-    reel_frame: Literal["tether", "modes"] = Field(
+    reel_frame: Literal[REEL_FRAMES] = Field(
         "tether", description="tether: one reel action per tether; modes: a common reel and "
                               "N - 1 differential modes, each differential at most "
                               "reel_differential_scale of the full scale "
