@@ -45,11 +45,20 @@ default:
   residual: none
 
 HaloStationkeeping:
-  # One scouting run from scratch (these settings, seed 0, validation seeds 5000-5031): 0 %
+  # One scouting run from scratch in the env's frame (seed 0, validation seeds 5000-5031): 0 %
   # at 1.5e5 steps after 13 min (~200 env-steps/s with two other jobs on the machine), the
-  # orbit not yet held (31/32 episodes beyond 1000 km); stopped for the PPO runs.  Not tuned
-  # further: SAC has no row in the README's benchmark yet.
+  # orbit not yet held (31/32 episodes beyond 1000 km); stopped for the PPO runs.
   total_timesteps: !!float 5e5
+  # The agent-side maps that made the task learnable for PPO (configs/train/ppo.yaml's block,
+  # results/scouting/s8/-s12/) are properties of the task, not of PPO, so SAC gets them too
+  # (not tuned for SAC: no scouting run of SAC with them before the benchmark's seeds).
+  action_frame: project     # here: only the thrust's part along the tether line is fired; in
+                            # the env's frame a thrust across the line scissors the pair
+  reel_action: delta        # here: reel actions as rate changes; with rate commands the
+                            # 5,000x faster reel-in turns zero-mean exploration into an inward
+                            # drift (tests/agents/test_reel_delta.py)
+  train_reward:
+    potential_budget: 1.0   # here: 10x the task's shaping, in training only
 
 HaloRetrieval:
   # One run from scratch, seed 0 (results/benchmark/runs/): 4e5 steps in 39 min (172
