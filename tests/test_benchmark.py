@@ -89,6 +89,33 @@ def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
     assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
 
 
+def test_ship_writes_into_the_checkout_it_runs_in(tmp_path, monkeypatch):
+    """``ship`` with no ``--dest`` writes into ``agents/pretrained/`` of the working
+    directory's checkout, not into the installed package's (which an editable install may
+    place in another clone); ``--dest`` overrides it, and a file there is refused."""
+    import pytest
+
+    from tether_gym.agents.evaluate import PRETRAINED_DIR
+
+    d = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 2, 0.93, 9.8,
+                 [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.9, 9.6)])
+    (d / "model.zip").write_bytes(b"zip")
+    (d / "model.json").write_text(json.dumps({"num_timesteps": 1000, "residual": None}))
+    checkout = tmp_path / "clone"
+    (checkout / "agents" / "pretrained").mkdir(parents=True)
+    monkeypatch.chdir(checkout)
+    assert benchmark.ship_dest() == checkout / "agents" / "pretrained" != PRETRAINED_DIR
+    assert benchmark.main(["ship", str(d)]) == 0
+    assert (checkout / "agents" / "pretrained" / "halo_retrieval_ppo.zip").read_bytes() == b"zip"
+    assert benchmark.main(["ship", str(d), "--dest", str(tmp_path / "elsewhere")]) == 0
+    assert (tmp_path / "elsewhere" / "halo_retrieval_ppo.json").is_file()
+    monkeypatch.chdir(tmp_path)  # not a checkout: the installed package's directory
+    assert benchmark.ship_dest() == PRETRAINED_DIR
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ValueError, match="--dest"):
+        benchmark.ship(d, tmp_path / "afile")
+
+
 def test_ship_best_ships_the_best_validation_model(tmp_path):
     """``ship --best``: best_model.zip with its own statistics, the held-out rate of the
     "<algo>-best" row, the run's training config kept; a run without one is refused."""

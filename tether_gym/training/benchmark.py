@@ -365,15 +365,27 @@ def train_study(tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int]
     return codes
 
 
+def ship_dest() -> Path:
+    """Where ``ship`` writes by default: ``agents/pretrained/`` of the checkout the command
+    runs in (the directory its sidecar's ``"run"`` path is relative to), else the installed
+    package's.  An editable install may point at another clone of the repository (CI's):
+    shipping into it from here would change that clone, not this one."""
+    from tether_gym.agents.evaluate import PRETRAINED_DIR
+
+    here = Path.cwd() / "agents" / "pretrained"
+    return here if here.is_dir() else PRETRAINED_DIR
+
+
 def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
-    """Copy a finished run's model into ``agents/pretrained/<task>_<algo>[_residual].zip``
-    with its VecNormalize statistics and JSON sidecar (``"vecnormalize"`` renamed to match,
-    ``"run"`` naming where it came from); every file written atomically.  With ``best``, the
+    """Copy a finished run's model into ``<dest>/<task>_<algo>[_residual].zip`` (``dest``:
+    :func:`ship_dest` unless given) with its VecNormalize statistics and JSON sidecar
+    (``"vecnormalize"`` renamed to match, ``"run"`` naming where it came from); every file
+    written atomically.  With ``best``, the
     model of the run's best validation point (``best_model.zip``, ``save_best``) and its
     held-out success rate instead of the final model's (``"model": "best_model.zip"``)."""
     import shutil
 
-    from tether_gym.agents.evaluate import PRETRAINED_DIR, task_stem
+    from tether_gym.agents.evaluate import task_stem
     from tether_gym.io import atomic_path, atomic_write_json
 
     run = read_run(Path(run_dir))
@@ -387,7 +399,10 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     if best:  # the run's sidecar (training config, times), with the best model's own fields
         meta.update(json.loads((run.path / "best_model.json").read_text()))
     stem = f"{task_stem(run.task)}_{run.algo}" + ("_residual" if meta.get("residual") else "")
-    dest = Path(dest) if dest is not None else PRETRAINED_DIR
+    dest = Path(dest) if dest is not None else ship_dest()
+    if dest.exists() and not dest.is_dir():
+        raise ValueError(f"--dest = {dest}: a file (allowed: a directory, created if missing; "
+                         "by default agents/pretrained/ of the checkout)")
     with atomic_path(dest / f"{stem}.zip") as tmp:
         shutil.copyfile(run.path / f"{name}.zip", tmp)
     if meta.get("vecnormalize"):
@@ -432,9 +447,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     sh.add_argument("run", type=Path)
     sh.add_argument("--best", action="store_true",
                     help="ship the model of the run's best validation point (save_best)")
+    sh.add_argument("--dest", type=Path, default=None,
+                    help="the directory to ship into (default: agents/pretrained/ of the "
+                         "checkout the command runs in, else the installed package's)")
     args = parser.parse_args(argv)
     if args.command == "ship":
-        print(ship(args.run, best=args.best))
+        print(ship(args.run, args.dest, best=args.best))
         return 0
     if args.command == "reevaluate":
         from tether_gym.training.evaluation import reevaluate
