@@ -50,8 +50,9 @@ HaloStationkeeping:
   # orbit not yet held (31/32 episodes beyond 1000 km); stopped for the PPO runs.
   total_timesteps: !!float 5e5
   # The agent-side maps that made the task learnable for PPO (configs/train/ppo.yaml's block,
-  # results/scouting/s8/-s12/) are properties of the task, not of PPO, so SAC gets them too
-  # (not tuned for SAC: no scouting run of SAC with them before the benchmark's seeds).
+  # results/scouting/s8/-s12/) are properties of the task, not of PPO, so SAC gets them too.
+  # Scouted with them (seed 0, 4e5 steps, results/scouting/s14/): 0 % held-out, every episode
+  # slack at ~58 days, the policy's std down to 0.05; not tuned further for SAC.
   action_frame: project     # here: only the thrust's part along the tether line is fired; in
                             # the env's frame a thrust across the line scissors the pair
   reel_action: delta        # here: reel actions as rate changes; with rate commands the
