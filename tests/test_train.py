@@ -303,6 +303,33 @@ def test_linear_schedule_as_in_the_zoo(tmp_path):
                                    "TetherGym/HaloRetrieval-v1")
 
 
+def test_held_linear_schedule(tmp_path):
+    """``learning_rate: lin_3e-4_from_0.6`` holds 3e-4 for the first 60 % of the run, then
+    decays linearly to 0 at its end (by hand: at 80 % of the run, half of the decay is
+    done); ``_from_0`` is the zoo's ``lin_``; a fraction outside [0, 1) names the key; and
+    the schedule pickles (SB3 saves a model's schedules with cloudpickle)."""
+    cfg = train.resolve_train_config(
+        train.parse_args(["--set", "learning_rate=lin_3e-4_from_0.6"]),
+        "TetherGym/HaloRetrieval-v1")
+    assert cfg["learning_rate"] == "lin_0.0003_from_0.6"
+    held = train.sb3_kwargs(cfg, 5)["learning_rate"]
+    assert held(1.0) == held(0.5) == held(0.4) == pytest.approx(3e-4)
+    assert held(0.2) == pytest.approx(1.5e-4) and held(0.0) == pytest.approx(0.0)
+    zoo = train.sb3_kwargs(train.resolve_train_config(
+        train.parse_args(["--set", "learning_rate=lin_3e-4_from_0"]),
+        "TetherGym/HaloRetrieval-v1"), 5)["learning_rate"]
+    for p in (1.0, 0.7, 0.25, 0.0):
+        assert zoo(p) == pytest.approx(3e-4 * p)
+    for bad in ("lin_3e-4_from_1", "lin_3e-4_from_-0.1", "lin_3e-4_from_late"):
+        with pytest.raises(train.TrainConfigError, match="learning_rate"):
+            train.resolve_train_config(train.parse_args(["--set", f"learning_rate={bad}"]),
+                                       "TetherGym/HaloRetrieval-v1")
+    import pickle
+
+    back = pickle.loads(pickle.dumps(held))
+    assert back(0.2) == pytest.approx(1.5e-4)
+
+
 def test_train_reward_reaches_the_training_envs_only():
     """``train_reward`` (reward keys for training) changes the reward of the training envs;
     the validation and held-out evaluations build their envs from ``env_overrides`` alone,

@@ -90,19 +90,54 @@ def _bool(description: str = "") -> Any:
 
 
 #: SB3 arguments that also take a schedule, written as in rl-baselines3-zoo: ``lin_3e-4`` is a
-#: linear decay from 3e-4 at the start of training to 0 at the end
+#: linear decay from 3e-4 at the start of training to 0 at the end; ``lin_3e-4_from_0.6``
+#: (not the zoo's) holds 3e-4 for the first 60 % of the run and decays linearly to 0 over
+#: the rest
 SCHEDULE_KEYS = ("learning_rate", "clip_range")
 
 
 def _schedule(v: Any) -> Any:
     if isinstance(v, str) and v.startswith("lin_"):
-        start = yaml_number(v.removeprefix("lin_"))
+        body, sep, hold = v.removeprefix("lin_").partition("_from_")
+        start = yaml_number(body)
         if isinstance(start, str):
             raise ValueError("lin_<start> needs a number as its start")
         if not start > 0:
             raise ValueError("lin_<start> needs a start > 0")
-        return f"lin_{float(start)!r}"
+        if not sep:
+            return f"lin_{float(start)!r}"
+        fraction = yaml_number(hold)
+        if isinstance(fraction, str) or not 0.0 <= fraction < 1.0:
+            raise ValueError("lin_<start>_from_<fraction> needs 0 <= fraction < 1 (the part "
+                             "of the run the start is held for)")
+        return f"lin_{float(start)!r}_from_{float(fraction)!r}"
     return v
+
+
+class HeldLinearSchedule:
+    """``lin_<start>_from_<hold>``: ``start`` while the run's progress (1 − SB3's
+    ``progress_remaining``) is below ``hold``, then linearly to 0 at the end of the run.
+    ``hold = 0`` is the zoo's ``lin_<start>``."""
+
+    def __init__(self, start: float, hold: float) -> None:
+        self.start, self.hold = float(start), float(hold)
+
+    def __call__(self, progress_remaining: float) -> float:
+        progress = 1.0 - progress_remaining
+        if progress <= self.hold:
+            return self.start
+        return self.start * max(0.0, 1.0 - (progress - self.hold) / (1.0 - self.hold))
+
+    def __repr__(self) -> str:
+        return f"HeldLinearSchedule(start={self.start}, hold={self.hold})"
+
+
+def schedule(text: str) -> Any:
+    """The SB3 schedule of a normalised ``lin_<start>[_from_<hold>]``."""
+    body, sep, hold = text.removeprefix("lin_").partition("_from_")
+    if not sep:
+        return LinearSchedule(float(body), 0.0, 1.0)
+    return HeldLinearSchedule(float(body), float(hold))
 
 
 class NoiseSpec(BaseModel):
@@ -359,8 +394,9 @@ def _bound_text(meta: list) -> str:
 
 #: what the keys with several forms take, for the wrong-type message
 _EXPECTED = {"train_freq": "an integer or [n, 'step' | 'episode']",
-             "learning_rate": "a number or lin_<start>", "clip_range": "a number or lin_<start>",
-             "clip_range_vf": "null, a number or lin_<start>",
+             "learning_rate": "a number, lin_<start> or lin_<start>_from_<fraction>",
+             "clip_range": "a number, lin_<start> or lin_<start>_from_<fraction>",
+             "clip_range_vf": "null, a number, lin_<start> or lin_<start>_from_<fraction>",
              "ent_coef": "a number, 'auto' or 'auto_<initial value>'",
              "target_entropy": "a number or 'auto'"}
 
@@ -567,7 +603,7 @@ def sb3_kwargs(cfg: Mapping[str, Any], n_actions: int) -> dict[str, Any]:
     kwargs["policy_kwargs"] = pk or None
     for key in (*SCHEDULE_KEYS, "clip_range_vf"):  # "lin_<start>": start -> 0 over the run
         if isinstance(kwargs.get(key), str) and kwargs[key].startswith("lin_"):
-            kwargs[key] = LinearSchedule(float(kwargs[key].removeprefix("lin_")), 0.0, 1.0)
+            kwargs[key] = schedule(kwargs[key])
     if isinstance(kwargs.get("train_freq"), list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
     noise = kwargs.get("action_noise")
