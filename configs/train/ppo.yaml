@@ -77,8 +77,10 @@ HaloStationkeeping:
   # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
   # no controller underneath).
   total_timesteps: !!float 1e7  # here: ~8,000 env-steps/s with another run on the other
-                                # core, so about 21 minutes (the issue's ~30-minute budget);
-                                # seed 1's validation rate was still rising at 7e6 (s12/)
+                                # core, so about 21 minutes; the benchmark's three runs took
+                                # 27-33 min with three or four trainings on the 2 cores (the
+                                # issue's ~30-minute budget); seed 1's validation rate was
+                                # still rising at 7e6 (s12/)
   reel_action: delta        # here: the reel action is the rate's change, up to the tension-
                             # safe acceleration either way (agents/reel_delta.py): with rate
                             # commands the 5,000x faster reel-in turns zero-mean exploration
@@ -112,7 +114,9 @@ L2StaticReconfiguration:
   # changes made it: the env's own rate
   # commands (the rate-change map's random walk lost the spacing even with common reels,
   # s16/l2_noise_spacing.md), reels in modes, and a 2 km length scale in training.
-  total_timesteps: !!float 6e6  # here: ~25 min alone, 35-45 min with two to three other jobs
+  total_timesteps: !!float 6e6  # here: the benchmark's runs 22-24 min with two or three jobs
+                                # on the 2 cores; the lin_3e-4 runs (s18/) 42-53 min with one
+                                # to four other jobs
   # tried (s18/): learning_rate lin_3e-4 (the zoo's linear decay to 0). Seed 0: validation
   # 91-100 % from 4.75e6 to 5.5e6 steps, best validation model 98 % held-out (the shipped
   # agent, rebuilt with --set learning_rate=lin_3e-4); seeds 1 and 2: 0 %, the 50 km waypoint
@@ -144,7 +148,9 @@ HaloDeployment:
   # held-out at 7e6 steps, validation 12-31 % from 1e7.  The benchmark's seed 0 of this
   # block: 57 % held-out at 1.2e7 (results/benchmark/runs/).
   total_timesteps: !!float 1.2e7  # here: ~4,800 env-steps/s with one other training, so
-                                  # ~42 min (over the issue's ~30-minute budget: at 7e6, 2 %)
+                                  # ~42 min; the benchmark's runs took 54, 54 and 98 min with
+                                  # two to four jobs on the 2 cores (over the issue's ~30-minute
+                                  # budget; at 7e6 steps the scouting run had 2 %)
   action_frame: reels       # here: the reels only, no thrust: the task needs none (no injection
                             # error; the classical controller fires none), and agents with
                             # thrust bent the pair out of line with it to drive the spin

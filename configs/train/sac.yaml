@@ -62,19 +62,22 @@ HaloStationkeeping:
     potential_budget: 1.0   # here: 10x the task's shaping, in training only
 
 HaloRetrieval:
-  # One run from scratch, seed 0 (results/benchmark/runs/): 4e5 steps in 39 min (172
+  # The benchmark's runs (results/benchmark/runs/): seed 0, 4e5 steps in 39 min (172
   # env-steps/s, with one or two PPO trainings on the machine), 0 % held-out: like PPO with
   # ent_coef 0 it parks one tether at the 45 m floor (final length error 5.0 m, 1 m
-  # tolerance); the orbit is held (validation return 0.42-0.44 from 3.5e5 steps).
+  # tolerance); the orbit is held (validation return 0.42-0.44 from 3.5e5 steps).  Seed 1:
+  # 2 % held-out, 40 min.
   total_timesteps: !!float 4e5
 
 HaloDeployment:
   # Measured here (2 cores, load average ~2.8 from other work, torch with one thread): these
   # settings trained 12,000 steps (2,000 of them warm-up) in 43.3 s, 277 env-steps/s, so
-  # 4.5e5 steps is ~27 minutes, as long as the default PPO run.
+  # 4.5e5 steps is ~27 minutes, as long as the default PPO run.  The benchmark's three runs
+  # took 42-60 min with two or three jobs on the 2 cores (0 % on each).
   total_timesteps: !!float 4.5e5
 
 L2StaticReconfiguration:
   # here: the same ~30-minute budget as HaloDeployment (the static task's env step costs about
-  # the same; SAC's cost is the gradient steps, 8 per 32 transitions).
+  # the same; SAC's cost is the gradient steps, 8 per 32 transitions).  The benchmark's three
+  # runs took 39-54 min with two or three jobs on the 2 cores (0 % on each).
   total_timesteps: !!float 4.5e5

@@ -219,7 +219,7 @@ def table_markdown(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
                "model's held-out numbers (seeds 10000–10099); \"best on validation\": the same "
                "for the model of each run's best validation point (seeds 5000–5031, "
                "`save_best`), where the run kept one; baselines: 100 held-out episodes "
-               "(± over episodes). Wall time: training on this 2-core machine, two or three "
+               "(± over episodes). Wall time: training on this 2-core machine, two to four "
                "runs at a time, including the validation evaluations. Learning curves: "
                "`docs/figures/benchmark_<task>.png`.")
     return "\n".join(out) + "\n"
