@@ -105,6 +105,34 @@ def check_smoke_run(out: Path) -> None:
     assert all(int(r["episodes"]) == 2 for r in rows)
 
 
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_off_policy_training_round_trip(tmp_path, algo):
+    """``train.py --algo sac | td3`` with its committed config (a few hundred steps): the run
+    writes the model, its sidecar and the held-out table, and the model loads as its own
+    algorithm and acts inside the action box."""
+    from stable_baselines3 import SAC, TD3
+
+    from tether_gym.cli import main
+
+    argv = ["train", "--algo", algo, "--scenario", "HaloRetrieval", "--total-timesteps", "400",
+            "--n-envs", "2", "--seed", "3", "--out", str(tmp_path),
+            "--set", "learning_starts=100", "--set", "gradient_steps=2", "--set", "train_freq=4",
+            "--set", "n_eval_episodes=1", "--set", "val_freq=400", "--set", "val_episodes=1",
+            "--env-override", "horizon_days=10", "--no-progress-bar"]
+    assert main(argv) == 0
+    (run_dir,) = tmp_path.iterdir()
+    assert run_dir.name.startswith(f"HaloRetrieval__{algo}__3__")
+    meta = json.loads((run_dir / "model.json").read_text())
+    assert meta["algo"] == algo and meta["train_config"]["config_file"] == \
+        f"configs/train/{algo}.yaml"
+    model = {"sac": SAC, "td3": TD3}[algo].load(run_dir / "model.zip", device="cpu")
+    assert model.num_timesteps == 400
+    actions, _ = model.predict(fixed_observations(model), deterministic=True)
+    assert actions.shape == (32, 5) and np.all(np.abs(actions) <= 1.0)
+    rows = list(csv.DictReader(io.StringIO((run_dir / "evaluation.csv").read_text())))
+    assert rows[0]["policy"] == algo and int(rows[0]["episodes"]) == 1
+
+
 def test_same_seed_same_actions(tmp_path):
     actions = []
     for k in range(2):
