@@ -66,7 +66,7 @@ HaloRetrieval:
   # env-steps/s, with one or two PPO trainings on the machine), 0 % held-out: like PPO with
   # ent_coef 0 it parks one tether at the 45 m floor (final length error 5.0 m, 1 m
   # tolerance); the orbit is held (validation return 0.42-0.44 from 3.5e5 steps).  Seed 1:
-  # 2 % held-out, 40 min.
+  # 2 % held-out, 40 min; seed 2: 0 %, 38 min with one other SAC run (final length 6.6 m off).
   total_timesteps: !!float 4e5
 
 HaloDeployment:
