@@ -331,7 +331,7 @@ def test_linear_schedule_as_in_the_zoo(tmp_path):
                                    "TetherGym/HaloRetrieval-v1")
 
 
-def test_held_linear_schedule(tmp_path):
+def test_held_linear_schedule():
     """``learning_rate: lin_3e-4_from_0.6`` holds 3e-4 for the first 60 % of the run, then
     decays linearly to 0 at its end (by hand: at 80 % of the run, half of the decay is
     done); ``_from_0`` is the zoo's ``lin_``; a fraction outside [0, 1) names the key; and

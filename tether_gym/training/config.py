@@ -96,15 +96,21 @@ def _bool(description: str = "") -> Any:
 SCHEDULE_KEYS = ("learning_rate", "clip_range")
 
 
+def _lin_parts(text: str) -> tuple[str, str | None]:
+    """``lin_<start>[_from_<hold>]`` as its start and hold texts (hold None if absent)."""
+    body, sep, hold = text.removeprefix("lin_").partition("_from_")
+    return body, (hold if sep else None)
+
+
 def _schedule(v: Any) -> Any:
     if isinstance(v, str) and v.startswith("lin_"):
-        body, sep, hold = v.removeprefix("lin_").partition("_from_")
+        body, hold = _lin_parts(v)
         start = yaml_number(body)
         if isinstance(start, str):
             raise ValueError("lin_<start> needs a number as its start")
         if not start > 0:
             raise ValueError("lin_<start> needs a start > 0")
-        if not sep:
+        if hold is None:
             return f"lin_{float(start)!r}"
         fraction = yaml_number(hold)
         if isinstance(fraction, str) or not 0.0 <= fraction < 1.0:
@@ -134,8 +140,8 @@ class HeldLinearSchedule:
 
 def schedule(text: str) -> Any:
     """The SB3 schedule of a normalised ``lin_<start>[_from_<hold>]``."""
-    body, sep, hold = text.removeprefix("lin_").partition("_from_")
-    if not sep:
+    body, hold = _lin_parts(text)
+    if hold is None:
         return LinearSchedule(float(body), 0.0, 1.0)
     return HeldLinearSchedule(float(body), float(hold))
 
