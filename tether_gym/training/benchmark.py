@@ -8,8 +8,15 @@ Two commands (the README's "Benchmark" section):
         --algos ppo sac --seeds 0 1 2 [--jobs 2 | --ray [--address HEAD:6379]]
     python -m tether_gym.training.benchmark ship results/benchmark/runs/<run>  # -> pretrained/
     python -m tether_gym.training.benchmark reevaluate results/benchmark/runs/*/  # env revised
+    python -m tether_gym.training.benchmark archive --out weights.tar.gz  # the run weights
+    python -m tether_gym.training.benchmark restore weights.tar.gz  # or: restore --git REV
 
 run from the repository root (the default paths are relative to the working directory).
+
+git keeps a run's text, not its weights (:mod:`tether_gym.training.weights`): ``ship`` and
+``reevaluate`` need the run's ``model.zip`` and VecNormalize file, on the machine that trained
+it or brought back by ``restore`` (from an archive, or ``--git REV`` from a commit that still
+tracked them); without them they name the missing files and exit 2.
 
 ``report`` reads every run directory of ``train.py`` under ``--runs`` (its ``config.yaml``,
 ``model.json``, ``logs/validation.csv`` and ``evaluation.csv``) and writes
@@ -387,6 +394,7 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
 
     from tether_gym.agents.evaluate import task_stem
     from tether_gym.io import atomic_path, atomic_write_json
+    from tether_gym.training.weights import require_weights
 
     run = read_run(Path(run_dir))
     if run is None or not run.finished:
@@ -403,6 +411,8 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"--dest = {dest}: a file (allowed: a directory, created if missing; "
                          "by default agents/pretrained/ of the checkout)")
+    require_weights(run.path, [f"{name}.zip"] + ([meta["vecnormalize"]]
+                                                  if meta.get("vecnormalize") else []))
     with atomic_path(dest / f"{stem}.zip") as tmp:
         shutil.copyfile(run.path / f"{name}.zip", tmp)
     if meta.get("vecnormalize"):
@@ -450,15 +460,55 @@ def main(argv: Sequence[str] | None = None) -> int:
     sh.add_argument("--dest", type=Path, default=None,
                     help="the directory to ship into (default: agents/pretrained/ of the "
                          "checkout the command runs in, else the installed package's)")
+    ar = sub.add_parser("archive", help="pack the run weights under --root into a checksummed "
+                        "tarball (git keeps none)")
+    ar.add_argument("--out", type=Path, required=True, help="the archive, e.g. weights.tar.gz "
+                    "(a .sha256 file is written beside it)")
+    ar.add_argument("--root", type=Path, default=Path("results"),
+                    help="the results directory (default: results)")
+    rs = sub.add_parser("restore", help="bring run weights back from an archive or from a git "
+                        "commit that still tracked them")
+    rs.add_argument("archive", type=Path, nargs="?", help="an archive made by archive")
+    rs.add_argument("--git", metavar="REV", default=None,
+                    help="restore from git history instead: the weights commit REV tracked")
+    rs.add_argument("--root", type=Path, default=Path("results"),
+                    help="the results directory (default: results)")
     args = parser.parse_args(argv)
+    if args.command in ("archive", "restore"):
+        from tether_gym.training import weights
+
+        try:
+            if args.command == "archive":
+                out = weights.archive(args.out, args.root)
+                print(f"{out} ({out.stat().st_size / 2**20:.1f} MiB), {out}.sha256")
+            elif (args.archive is None) == (args.git is None):
+                parser.error("restore: give an ARCHIVE or --git REV (one of them)")
+            elif args.git is not None:
+                print(weights.restore_from_git(args.git, args.root))
+            else:
+                print(weights.restore(args.archive, args.root))
+        except weights.WeightsError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    from tether_gym.training.weights import WeightsError
+
     if args.command == "ship":
-        print(ship(args.run, args.dest, best=args.best))
+        try:
+            print(ship(args.run, args.dest, best=args.best))
+        except WeightsError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         return 0
     if args.command == "reevaluate":
         from tether_gym.training.evaluation import reevaluate
 
-        for run in args.runs:
-            reevaluate(run)
+        try:
+            for run in args.runs:
+                reevaluate(run)
+        except WeightsError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         return 0
     if args.command == "report":
         print(report(args.runs, args.out, args.figures, args.readme, args.tasks))

@@ -19,6 +19,7 @@ from tether_gym.envs import ConfigError
 from tether_gym.io import atomic_write_json, atomic_write_text
 from tether_gym.replay import record_episode, short_name
 from tether_gym.training.callbacks import BEST_STEM
+from tether_gym.training.weights import require_weights, run_weight_names
 
 __all__ = ["BEST_SUFFIX", "evaluate_and_record", "evaluate_run", "load_trained_policy",
            "reevaluate", "trained_label"]
@@ -102,7 +103,8 @@ def reevaluate(run_dir: Path) -> None:
     rewrite evaluation.md/.csv and episode.rrd, and record when in model.json
     (``"reevaluated"``).  The training config comes from the run's config.yaml; the scenario
     is the registered one with the run's ``env_overrides``, not the copy saved at training
-    time."""
+    time.  Raises :class:`~tether_gym.training.weights.WeightsError` naming the weight files
+    that are missing (git keeps none: restore them first)."""
     from tether_gym.envs import load_scenario
     from tether_gym.registration import resolve_scenario
 
@@ -112,6 +114,10 @@ def reevaluate(run_dir: Path) -> None:
     if not (meta_path.is_file() and config_path.is_file()):
         raise ConfigError(f"{run_dir}: not a finished train.py run (it needs model.json and "
                           "config.yaml)")
+    names = run_weight_names(run_dir)
+    if (run_dir / f"{BEST_STEM}.json").is_file():
+        names += run_weight_names(run_dir, BEST_STEM)
+    require_weights(run_dir, names)
     cfg = yaml.safe_load(config_path.read_text())["train"]
     scenario_config = load_scenario(resolve_scenario(cfg["scenario"])[1],
                                    **cfg["env_overrides"])
