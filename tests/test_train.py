@@ -264,8 +264,9 @@ def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_pa
     (["--set", "n_steps=abc"], "n_steps = 'abc' has the wrong type: expected an integer"),
     (["--set", "policy_kwargs.activation_fn=sigmoid"], "activation_fn = 'sigmoid': allowed"),
     (["--set", "residual=pid"], "residual = 'pid': allowed none, classical"),
-    (["--scenario", "HaloDeploy"], "--scenario: unknown scenario 'HaloDeploy': allowed "
-                                   "HaloStationkeeping, HaloDeployment"),
+    (["--scenario", "HaloDeploy"], "--scenario: unknown scenario 'HaloDeploy' \\(did you "
+                                   "mean 'HaloDeployment'\\?\\): allowed HaloStationkeeping, "
+                                   "HaloDeployment"),
     (["--config", "nonexistent.yaml"], "no such file, nor a shipped training config"),
 ])
 def test_bad_values_name_the_setting(tmp_path, argv, message):

@@ -48,6 +48,22 @@ def task_stem(task: str) -> str:
     return "".join(f"_{c.lower()}" if c.isupper() else c for c in task).lstrip("_")
 
 
+def _did_you_mean(s: str, names: list[str]) -> str:
+    """`` (did you mean 'X'?)`` for the closest accepted spelling of ``s``, or ``""``."""
+    import difflib
+
+    spellings = {}
+    for env_id in SCENARIOS:
+        spellings[env_id.lower()] = env_id
+        spellings[short_name(env_id).lower()] = short_name(env_id)
+    spellings.update({n.lower(): n for n in names})
+    key = s.lower()
+    close = difflib.get_close_matches(key, list(spellings), n=1, cutoff=0.6)
+    if not close:  # a prefix ("HaloDeploy") is close to one name only by its start
+        close = [k for k in spellings if k.startswith(key) and len(key) >= 4][:1]
+    return f" (did you mean {spellings[close[0]]!r}?)" if close else ""
+
+
 def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
     """``(registered id or None, scenario name or YAML path)`` of a scenario given loosely:
     the one resolver of the package (every command's ``--scenario``).
@@ -73,7 +89,8 @@ def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
     if s.endswith((".yaml", ".yml")) and os.path.isfile(s):
         return None, s
     short = ", ".join(short_name(k) for k in SCENARIOS)
-    raise ValueError(f"unknown scenario {s!r}: allowed {short} (short names), their ids "
+    raise ValueError(f"unknown scenario {s!r}{_did_you_mean(s, names)}: allowed {short} (short "
+                     f"names), their ids "
                      f"({', '.join(SCENARIOS)}), scenario names ({', '.join(names)}) or the "
                      "path of an existing .yaml file")
 

@@ -62,7 +62,9 @@ def test_predict_shapes_and_bounds():
     batch, _ = ctl.predict(obs)
     single, _ = ctl.predict(obs[1])
     assert batch.shape == (3, 5) and batch.dtype == np.float32
-    assert np.array_equal(batch[1], single)
+    # the same law row by row; numpy may pick other (BLAS) kernels for a batch than for one
+    # row, so the rows agree to float32 rounding, not bit for bit
+    np.testing.assert_allclose(batch[1], single, rtol=1e-5, atol=1e-7)
     assert np.all(np.abs(batch) <= 1.0)
 
 

@@ -121,6 +121,14 @@ def test_resolve_scenario_accepts_ids_short_names_and_scenario_names():
         "TetherGym/L2StaticReconfiguration-v1"
     with pytest.raises(ValueError, match="unknown scenario 'Halo'.*HaloDeployment"):
         resolve_scenario("Halo")
+    # a near miss names the closest spelling; nothing close, no guess
+    for typo, meant in (("HaloDeploy", "HaloDeployment"), ("halo_retreival", "halo_retrieval"),
+                        ("TetherGym/HaloStationKeeping-v1", "TetherGym/HaloStationkeeping-v1")):
+        with pytest.raises(ValueError, match=f"did you mean '{meant}'"):
+            resolve_scenario(typo)
+    with pytest.raises(ValueError) as exc:
+        resolve_scenario("xyz")
+    assert "did you mean" not in str(exc.value)
 
 
 # ------------------------------------------------------------------------------------------

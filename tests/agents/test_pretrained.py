@@ -34,7 +34,11 @@ def test_shipped_agent_loads_and_acts(short, stem):
     assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
     obs, *_ = env.step(action)
     batch, _ = policy.predict(np.stack([obs, obs]), deterministic=True)
-    assert batch.shape == (2, 5) and np.array_equal(batch[0], batch[1])
+    # Two rows of one torch batch may differ in the last float32 digit: which matmul kernel
+    # runs (and so the summation order) depends on the CPU and the batch size, so the rows
+    # agree to float32 rounding, not bit for bit (seen: -1.1567661e-03 against -1.1567659e-03).
+    assert batch.shape == (2, 5)
+    np.testing.assert_allclose(batch[0], batch[1], rtol=1e-5, atol=1e-6)
 
 
 @pytest.mark.slow
