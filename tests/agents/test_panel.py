@@ -122,17 +122,105 @@ def test_success_and_return_rank_the_panel_alike(task):
     assert all(ret["zero"] < ret[n] for n in strong), (task, ret)
 
 
+#: How far a row of the README's panel may move on another machine, in episodes of 100 (the
+#: success count, and the count of its most common failure).  The physics kernel, the laws and
+#: the controller are deterministic on one machine, but the last bits of libm, numba's code and
+#: torch's kernels differ between CPUs, and a chaotic episode amplifies them.  Measured against
+#: the README's rows (made on another x86-64 machine) on an AMD EPYC without AVX-512: every law,
+#: controller and residual row kept its success count (returns moved by at most 0.004), while
+#: the from-scratch agents moved by 1 to 20 episodes (deployment 57 -> 37 %, retrieval
+#: 98 -> 92 %, station-keeping 100 -> 99 %, static round trip 98 -> 99 %).  They are marginal
+#: policies: where an episode ends on the edge of a success condition, a last-bit difference
+#: decides it.
+SPREAD_EPISODES = 3
+SCRATCH_SPREAD_EPISODES = 25
+
+
+def _cells(table: str) -> dict[str, list[str]]:
+    rows = [line for line in table.splitlines() if line.startswith("| `")]
+    return {r.split("|")[1].strip().strip("`"): [c.strip() for c in r.split("|")[2:-1]]
+            for r in rows}
+
+
+def _failure(cell: str) -> tuple[str, int]:
+    if cell == "—":
+        return "—", 0
+    m = re.fullmatch(r"(.+) \((\d+)/\d+\)", cell)
+    assert m, cell
+    return m.group(1), int(m.group(2))
+
+
+def assert_panel_rows_agree(expected: str, fresh: str, scratch: set[str]) -> None:
+    """The panel table ``fresh`` agrees with ``expected`` row by row within the spread the
+    module's constants state: success and failure counts within their episodes, returns
+    within 0.01 (an agent of ``scratch``: 10.5 per episode of its spread, what a success
+    flip moves), min tension within 5 % (or 1e-10 N) and delta-v within 5 % (or 1e-6 m/s).
+    Everything outside the table (the caption) is equal."""
+    strip = re.compile(r"^\| `.*$", re.M)
+    assert strip.sub("", fresh) == strip.sub("", expected), "the text around the rows differs"
+    old, new = _cells(expected), _cells(fresh)
+    assert list(old) == list(new), (list(old), list(new))
+    for name in old:
+        spread = SCRATCH_SPREAD_EPISODES if name in scratch else SPREAD_EPISODES
+        (s0, r0, f0, t0, v0), (s1, r1, f1, t1, v1) = old[name], new[name]
+        where = f"{name}: {old[name]} against {new[name]}"
+        assert abs(int(s0.rstrip(" %")) - int(s1.rstrip(" %"))) <= spread, where
+        m0, sd0 = map(float, r0.split(" ± "))
+        m1, sd1 = map(float, r1.split(" ± "))
+        if name in scratch:
+            assert abs(m0 - m1) <= 10.5 * spread / 100, where
+        else:
+            assert abs(m0 - m1) <= 0.01 and abs(sd0 - sd1) <= 0.01, where
+        (n0, k0), (n1, k1) = _failure(f0), _failure(f1)
+        assert abs(k0 - k1) <= spread, where
+        if name not in scratch and k0 > spread:
+            assert n0 == n1, where
+        assert float(t1) == pytest.approx(float(t0), rel=0.05, abs=1e-10), where
+        assert float(v1) == pytest.approx(float(v0), rel=0.05, abs=1e-6), where
+
+
+def _scratch_rows() -> set[str]:
+    """The panel's from-scratch agents: every shipped agent but the residuals."""
+    return {f"pretrained/{p.stem}" for p in PRETRAINED_DIR.glob("*.zip")
+            if not p.stem.endswith("_residual")}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("task", PANEL_TASKS)
 def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
-    """The README's panel table of ``task`` is a fresh run of ``python -m tether_gym.agents.evaluate
-    --panel --readme README.md``, bit for bit."""
+    """The README's panel table of ``task`` is what ``tether-gym evaluate --panel --readme
+    README.md`` writes: the same text, and every row within the cross-machine spread of
+    :data:`SPREAD_EPISODES` (:data:`SCRATCH_SPREAD_EPISODES` for the from-scratch agents).
+    On the machine that wrote the README the rows are equal bit for bit (the test of the
+    tiny panel above checks the regeneration itself)."""
     text = README.read_text(encoding="utf-8")
     assert f"<!-- panel:{task} start -->" in text, f"README.md has no panel:{task} markers"
     copy = tmp_path / "README.md"
     copy.write_text(text, encoding="utf-8")
     update_readme_panel(copy, {task: _panel(task)})
-    assert copy.read_text(encoding="utf-8") == text
+    section = re.compile(rf"<!-- panel:{task} start -->\n(.*?)<!-- panel:{task} end -->", re.S)
+    assert section.sub("", copy.read_text(encoding="utf-8")) == section.sub("", text)
+    assert_panel_rows_agree(section.search(text).group(1),
+                            section.search(copy.read_text(encoding="utf-8")).group(1),
+                            _scratch_rows())
+
+
+def test_panel_comparison_catches_what_moves_too_far():
+    """The tolerant comparison is no blank cheque: a success count, a return or a failure
+    moved beyond the stated spread fails it."""
+    head = ("| policy | success | return (mean ± std) | most common failure | min tension (N) "
+            "| Δv, mean (m/s) |\n|---|---|---|---|---|---|\n")
+    base = head + ("| `classical` | 100 % | 10.437 ± 0.003 | — | 1.02e-11 | 2.94e-09 |\n"
+                   "| `pretrained/a` | 57 % | 6.133 ± 4.986 | final length (36/100) | 1e-11 "
+                   "| 0 |\n\ncaption\n")
+    assert_panel_rows_agree(base, base.replace("57 %", "37 %").replace("6.133", "4.131")
+                            .replace("(36/100)", "(56/100)"), {"pretrained/a"})
+    assert_panel_rows_agree(base, base.replace("2.94e-09", "3.66e-09"), {"pretrained/a"})
+    for bad in (base.replace("100 %", "96 %"), base.replace("10.437", "10.45"),
+                base.replace("57 %", "31 %"), base.replace("caption", "other caption"),
+                base.replace("1.02e-11", "2e-10"), base.replace("2.94e-09", "2e-05")):
+        with pytest.raises(AssertionError):
+            assert_panel_rows_agree(base, bad, {"pretrained/a"})
 
 
 def test_every_registered_task_is_in_the_panel():
