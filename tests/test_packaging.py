@@ -1,11 +1,10 @@
-"""The package as a user installs it: a wheel, outside the checkout (issue 12, parts 1 and 2).
+"""The package as a user installs it: a wheel, outside the checkout.
 
 Both tests build the wheel once (``pip wheel --no-deps``; the build backend is the installed
 setuptools, so no network is needed) and are ``slow`` (subprocesses, ~1 minute):
 
 - the import-linter contracts of ``pyproject.toml`` on the package as the wheel lays it out
-  (the repository's top-level ``agents/`` and ``configs/`` are ``tether_gym.agents`` and
-  ``tether_gym.configs`` only there);
+  (the checkout's own run is ``tests/test_layout.py``);
 - a fresh virtual environment (the dependencies come from this interpreter's site-packages,
   ``--system-site-packages``; tether-gym itself only from the wheel), driven from a directory
   outside the checkout: every registered env is made and stepped, ``tether-gym evaluate`` runs
