@@ -1,0 +1,81 @@
+"""The panel: the same policies on every task, in one compact table per task.
+
+On each task of :data:`PANEL_TASKS`, :func:`panel_policies` gives ``zero``, ``random``, the
+paper's law of the task (:data:`PAPER_LAW`), ``classical``, ``classical:noise=0.01``,
+``classical:noise=0.1`` and the shipped agents trained for it (``agents/pretrained/``);
+:func:`evaluate_panel` runs them over the held-out seeds 10000-10099 and
+:func:`panel_markdown` renders the compact tables (policy, success, return, most common
+failure, min tension, Delta-v), each under a ``### <Task>`` heading.  The README's panel
+sections are replaced by :func:`~tether_gym.agents.readme.update_readme_panel`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from tether_gym.agents.results import EvaluationResult
+from tether_gym.agents.runner import DEFAULT_SEED, evaluate
+from tether_gym.registration import task_stem
+from tether_gym.resources import pretrained_dir
+
+__all__ = ["PANEL_NOISE", "PANEL_TASKS", "PAPER_LAW", "PRETRAINED_DIR", "evaluate_panel",
+           "panel_markdown", "panel_policies", "shipped_agents"]
+
+#: The panel's tasks (short names of the registered ids), in table order.
+PANEL_TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval",
+               "L2StaticReconfiguration", "HaloStationkeepingSRP")
+
+#: The paper's law that applies to each task (:mod:`agents.laws`).
+PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
+             "HaloRetrieval": "exponential", "L2StaticReconfiguration": "linear",
+             "HaloStationkeepingSRP": "constant"}
+
+PRETRAINED_DIR = pretrained_dir()
+
+
+def shipped_agents(task: str) -> list[str]:
+    """Stems of the agents shipped for ``task`` in ``agents/pretrained/``: from scratch
+    ``<task>_<algo>.zip`` first, then the residuals on the classical controller
+    ``<task>_<algo>_residual.zip`` (the PPO residuals trained on the v0 tasks)."""
+    stems = sorted(p.stem for p in PRETRAINED_DIR.glob(f"{task_stem(task)}_*.zip"))
+    return sorted(stems, key=lambda s: (s.endswith("_residual"), s))
+
+#: The noise levels of the noisy classical controller in the panel (std, action units).
+PANEL_NOISE = (0.01, 0.1)
+
+
+def panel_policies(task: str) -> dict[str, str]:
+    """``{label: make_policy spec}`` of the panel on ``task`` (a short name of
+    :data:`PANEL_TASKS`): ``zero``, ``random``, the paper's law, ``classical``, the noisy
+    controller at each :data:`PANEL_NOISE` and the shipped agent, if the task has one (its
+    label ``pretrained/<stem>``, independent of the working directory)."""
+    if task not in PAPER_LAW:
+        raise ValueError(f"unknown panel task {task!r}: allowed {', '.join(PANEL_TASKS)}")
+    out = {"zero": "zero", "random": "random", PAPER_LAW[task]: PAPER_LAW[task],
+           "classical": "classical"}
+    for std in PANEL_NOISE:
+        out[f"classical:noise={std:g}"] = f"classical:noise={std:g}"
+    for stem in shipped_agents(task):
+        out[f"pretrained/{stem}"] = str(PRETRAINED_DIR / f"{stem}.zip")
+    return out
+
+
+def evaluate_panel(tasks: Sequence[str] = PANEL_TASKS, n_episodes: int = 100,
+                   seed: int = DEFAULT_SEED, *,
+                   policies: Callable[[str], Mapping[str, Any]] = panel_policies,
+                   progress: Callable[[str], None] | None = None,
+                   **overrides: Any) -> dict[str, EvaluationResult]:
+    """The panel (``policies(task)``, default :func:`panel_policies`) on each task."""
+    out = {}
+    for task in tasks:
+        out[task] = evaluate(dict(policies(task)), task, n_episodes, seed, progress=progress,
+                             **overrides)
+    return out
+
+
+def panel_markdown(results: Mapping[str, EvaluationResult]) -> str:
+    """Every task's compact table, each under a ``### <Task>`` heading."""
+    return "\n".join(f"### {task}\n\n{r.to_markdown()}" for task, r in results.items())
+
+
