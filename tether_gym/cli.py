@@ -7,7 +7,7 @@ subcommand      runs
 ==============  ==================================================================
 ``replay``      one episode of a policy, recorded to an ``.rrd`` file
                 (:func:`tether_gym.replay.record_episode`); open it with ``rerun FILE``
-``evaluate``    ``python -m tether_gym.agents.evaluate`` (policies over held-out seeds)
+``evaluate``    :mod:`tether_gym.agents.evaluate` (policies over held-out seeds)
 ``reproduce``   ``python -m tether_gym.reproduce`` (the paper's numbers; ``--figures``)
 ``benchmark``   ``benchmarks/bench_<name>.py`` (``physics``, ``envs``, ``replay``)
 ==============  ==================================================================
