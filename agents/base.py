@@ -81,8 +81,8 @@ class Policy(ABC):
 @functools.lru_cache(maxsize=32)
 def observation_decoder(cfg: ScenarioConfig) -> ObservationDecoder:
     """The (cached) :class:`~tether_gym.envs.observation.ObservationDecoder` of a scenario,
-    built from the env's own scales (``FormationBatch.observation_decoder``)."""
-    return core.FormationBatch(cfg, 1, parallel=False).observation_decoder()
+    built from the env's own scales (``core.env_params(cfg).observation_decoder()``)."""
+    return core.env_params(cfg).observation_decoder()
 
 
 def decode_observation(obs: np.ndarray, cfg: ScenarioConfig) -> DecodedObservation:

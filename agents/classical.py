@@ -250,12 +250,13 @@ def _reference(orbit_name: str) -> halo.ReferenceHalo:
     return halo.reference_halo(orbit_name)
 
 
-def _reference_key(cfg: ScenarioConfig, batch: core.FormationBatch) -> tuple:
+def _reference_key(cfg: ScenarioConfig, params: core.EnvParams | core.FormationBatch) -> tuple:
+    """The cache key of the scenario's reference (``params.reference``, of either)."""
     o = cfg.orbit
     if o.reference == "l2_point":
-        return ("point", float(batch.reference.states[0, 0]))
+        return ("point", float(params.reference.states[0, 0]))
     name = f"family:{o.family}@{o.az_km}" if o.reference == "family" else o.reference
-    return ("halo", name, float(batch.reference.period))
+    return ("halo", name, float(params.reference.period))
 
 
 class ClassicalController:
@@ -325,13 +326,13 @@ class ClassicalController:
                 else act.max_reel_inward_accel_m_s2)
         self.governed = bool(act.reel_governor)
         self.a_max = cfg.actuators.max_reel_accel_m_s2
-        b = core.FormationBatch(cfg, 1)
+        ep = core.env_params(cfg)
         self.n = cfg.n_tethers
         self.dt_days = cfg.task.control_interval_days
-        self.dt_tau = b.dt
+        self.dt_tau = ep.dt
         self.horizon_days = cfg.task.horizon_days
-        self.mu = b.nominal_mass_ratios
-        self.total_mass = b.total_mass_kg
+        self.mu = ep.nominal_mass_ratios
+        self.total_mass = ep.total_mass_kg
         self.f_max = cfg.actuators.max_thrust_newton
         self.v_max = cfg.actuators.max_reel_rate_m_s
         self._decoder = observation_decoder(cfg)
@@ -341,15 +342,16 @@ class ClassicalController:
                        and cfg.randomization.spin_range_nmean is None)
         # a static formation brakes a payout with the reel's (fast) inward limit
         self.a_brake_payout = a_in if (self.static or not symmetric_reel) else self.a_max
-        self.has_phase = b.reference.has_phase
-        self.l_final_m = units.nd_to_m(b.wl[-1])
+        self.has_phase = ep.reference.has_phase
+        wl = ep.task.wl
+        self.l_final_m = units.nd_to_m(wl[-1])
         self.deploying = (spin_limited_deployment and self.target_spin > 0
-                          and bool(np.any(b.wl[-1] > b.wl[0])))
+                          and bool(np.any(wl[-1] > wl[0])))
         acc_max = units.m_s2_to_nd(self.f_max / self.total_mass) if self.f_max > 0 else 1.0
         r_acc = 1.0 / (thrust_share * acc_max) ** 2
         q_pos = 1.0 / units.km_to_nd(position_scale_km) ** 2
         q_vel = 1.0 / units.m_s_to_nd(velocity_scale_m_s) ** 2
-        self.gains, self.bin_tau = periodic_lqr_gains(_reference_key(cfg, b), b.dt, q_pos,
+        self.gains, self.bin_tau = periodic_lqr_gains(_reference_key(cfg, ep), ep.dt, q_pos,
                                                       q_vel, r_acc)
 
     # ------------------------------------------------------------------------------------

@@ -43,7 +43,6 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
-from tether_gym.physics import units
 
 __all__ = ["ACTION_FRAMES", "LineFrameActions", "LineFrameVecEnv"]
 
@@ -106,8 +105,9 @@ class LineFrameActions:
         self.cfg = cfg
         self.n = cfg.n_tethers
         self.lead = float(lead)
-        self.decoder = core.FormationBatch(cfg, 1).observation_decoder()
-        self.dt_tau = units.days_to_tau(cfg.task.control_interval_days)
+        ep = core.env_params(cfg)
+        self.decoder = ep.observation_decoder()
+        self.dt_tau = ep.dt
         self.observe = bool(observe)
         self.project = bool(project)
         if self.project and self.observe:

@@ -23,6 +23,11 @@ State layout of each formation: the internal state ``y`` of :mod:`tether_gym.phy
 (parent position/velocity in S_L units, each tether's unit vector and its rate), plus the
 reel state (l_i, l_i') in eps*ell and eps*ell*n.  Time is tau = n t.
 
+Every number the batch derives from the scenario (the kernel's :class:`Params` and
+:class:`TaskArrays`, the reference, the observation's scales and bounds, the masses, ...) is an
+:class:`EnvParams`, the value of the pure (cached) function :func:`env_params` of the config,
+as gymnax's ``EnvParams``: the policies read it too, without building a batch.
+
 Random draws happen in Python at reset (:meth:`FormationBatch.reset_member`), each formation
 from its own generator in a fixed order, so B formations seeded s, s+1, ... are exactly B
 scalar environments seeded s, s+1, ...
@@ -30,9 +35,10 @@ scalar environments seeded s, s+1, ...
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from typing import NamedTuple
 
 import numba
@@ -805,8 +811,11 @@ def build_reference(cfg: ScenarioConfig, lengths_nd: np.ndarray, mass_ratios: np
         x_e = statics.equilibrium(lengths_nd, mass_ratios, "corrected")
         s = np.zeros((2, 6))
         s[:, 0] = x_e
-        return Reference(s, np.zeros((2, 3)), 1.0, False, f"L2 equilibrium x_e = {x_e:.3e}",
-                         halo.l2_unstable_mode(x_e))
+        acc = np.zeros((2, 3))
+        mode = halo.l2_unstable_mode(x_e)
+        for arr in (s, acc, mode.vectors):
+            arr.setflags(write=False)  # read-only, as the halo's (cached) samples
+        return Reference(s, acc, 1.0, False, f"L2 equilibrium x_e = {x_e:.3e}", mode)
     if o.reference == "family":
         orbit = halo.halo_orbit(o.az_km, o.family)
         label = f"{o.family} halo A_z = {o.az_km:g} km"
@@ -818,6 +827,190 @@ def build_reference(cfg: ScenarioConfig, lengths_nd: np.ndarray, mass_ratios: np
                      float(ref.period), True, label, ref.unstable_mode)
 
 
+@dataclass(frozen=True, eq=False)
+class EnvParams:
+    """Everything a scenario's batch derives from its config, as gymnax's ``EnvParams``.
+
+    Built by :func:`env_params`, a pure (cached) function of the :class:`ScenarioConfig`:
+    :class:`FormationBatch` takes its numbers from here, and so do the policies that need the
+    control interval, the masses, the schedule or the observation's scales, without building a
+    batch.  Immutable: the dataclass is frozen and every array in it is read-only.  Two
+    instances are equal when all their fields are (arrays element by element); not hashable
+    (the config is the key).
+
+    Attributes:
+        n_tethers: N.
+        model: the equation model of ``physics.equations`` (``eom._equation_model``).
+        sub_masses_kg: (N,) nominal subsatellite masses [kg].
+        total_mass_kg: parent plus subsatellites [kg].
+        nominal_mass_ratios: (N,) m_i/m.
+        l0: (N,) initial tether lengths [eps*ell].
+        reference: the parent's :class:`Reference`.
+        control_interval_days: [days]; dt: the same [tau].
+        horizon_steps: control steps per episode (:func:`horizon_steps`).
+        params: the kernel's :class:`Params`.
+        task: the kernel's :class:`TaskArrays` (the schedule and the reference's samples).
+        obs_scales: the observation's :class:`~.observation.ObsScales`.
+        obs_size: D; obs_low, obs_high: (D,) float32 bounds of every observation.
+    """
+
+    n_tethers: int
+    model: int
+    sub_masses_kg: np.ndarray
+    total_mass_kg: float
+    nominal_mass_ratios: np.ndarray
+    l0: np.ndarray
+    reference: Reference
+    control_interval_days: float
+    dt: float
+    horizon_steps: int
+    params: Params
+    task: TaskArrays
+    obs_scales: ob.ObsScales
+    obs_size: int
+    obs_low: np.ndarray
+    obs_high: np.ndarray
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, EnvParams):
+            return NotImplemented
+        return self is other or _equal(self, other)
+
+    __hash__ = None  # equal instances must hash equal: not hashable, as arrays are not
+
+    def schedule_m(self, steps) -> tuple[np.ndarray, np.ndarray]:
+        """(scheduled lengths, next waypoint's lengths) [m], each (..., N), at these steps,
+        evaluated by the kernel's own schedule at steps x dt [tau]."""
+        steps = np.asarray(steps)
+        flat = steps.reshape(-1)
+        n = self.n_tethers
+        sched = np.empty((flat.size, n))
+        target = np.empty((flat.size, n))
+        for j, k in enumerate(flat.tolist()):
+            waypoint_lengths(self.task.wt, self.task.wl, self.params.interp, k * self.dt, sched[j],
+                             target[j])
+        shape = (*steps.shape, n)
+        return (units.nd_to_m(sched).reshape(shape), units.nd_to_m(target).reshape(shape))
+
+    def observation_decoder(self) -> ob.ObservationDecoder:
+        """The inverse of the scenario's observation encoding (SI units)."""
+        return ob.ObservationDecoder.from_params(self)
+
+
+def _equal(a, b) -> bool:
+    """a == b, arrays element by element, tuples and dataclasses field by field."""
+    if a is b:
+        return True
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.dtype == b.dtype
+                and np.array_equal(a, b))
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
+    if is_dataclass(a):
+        return all(_equal(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
+    return bool(a == b)
+
+
+def _read_only(a) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+@functools.lru_cache(maxsize=64)
+def env_params(cfg: ScenarioConfig) -> EnvParams:
+    """The :class:`EnvParams` of a scenario: a pure function of ``cfg`` (cached, so equal
+    configs share one instance; :class:`ScenarioConfig` is frozen and hashable).
+
+    The reference is built here (:func:`build_reference`; a halo's correction and samples are
+    cached by :mod:`tether_gym.physics.halo`); no batch is built and no formation is flown.
+    """
+    n = cfg.n_tethers
+    f, task, act, rw, sc, term, ph = (cfg.formation, cfg.task, cfg.actuators, cfg.reward,
+                                      cfg.success, cfg.termination, cfg.physics)
+    model = eom._equation_model(ph.equations)
+    masses = _read_only(np.asarray(f.sub_masses_kg, dtype=np.float64))
+    total_mass_kg = f.parent_mass_kg + float(masses.sum())
+    nominal_mass_ratios = _read_only(masses / total_mass_kg)
+    l0 = _read_only(units.m_to_nd(np.asarray(f.tether_length_m, dtype=np.float64)))
+    reference = build_reference(cfg, l0, nominal_mass_ratios)
+    dt = units.days_to_tau(task.control_interval_days)
+    n_steps = horizon_steps(task)
+    # schedule
+    wt = units.days_to_tau(np.array([t for t, _ in task.length_schedule]))
+    wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
+    jumps = np.abs(np.diff(wl, axis=0)).max(axis=0) if len(wl) > 1 else 0.0
+    lscale = np.maximum(jumps, 0.1 * wl.max(axis=0))
+    spin_hi = max(abs(f.spin_nmean), task.target_spin_nmean)
+    if cfg.randomization.spin_range_nmean is not None:
+        spin_hi = max(spin_hi, *map(abs, cfg.randomization.spin_range_nmean))
+    l_ref = float(max(l0.max(), wl.max()))
+    accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
+                else act.max_reel_inward_accel_m_s2)
+    params = Params(
+        dt=dt, horizon=n_steps,
+        interp=1 if task.interpolation == "exponential" else 0,
+        vmax=units.m_s_to_nd(act.max_reel_rate_m_s),
+        accel_out=units.m_s2_to_nd(act.max_reel_accel_m_s2),
+        accel_in=units.m_s2_to_nd(accel_in),
+        fmax=units.force_newton_to_nd(act.max_thrust_newton, total_mass_kg),
+        lmin=units.m_to_nd(act.min_tether_length_m),
+        lmax=units.m_to_nd(act.max_tether_length_m),
+        governor=bool(act.reel_governor),
+        governor_min_tension_newton=act.governor_min_tension_newton,
+        governor_max_ratio=(float(act.governor_max_length_ratio)
+                            if act.reel_governor and act.governor_max_length_ratio
+                            else 0.0),
+        governor_reel_in_pace=(float(act.governor_reel_in_pace)
+                               if act.reel_governor and act.governor_reel_in_pace
+                               else 0.0),
+        srp_on=bool(cfg.srp.srp_enabled),
+        period=float(reference.period), has_phase=bool(reference.has_phase),
+        t_ref0=-cfg.orbit.start_phase * float(reference.period),
+        target_spin_nmean=task.target_spin_nmean, total_mass_kg=total_mass_kg,
+        success_bonus=rw.success_bonus, quality_budget=rw.quality_budget,
+        potential_budget=rw.potential_budget, final_length_budget=rw.final_length_budget,
+        waypoint_budget=rw.waypoint_budget,
+        termination_penalty=rw.termination_penalty,
+        w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight,
+        spin_floor_nmean=rw.spin_floor_nmean,
+        w_plane=rw.plane_weight, plane_scale_deg=rw.plane_scale_deg,
+        w_config=rw.config_weight, spacing_scale_deg=rw.spacing_scale_deg,
+        w_halo=rw.halo_weight, halo_scale_km=rw.halo_scale_km,
+        mode_scale_km=rw.halo_mode_scale_km,
+        w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
+        w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
+        w_limit=rw.reel_limit_weight,
+        length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
+        max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
+        min_final_spin_nmean=sc.min_final_spin_nmean, max_halo_km=sc.halo_tolerance_km,
+        slack_tension_newton=term.slack_tension_newton, min_separation_m=term.min_separation_m,
+        halo_limit_km=term.max_halo_deviation_km,
+        rtol=ph.rtol, atol=ph.atol, max_steps=int(ph.max_steps_per_interval),
+    )
+    task_arrays = TaskArrays(wt=_read_only(wt), wl=_read_only(wl),
+                             ref_states=np.ascontiguousarray(reference.states),
+                             ref_acc=np.ascontiguousarray(reference.accelerations),
+                             ref_mode=np.ascontiguousarray(reference.mode.vectors))
+    # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9)
+    obs_scales = ob.ObsScales(
+        pos_den=max(1.0, math.asinh(term.max_halo_deviation_km / ob.OBS_POS_SMALL_KM)),
+        vel_den=math.asinh(ob.OBS_VEL_MAX_M_S / ob.OBS_VEL_SMALL_M_S),
+        spin_scale=max(spin_hi, 1.0), tension_ref=l_ref * ((spin_hi + 1.0) ** 2 + 8.0),
+        vmax=units.m_s_to_nd(act.max_reel_rate_m_s), lscale=_read_only(lscale),
+        horizon=n_steps)
+    obs_low, obs_high = ob.observation_bounds(obs_scales, n, act.min_tether_length_m,
+                                              act.max_tether_length_m)
+    return EnvParams(
+        n_tethers=n, model=model, sub_masses_kg=masses, total_mass_kg=total_mass_kg,
+        nominal_mass_ratios=nominal_mass_ratios, l0=l0, reference=reference,
+        control_interval_days=float(task.control_interval_days), dt=dt, horizon_steps=n_steps,
+        params=params, task=task_arrays, obs_scales=obs_scales,
+        obs_size=ob.observation_size(n), obs_low=_read_only(obs_low),
+        obs_high=_read_only(obs_high))
+
+
 class FormationBatch:
     """B formations of one scenario, advanced together by the compiled kernel.
 
@@ -827,9 +1020,11 @@ class FormationBatch:
         parallel: threads over formations (None: when B >= 64).  Results do not depend on it.
 
     Attributes:
-        params: the kernel's :class:`Params`; task: its :class:`TaskArrays`; state: the
-            :class:`BatchState`; output: the :class:`BatchOutput` of the last step or reset;
-            obs_scales: the observation's :class:`~.observation.ObsScales`.
+        env_params: the scenario's :class:`EnvParams` (:func:`env_params`); its fields are
+            also attributes of the batch (``params``: the kernel's :class:`Params`, ``task``:
+            its :class:`TaskArrays`, ``obs_scales``, ``reference``, ``dt``, ``l0``, ...).
+        state: the :class:`BatchState`; output: the :class:`BatchOutput` of the last step or
+            reset.
     """
 
     def __init__(self, cfg: ScenarioConfig, num: int, parallel: bool | None = None):
@@ -838,87 +1033,22 @@ class FormationBatch:
         self.cfg = cfg
         self.num = int(num)
         self.parallel = self.num >= PARALLEL_MIN_BATCH if parallel is None else bool(parallel)
-        n = cfg.n_tethers
+        ep = env_params(cfg)
+        self.env_params = ep
+        n = ep.n_tethers
         self.n_tethers = n
-        f, task, act, rw, sc, term, ph = (cfg.formation, cfg.task, cfg.actuators, cfg.reward,
-                                          cfg.success, cfg.termination, cfg.physics)
-        self.model = eom._equation_model(ph.equations)
-        masses = np.asarray(f.sub_masses_kg, dtype=np.float64)
-        self.total_mass_kg = f.parent_mass_kg + float(masses.sum())
-        self.nominal_mass_ratios = masses / self.total_mass_kg
-        self.l0 = units.m_to_nd(np.asarray(f.tether_length_m, dtype=np.float64))
-        self.reference = build_reference(cfg, self.l0, self.nominal_mass_ratios)
-        dt = units.days_to_tau(task.control_interval_days)
-        self.dt = dt
-        self.horizon_steps = horizon_steps(task)
-        # schedule
-        wt = units.days_to_tau(np.array([t for t, _ in task.length_schedule]))
-        wl = units.m_to_nd(np.array([ls for _, ls in task.length_schedule], dtype=float))
-        jumps = np.abs(np.diff(wl, axis=0)).max(axis=0) if len(wl) > 1 else 0.0
-        lscale = np.maximum(jumps, 0.1 * wl.max(axis=0))
-        spin_hi = max(abs(f.spin_nmean), task.target_spin_nmean)
-        if cfg.randomization.spin_range_nmean is not None:
-            spin_hi = max(spin_hi, *map(abs, cfg.randomization.spin_range_nmean))
-        l_ref = float(max(self.l0.max(), wl.max()))
-        accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
-                    else act.max_reel_inward_accel_m_s2)
-        self.params = Params(
-            dt=dt, horizon=self.horizon_steps,
-            interp=1 if task.interpolation == "exponential" else 0,
-            vmax=units.m_s_to_nd(act.max_reel_rate_m_s),
-            accel_out=units.m_s2_to_nd(act.max_reel_accel_m_s2),
-            accel_in=units.m_s2_to_nd(accel_in),
-            fmax=units.force_newton_to_nd(act.max_thrust_newton, self.total_mass_kg),
-            lmin=units.m_to_nd(act.min_tether_length_m),
-            lmax=units.m_to_nd(act.max_tether_length_m),
-            governor=bool(act.reel_governor),
-            governor_min_tension_newton=act.governor_min_tension_newton,
-            governor_max_ratio=(float(act.governor_max_length_ratio)
-                                if act.reel_governor and act.governor_max_length_ratio
-                                else 0.0),
-            governor_reel_in_pace=(float(act.governor_reel_in_pace)
-                                   if act.reel_governor and act.governor_reel_in_pace
-                                   else 0.0),
-            srp_on=bool(cfg.srp.srp_enabled),
-            period=float(self.reference.period), has_phase=bool(self.reference.has_phase),
-            t_ref0=-cfg.orbit.start_phase * float(self.reference.period),
-            target_spin_nmean=task.target_spin_nmean, total_mass_kg=self.total_mass_kg,
-            success_bonus=rw.success_bonus, quality_budget=rw.quality_budget,
-            potential_budget=rw.potential_budget, final_length_budget=rw.final_length_budget,
-            waypoint_budget=rw.waypoint_budget,
-            termination_penalty=rw.termination_penalty,
-            w_spin=rw.spin_weight, w_floor=rw.spin_floor_weight,
-            spin_floor_nmean=rw.spin_floor_nmean,
-            w_plane=rw.plane_weight, plane_scale_deg=rw.plane_scale_deg,
-            w_config=rw.config_weight, spacing_scale_deg=rw.spacing_scale_deg,
-            w_halo=rw.halo_weight, halo_scale_km=rw.halo_scale_km,
-            mode_scale_km=rw.halo_mode_scale_km,
-            w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
-            w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
-            w_limit=rw.reel_limit_weight,
-            length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
-            max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
-            min_final_spin_nmean=sc.min_final_spin_nmean, max_halo_km=sc.halo_tolerance_km,
-            slack_tension_newton=term.slack_tension_newton, min_separation_m=term.min_separation_m,
-            halo_limit_km=term.max_halo_deviation_km,
-            rtol=ph.rtol, atol=ph.atol, max_steps=int(ph.max_steps_per_interval),
-        )
-        self.task = TaskArrays(wt=wt, wl=wl,
-                               ref_states=np.ascontiguousarray(self.reference.states),
-                               ref_acc=np.ascontiguousarray(self.reference.accelerations),
-                               ref_mode=np.ascontiguousarray(self.reference.mode.vectors))
-        # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9)
-        self.obs_scales = ob.ObsScales(
-            pos_den=max(1.0, math.asinh(term.max_halo_deviation_km / ob.OBS_POS_SMALL_KM)),
-            vel_den=math.asinh(ob.OBS_VEL_MAX_M_S / ob.OBS_VEL_SMALL_M_S),
-            spin_scale=max(spin_hi, 1.0), tension_ref=l_ref * ((spin_hi + 1.0) ** 2 + 8.0),
-            vmax=units.m_s_to_nd(act.max_reel_rate_m_s), lscale=lscale,
-            horizon=self.horizon_steps)
-        for arr in (wt, wl, lscale):
-            arr.setflags(write=False)
-        self.obs_size = ob.observation_size(n)
-        self.obs_low, self.obs_high = ob.observation_bounds(
-            self.obs_scales, n, act.min_tether_length_m, act.max_tether_length_m)
+        self.model = ep.model
+        self.total_mass_kg = ep.total_mass_kg
+        self.nominal_mass_ratios = ep.nominal_mass_ratios
+        self.l0 = ep.l0
+        self.reference = ep.reference
+        self.dt = ep.dt
+        self.horizon_steps = ep.horizon_steps
+        self.params = ep.params
+        self.task = ep.task
+        self.obs_scales = ep.obs_scales
+        self.obs_size = ep.obs_size
+        self.obs_low, self.obs_high = ep.obs_low, ep.obs_high
         B = self.num
         self.state = BatchState(
             y=np.zeros((B, 6 + 6 * n)), l=np.tile(self.l0, (B, 1)), ld=np.zeros((B, n)),
@@ -988,24 +1118,14 @@ class FormationBatch:
         return self.obs_scales.lscale
 
     def schedule_m(self, steps) -> tuple[np.ndarray, np.ndarray]:
-        """(scheduled lengths, next waypoint's lengths) [m], each (..., N), at these steps,
-        evaluated by the kernel's own schedule at steps x dt [tau]."""
-        steps = np.asarray(steps)
-        flat = steps.reshape(-1)
-        n = self.n_tethers
-        sched = np.empty((flat.size, n))
-        target = np.empty((flat.size, n))
-        for j, k in enumerate(flat.tolist()):
-            waypoint_lengths(self.task.wt, self.task.wl, self.params.interp, k * self.dt, sched[j],
-                        target[j])
-        shape = (*steps.shape, n)
-        return (units.nd_to_m(sched).reshape(shape), units.nd_to_m(target).reshape(shape))
+        """(scheduled lengths, next waypoint's lengths) [m], each (..., N), at these steps
+        (:meth:`EnvParams.schedule_m`)."""
+        return self.env_params.schedule_m(steps)
 
     def observation_decoder(self) -> ob.ObservationDecoder:
-        """The inverse of this batch's observation encoding (SI units)."""
-        return ob.ObservationDecoder(self.obs_scales, self.schedule_m,
-                                     self.cfg.task.control_interval_days,
-                                     self.cfg.formation.sub_masses_kg)
+        """The inverse of this batch's observation encoding (SI units)
+        (:meth:`EnvParams.observation_decoder`)."""
+        return self.env_params.observation_decoder()
 
     # -- reset ---------------------------------------------------------------------------
     def randomization_for(self, options: Mapping | None) -> RandomizationConfig:

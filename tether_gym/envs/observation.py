@@ -237,10 +237,12 @@ class DecodedObservation:
 class ObservationDecoder:
     """The inverse of :func:`encode` for one scenario, from the env's own scales.
 
+    Built from a scenario's parameters by :meth:`from_params` (``core.env_params(cfg)``).
+
     Args:
-        scales: the scenario's :class:`ObsScales` (``FormationBatch.obs_scales``).
+        scales: the scenario's :class:`ObsScales` (``EnvParams.obs_scales``).
         schedule: a callable ``steps -> (scheduled lengths, next waypoint's lengths)`` [m],
-            each (..., N) (``FormationBatch.schedule_m``).
+            each (..., N) (``EnvParams.schedule_m``).
         control_interval_days: [days].
         sub_masses_kg: (N,) nominal subsatellite masses [kg].
 
@@ -267,6 +269,12 @@ class ObservationDecoder:
         self.max_reel_rate_m_s = float(units.nd_to_m_s(scales.vmax))
         self.horizon_steps = int(scales.horizon)
         self.control_interval_days = float(control_interval_days)
+
+    @classmethod
+    def from_params(cls, params) -> ObservationDecoder:
+        """The decoder of a scenario's :class:`~tether_gym.envs.core.EnvParams`."""
+        return cls(params.obs_scales, params.schedule_m, params.control_interval_days,
+                   params.sub_masses_kg)
 
     def steps(self, obs: np.ndarray) -> np.ndarray:
         """Control steps since the reset, from the horizon fraction left (exact: rounded)."""
