@@ -324,6 +324,33 @@ class ActuatorConfig(_Section):
     max_thrust_newton: float = _spec(1e-7, "float", 0.0, 10.0, unit="N",
                                 doc="maximum parent thrust (|F| at |action| = 1); it must stay "
                                     "well below the tether tensions, ~1e-7 N at 200 m, 10 n")
+    reel_command: str = _spec("rate", "str", choices=("rate", "target"),
+                              doc="what a reel action commands: 'rate', the reel rate "
+                                  "(action x max_reel_rate_m_s); 'target', a length: the "
+                                  "action maps linearly onto reel_target_range_m (-1 its "
+                                  "low end, +1 its high end), the reel runs at (target - l)/"
+                                  "reel_target_time_days within its rate limit and stops at "
+                                  "the target (the target is a stop, as the length limits "
+                                  "are, with the same braking curve), so zero-mean "
+                                  "exploration moves the mean target, not a ratchet of the "
+                                  "rates")
+    reel_target_range_m: tuple[float, float] | None = _spec(
+        None, "range", 0.0, 1e9, unit="m", optional=True,
+        doc="with reel_command 'target': the lengths actions -1 and +1 ask for, within "
+            "[min_tether_length_m, max_tether_length_m]; null: those limits")
+    reel_target_time_days: float = _spec(15.0, "float", 0.0, 1e4, lo_open=True, unit="days",
+                                         doc="with reel_command 'target': the time constant "
+                                             "of the reel's approach to its target")
+    thrust_frame: str = _spec("rotating", "str", choices=("rotating", "tether_line"),
+                              doc="the parent's thrust action: 'rotating', a force in the "
+                                  "rotating frame (x, y, z) x max_thrust_newton; "
+                                  "'tether_line' (N = 2), only its part along the tether "
+                                  "line u_1 - u_2, aimed at the line as it will be halfway "
+                                  "through the interval, is fired: a force across a "
+                                  "collinear pair turns its tethers oppositely (scissors "
+                                  "it).  While the line turns by more than 1 rad per "
+                                  "interval the force is fired as commanded (a held force "
+                                  "sweeps across the line and averages out)")
 
 
 class RewardConfig(_Section):
@@ -776,6 +803,15 @@ class ScenarioConfig(BaseModel):
                 if not a.min_tether_length_m <= length <= a.max_tether_length_m:
                     raise ConfigError(f"task.length_schedule[{i}][1][{j}] = {length!r} is out "
                                       f"of range: allowed {lim}")
+        if a.reel_target_range_m is not None:
+            lo_t, hi_t = a.reel_target_range_m
+            if not (a.min_tether_length_m <= lo_t < hi_t <= a.max_tether_length_m):
+                raise ConfigError(f"actuators.reel_target_range_m = {list(a.reel_target_range_m)!r}"
+                                  f" is out of range: allowed lo < hi within {lim}")
+        if a.thrust_frame == "tether_line" and n != 2:
+            raise ConfigError(f"actuators.thrust_frame = 'tether_line' needs a pair of "
+                              f"tethers (N = 2), this formation has N = {n}: allowed "
+                              "'rotating'")
         steps = self.task.horizon_days / self.task.control_interval_days
         if steps > 1_000_000:
             raise ConfigError(f"task.horizon_days / task.control_interval_days = {steps:.0f} "

@@ -72,6 +72,11 @@ class Params(NamedTuple):
     governor_min_tension_newton: float
     governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
     governor_reel_in_pace: float  # reel-in speed-up / tension-safe acceleration (0: off)
+    reel_target: bool  # reel actions are target lengths (actuators.reel_command: target)
+    target_lo: float  # the length action -1 asks for
+    target_hi: float  # the length action +1 asks for
+    target_time: float  # the reel's time constant toward its target [tau]
+    thrust_line: bool  # thrust fired along the tether line (actuators.thrust_frame)
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
@@ -205,6 +210,11 @@ FAIL_ENDED, FAIL_FINAL, FAIL_WAYPOINT, FAIL_PLANE, FAIL_SPACING, FAIL_SPIN, FAIL
 GOVERNOR_ITERATIONS = 6
 #: The governor aims at this multiple of the tension margin when it corrects an interval.
 GOVERNOR_AIM = 1.5
+#: thrust_frame 'tether_line': the thrust is aimed at the line as it will be this fraction
+#: through the interval, and fired as commanded while the line turns by more than
+#: LINE_TURN_MAX_RAD per interval (as the classical controller fires its force)
+LINE_LEAD = 0.5
+LINE_TURN_MAX_RAD = 1.0
 
 PARALLEL_MIN_BATCH = 64
 
@@ -552,7 +562,23 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         l_short = min(l_short, s.l[b, i])
         l_long = max(l_long, s.l[b, i])
     for i in range(n):
-        c = min(1.0, max(-1.0, a[i])) * p.vmax
+        ai = min(1.0, max(-1.0, a[i]))
+        li = s.l[b, i]
+        ldi = s.ld[b, i]
+        lo_stop = p.lmin
+        hi_stop = p.lmax
+        if p.reel_target:
+            # a target length: approached at (target - l)/T within the rate limit, and a stop
+            # on the way (the braking curve below treats it as it treats the length limits)
+            tgt = p.target_lo + 0.5 * (ai + 1.0) * (p.target_hi - p.target_lo)
+            c = min(p.vmax, max(-p.vmax, (tgt - li) / p.target_time))
+            if tgt < li:
+                lo_stop = max(p.lmin, tgt)
+            else:
+                hi_stop = min(p.lmax, tgt)
+        else:
+            c = ai * p.vmax
+        c_asked = c
         # the governor's length-spread limit: no payout on a tether already ratio x the
         # shortest, no reel-in on one already 1/ratio x the longest (a formation of unequal
         # lengths swings its parent about the centre of mass and can slacken the short one)
@@ -561,10 +587,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
                 c = min(c, 0.0)
             if s.l[b, i] * p.governor_max_ratio <= l_long:
                 c = max(c, 0.0)
-        li = s.l[b, i]
-        ldi = s.ld[b, i]
-        room_in = max(li - p.lmin + 0.5 * ldi * dt, 0.0)
-        room_out = max(p.lmax - li - 0.5 * ldi * dt, 0.0)
+        room_in = max(li - lo_stop + 0.5 * ldi * dt, 0.0)
+        room_out = max(hi_stop - li - 0.5 * ldi * dt, 0.0)
         # braking a reel-in unloads the tether: with the governor on, assume no more than
         # half the tension the tether would carry at l'' = 0 (T/m_i + l''), scaled down to the
         # floor's length (a static tether's tension is ~ 9 n^2 l), so the reel can stop
@@ -587,13 +611,13 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             b_in = min(a_out, max(0.5 * t0_i * scale, 1e-6 * a_out))
         s_in = b_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_in / b_in) - 1.5 * dt)
         s_out = a_in * (math.sqrt(2.25 * dt * dt + 2.0 * room_out / a_in) - 1.5 * dt)
-        lo = max(-s_in, 2.0 * (p.lmin - li) / dt - ldi)
-        hi = min(s_out, 2.0 * (p.lmax - li) / dt - ldi)
+        lo = max(-s_in, 2.0 * (lo_stop - li) / dt - ldi)
+        hi = min(s_out, 2.0 * (hi_stop - li) / dt - ldi)
         c = max(min(c, hi), lo)
         # the part of the command the limits removed (reward.reel_limit_weight): at a length
         # floor every further reel-in command flies the same, so without it nothing in the
         # return tells a policy parked there that its command is wasted
-        limited += min(1.0, abs(min(1.0, max(-1.0, a[i])) * p.vmax - c) / p.vmax) / n
+        limited += min(1.0, abs(c_asked - c) / p.vmax) / n
         # 2. reel actuator: the rate ramps linearly over the interval toward the command,
         #    -a_in <= l'' <= a_out (one smooth polynomial piece per interval)
         acc[i] = min(a_out, max(-a_in, (c - ldi) / dt))
@@ -608,6 +632,34 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
+    if p.thrust_line and n == 2:
+        # only the part along the tether line u_1 - u_2 is fired, aimed at the line as it
+        # will be LINE_LEAD through the interval (it turns about z at the mean theta')
+        ux = s.y[b, 6] - s.y[b, 12]
+        uy = s.y[b, 7] - s.y[b, 13]
+        uz = s.y[b, 8] - s.y[b, 14]
+        spin = 0.0
+        for i in range(2):
+            o = 6 + 6 * i
+            rho2 = s.y[b, o] ** 2 + s.y[b, o + 1] ** 2
+            if rho2 > 1e-24:
+                spin += 0.5 * (s.y[b, o] * s.y[b, o + 4] - s.y[b, o + 1] * s.y[b, o + 3]) / rho2
+        if abs(spin) * dt <= LINE_TURN_MAX_RAD:
+            beta = LINE_LEAD * spin * dt
+            cb = math.cos(beta)
+            sb = math.sin(beta)
+            ax = cb * ux - sb * uy
+            ay = sb * ux + cb * uy
+            an = math.sqrt(ax * ax + ay * ay + uz * uz)
+            if an > 1e-12:
+                ax /= an
+                ay /= an
+                az = uz / an
+                along = fp[0] * ax + fp[1] * ay + fp[2] * az
+                fp[0] = along * ax
+                fp[1] = along * ay
+                fp[2] = along * az
+                thrust_frac = abs(along) / p.fmax if p.fmax > 0.0 else 0.0
     fsub = np.zeros((n, 3))
     if p.srp_on:
         # solar radiation pressure: the forces physics.srp built at the reset
@@ -948,6 +1000,8 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
     l_ref = float(max(l0.max(), wl.max()))
     accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
                 else act.max_reel_inward_accel_m_s2)
+    target_range = (act.reel_target_range_m if act.reel_target_range_m is not None
+                    else (act.min_tether_length_m, act.max_tether_length_m))
     params = Params(
         dt=dt, horizon=n_steps,
         interp=1 if task.interpolation == "exponential" else 0,
@@ -965,6 +1019,10 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         governor_reel_in_pace=(float(act.governor_reel_in_pace)
                                if act.reel_governor and act.governor_reel_in_pace
                                else 0.0),
+        reel_target=act.reel_command == "target",
+        target_lo=units.m_to_nd(target_range[0]), target_hi=units.m_to_nd(target_range[1]),
+        target_time=units.days_to_tau(act.reel_target_time_days),
+        thrust_line=act.thrust_frame == "tether_line",
         srp_on=bool(cfg.srp.srp_enabled),
         period=float(reference.period), has_phase=bool(reference.has_phase),
         t_ref0=-cfg.orbit.start_phase * float(reference.period),

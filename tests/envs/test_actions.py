@@ -1,0 +1,194 @@
+"""The actuator options ``reel_command: target`` and ``thrust_frame: tether_line``.
+
+Exploration must not steer the formation by itself.  With rate commands a reel-in follows a
+command within one interval and a payout at the tension's pace, so zero-mean reel noise
+ratchets the tethers inward; a force across a collinear pair turns its tethers oppositely.
+The two options put the cure in the env: a reel action asks for a *length* (the reel stops
+there), and only the part of the thrust along the tether line is fired.
+
+Zero-mean here is exact: the episodes come in antithetic pairs (actions a and -a, held for
+the same steps), so any change of the mean length is the actuator's asymmetry, not sampling.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+from tether_gym.envs import ConfigError, load_scenario
+from tether_gym.envs.vector_env import TetherFormationVectorEnv
+from tether_gym.physics import units
+
+B = 16  # 8 antithetic pairs
+HOLDS = (1, 2, 5, 20, 100)
+TARGET = dict(reel_command="target", governor_reel_in_pace=0.5)
+
+
+def _venv(scenario: str, **ov) -> TetherFormationVectorEnv:
+    return TetherFormationVectorEnv(B, scenario=scenario, autoreset_mode=AutoresetMode.DISABLED,
+                                    **ov)
+
+
+def _mean_length(scenario: str, days: int, hold: int | None, seed: int = 0, **ov):
+    """Mean tether length [m] after ``days`` under antithetic uniform reel actions redrawn
+    every ``hold`` steps (None: action 0), zero thrust; and how many episodes terminated."""
+    env = _venv(scenario, **ov)
+    env.reset(seed=seed)
+    n = env.config.n_tethers
+    rng = np.random.default_rng(seed + 1000 * (hold or 0))
+    a = np.zeros((B, n + 3), np.float32)
+    ended = np.zeros(B, dtype=bool)
+    for k in range(days):
+        if hold and k % hold == 0:
+            half = rng.uniform(-1.0, 1.0, (B // 2, n))
+            a[:, :n] = np.concatenate([half, -half])
+        _, _, term, trunc, _ = env.step(a)
+        ended |= term
+        if np.all(ended | trunc):
+            break
+    return float(units.nd_to_m(env._batch.l.mean())), int(ended.sum())
+
+
+def _drift_percent(scenario, days, hold, **ov) -> tuple[float, int]:
+    cfg = load_scenario(scenario, **ov)
+    lo, hi = cfg.actuators.reel_target_range_m or (cfg.actuators.min_tether_length_m,
+                                                   cfg.actuators.max_tether_length_m)
+    base, _ = _mean_length(scenario, days, None, **ov)
+    mean, ended = _mean_length(scenario, days, hold, **ov)
+    return 100.0 * (mean - base) / (hi - lo), ended
+
+
+def test_defaults_are_the_v1_commands():
+    a = load_scenario("halo_retrieval").actuators
+    assert (a.reel_command, a.thrust_frame, a.reel_target_range_m) == ("rate", "rotating", None)
+
+
+def test_bad_settings_name_the_field_and_the_range():
+    with pytest.raises(ConfigError, match=r"actuators.reel_target_range_m = \[10.0, 700.0\] "
+                       r"is out of range: allowed lo < hi within \[45, 600\] m"):
+        load_scenario("halo_retrieval", reel_target_range_m=[10.0, 700.0])
+    with pytest.raises(ConfigError, match="reel_command"):
+        load_scenario("halo_retrieval", reel_command="length")
+    with pytest.raises(ConfigError, match=r"thrust_frame = 'tether_line' needs a pair of "
+                       r"tethers \(N = 2\), this formation has N = 3"):
+        load_scenario("formation", sub_masses_kg=[50.0, 50.0, 50.0], thrust_frame="tether_line")
+
+
+@pytest.mark.parametrize("action, expected_m", [(0.5, 225.0), (-0.6, 170.0)])
+def test_a_target_is_approached_and_is_a_stop(action, expected_m):
+    """HaloStationkeeping (range 150-250 m): a held action a asks for 150 + (a + 1)/2 x 100 m;
+    the reel closes the gap with the 15-day time constant and never passes the target."""
+    env = _venv("halo_stationkeeping", reel_command="target")
+    env.reset(seed=3)
+    a = np.zeros((B, 5), np.float32)
+    a[:, :2] = action
+    lengths = []
+    for _ in range(150):
+        _, _, term, _, info = env.step(a)
+        assert not term.any()
+        lengths.append(info["tether_length_m"])
+    lengths = np.array(lengths)  # (steps, B, N)
+    np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
+    start = 200.0
+    assert np.all((lengths - expected_m) * np.sign(start - expected_m) >= -1e-3)  # no overshoot
+    # about a 15-day first-order approach: ~63 % of the way after 15 days, beyond the ramp
+    frac = (start - lengths[14].mean()) / (start - expected_m)
+    assert 0.45 < frac < 0.75, frac
+
+
+@pytest.mark.parametrize("hold", HOLDS)
+def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
+    """HaloStationkeeping, 120 days: measured -0.4 to +1.5 % of the 100 m range with targets
+    (and the task's reel-in pace); rate commands lose 48 % at hold 1 (next test)."""
+    drift, ended = _drift_percent("halo_stationkeeping", 120, hold, **TARGET)
+    assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
+def test_rate_commands_ratchet_where_targets_do_not():
+    drift, _ = _drift_percent("halo_stationkeeping", 120, 1)
+    assert drift < -30.0, drift  # measured -47.7 % of the range
+
+
+@pytest.mark.parametrize("hold", HOLDS)
+def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
+    """HaloRetrieval, range 50-500 m, 200 days: measured within 0.6 % over 460 days."""
+    drift, ended = _drift_percent("halo_retrieval", 200, hold, reel_target_range_m=[50, 500],
+                                  **TARGET)
+    assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
+@pytest.mark.xfail(strict=True, reason="L2StaticReconfiguration with targets redrawn every "
+                   "step drifts -22.6 % of its 10-50 km range (measured; -13.3 % at hold 2, "
+                   "-4.3 % at 5, within 0.5 % from 20): a payout is braked at the hardware's "
+                   "rate, a reel-in only as fast as the tension allows, so a target that flips "
+                   "every day stops the payouts at once and lets the reel-ins coast")
+def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip():
+    drift, _ = _drift_percent("l2_static_reconfiguration", 200, 1,
+                              reel_target_range_m=[10000, 50000], reel_command="target")
+    assert abs(drift) <= 5.0, drift
+
+
+@pytest.mark.xfail(strict=True, reason="HaloDeployment with targets over 50-500 m: held "
+                   "random targets slacken 1-8 of 16 episodes (measured; 8 at hold 20): the "
+                   "range's centre leaves the formation almost without spin (h = l^2 (theta' "
+                   "+ 1) is kept: 30 n at 50 m is 0.02 n at 275 m), where the tidal tension "
+                   "across the Sun line is negative; the governor does not prevent it")
+def test_held_zero_mean_targets_keep_the_deployment_taut():
+    _, ended = _drift_percent("halo_deployment", 460, 20, reel_target_range_m=[50, 500],
+                              **TARGET)
+    assert ended == 0, ended
+
+
+def _random_thrust(frame: str, hold: int) -> dict:
+    env = _venv("halo_stationkeeping", thrust_frame=frame)
+    env.reset(seed=1)
+    rng = np.random.default_rng(hold)
+    a = np.zeros((B, 5), np.float32)
+    ended = np.zeros(B, dtype=bool)
+    worst = np.zeros(B)
+    slack = np.zeros(B, dtype=bool)
+    for k in range(360):
+        if k % hold == 0:
+            a[:, 2:] = rng.uniform(-1.0, 1.0, (B, 3))
+        _, _, term, trunc, info = env.step(a)
+        live = ~ended
+        worst[live] = np.maximum(worst[live], info["max_spacing_error_deg"][live])
+        slack |= live & (info["termination_reason"] == "slack_tether")
+        ended |= term | trunc
+        if ended.all():
+            break
+    return {"worst_spacing_deg": worst, "slack": int(slack.sum())}
+
+
+@pytest.mark.parametrize("hold", [1, 20])
+def test_random_thrust_along_the_line_does_not_scissor_the_pair(hold):
+    """HaloStationkeeping with random thrust (zero reels) until the orbit is lost: measured
+    along the line, no slack and a worst spacing error of 7-10 deg; in the rotating frame
+    8-16 of 16 episodes slack and the spacing goes to 117-178 deg."""
+    line = _random_thrust("tether_line", hold)
+    assert line["slack"] == 0 and line["worst_spacing_deg"].max() < 20.0, line
+    rotating = _random_thrust("rotating", hold)
+    assert rotating["slack"] >= B // 2, rotating
+
+
+def test_only_the_force_along_the_line_is_fired():
+    """A force along the tether line is fired whole, one across it (in the spin plane) hardly
+    at all: its component on the line aimed half an interval ahead."""
+    env = _venv("halo_stationkeeping", thrust_frame="tether_line")
+    env.reset(seed=0)
+    y = env._batch.y
+    line = y[:, 6:9] - y[:, 12:15]
+    line /= np.linalg.norm(line, axis=1, keepdims=True)
+    across = np.stack([-line[:, 1], line[:, 0], np.zeros(B)], axis=1)
+    across /= np.linalg.norm(across, axis=1, keepdims=True)
+    a = np.zeros((B, 5), np.float32)
+    a[: B // 2, 2:] = line[: B // 2]
+    a[B // 2:, 2:] = across[B // 2:]
+    _, _, _, _, info = env.step(a)
+    fmax = env.config.actuators.max_thrust_newton
+    fired = info["thrust_newton"] / fmax
+    spin = env.config.formation.spin_nmean
+    turn = 0.5 * spin * units.days_to_tau(env.config.task.control_interval_days)
+    np.testing.assert_allclose(fired[: B // 2], np.abs(np.cos(turn)), atol=0.05)
+    assert np.all(fired[B // 2:] <= np.abs(np.sin(turn)) + 0.05)
