@@ -1,10 +1,12 @@
 """Smoke tests of the benchmark scripts (subprocesses, ``slow``): they run and print their
 tables and ratio lines.  Nothing is timed.  The plain-numpy reference the physics benchmark
-compares against is tested in ``tests/physics/test_numpy_reference.py``."""
+compares against is tested in ``tests/physics/test_numpy_reference.py``.  The refusal of a
+wrong CleanRL file by ``bench_stock_ppo.py`` is checked in process and is not ``slow``."""
 
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_physics.py"
@@ -77,3 +79,94 @@ def test_bench_step_cost_quick_runs(tmp_path):
     assert len(geo) == 2 and all(g["same_steps"] and g["same_final_state"] for g in geo)
     assert all(g["ratio"] > 0 for g in geo)
     assert [p.name for p in tmp_path.iterdir()] == ["cost.json"]  # no temp file left over
+
+
+@pytest.mark.slow
+def test_bench_training_speed_quick_runs(tmp_path):
+    """benchmarks/bench_training_speed.py --quick on one id with 2 envs: PPO learns on it and on
+    CartPole-v1, prints the ratio line and writes the markdown table."""
+    import subprocess
+    import sys
+
+    path = _PATH.with_name("bench_training_speed.py")
+    out_md = tmp_path / "speed.md"
+    proc = subprocess.run(
+        [sys.executable, str(path), "--quick", "--ids", "TetherGym/HaloRetrieval-v1",
+         "--n-envs", "2", "--steps", "2048", "--out", str(out_md)],
+        capture_output=True, text=True, timeout=300, cwd=_PATH.parents[1],
+    )
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert "ratio HaloRetrieval-v1 / CartPole-v1,  2 envs:" in text, text
+    assert "load averages (1, 5, 15 min)" in text and "nproc" in text
+    table = out_md.read_text(encoding="utf-8")
+    assert "| TetherGym/HaloRetrieval-v1 | 2 | 1024 | 2048 |" in table, table
+    assert [p.name for p in tmp_path.iterdir()] == ["speed.md"]  # no temp file left over
+
+
+def test_bench_stock_ppo_refuses_other_file(tmp_path, capsys):
+    """bench_stock_ppo.py refuses a CleanRL file whose SHA-256 is not the pinned one, before
+    anything runs (in process: nothing is trained)."""
+    import hashlib
+
+    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
+                                                  _PATH.with_name("bench_stock_ppo.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    fake = tmp_path / "cleanrl" / "ppo_continuous_action.py"
+    fake.parent.mkdir()
+    fake.write_text("print('not CleanRL')\n", encoding="utf-8")
+    digest = hashlib.sha256(fake.read_bytes()).hexdigest()
+    for arg in (fake, tmp_path):  # the file itself, and a "checkout" holding it
+        assert bench.main(["--cleanrl", str(arg), "--quick", "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert f"has SHA-256 {digest}, expected {bench.CLEANRL_SHA256}" in err, err
+        assert bench.CLEANRL_COMMIT in err
+    assert not (tmp_path / "o").exists()
+    assert bench.main(["--cleanrl", str(tmp_path / "nowhere"), "--quick"]) == 2
+    assert "not found: --cleanrl is a checkout of CleanRL" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_bench_stock_ppo_quick_runs(tmp_path):
+    """bench_stock_ppo.py --quick (2048 steps of CleanRL's PPO on one id): the episodes CSV has
+    an is_success column and a row per finished episode.  Needs CleanRL's pinned file (a
+    checkout at $CLEANRL, default /tmp/cleanrl) and tyro; skipped otherwise."""
+    import csv
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    checkout = Path(os.environ.get("CLEANRL", "/tmp/cleanrl"))
+    script = checkout / "cleanrl" / "ppo_continuous_action.py"
+    if importlib.util.find_spec("tyro") is None:
+        pytest.skip("tyro (CleanRL's CLI library) is not installed: pip install tyro")
+    if not script.is_file():
+        pytest.skip(f"no CleanRL checkout at {checkout} (set $CLEANRL; see "
+                    "benchmarks/bench_stock_ppo.py for the pinned commit)")
+    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
+                                                  _PATH.with_name("bench_stock_ppo.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    if hashlib.sha256(script.read_bytes()).hexdigest() != bench.CLEANRL_SHA256:
+        pytest.skip(f"{script} is not CleanRL's pinned file (commit {bench.CLEANRL_COMMIT})")
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, str(_PATH.with_name("bench_stock_ppo.py")), "--cleanrl", str(checkout),
+         "--quick", "--out", str(out)],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "TetherGym/HaloRetrieval-v1: 2048 steps in" in proc.stdout, proc.stdout
+    with open(out / "episodes_HaloRetrieval.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows and "is_success" in rows[0]
+    assert all(r["is_success"] in ("0", "1") for r in rows)
+    steps = [int(r["global_step"]) for r in rows]
+    assert steps == sorted(steps) and steps[-1] <= 2048
+    # same-step autoreset: consecutive episodes of the one env tile the global steps
+    assert steps == list(np.cumsum([int(r["length"]) for r in rows]))
+    assert {"summary.md", "summary.json", "cleanrl_HaloRetrieval.log"} <= {
+        p.name for p in out.iterdir()}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # CleanRL wrote inside --out

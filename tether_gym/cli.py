@@ -31,7 +31,7 @@ from pathlib import Path
 
 from tether_gym.overrides import parse_assignments
 
-BENCHMARKS = ("physics", "envs", "replay")
+BENCHMARKS = ("physics", "envs", "replay", "training_speed", "stock_ppo")
 BENCHMARK_DIR = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
