@@ -335,6 +335,12 @@ class ClassicalController:
         self.total_mass = ep.total_mass_kg
         self.f_max = cfg.actuators.max_thrust_newton
         self.v_max = cfg.actuators.max_reel_rate_m_s
+        if act.reel_command == "target":
+            self.target_range_m = (act.reel_target_range_m if act.reel_target_range_m is not None
+                                   else (act.min_tether_length_m, act.max_tether_length_m))
+            self.target_time_s = act.reel_target_time_days * units.SECONDS_PER_DAY
+        else:
+            self.target_range_m = None
         self._decoder = observation_decoder(cfg)
         self.target_spin = cfg.task.target_spin_nmean
         # a static formation: no spin asked, none given, none drawn
@@ -500,7 +506,15 @@ class ClassicalController:
             # outward: do not use the faster inward limit of the hardware
             rate_cmd = np.maximum(rate_cmd, rate_m_s - self.a_max * dt_s)
         action = np.empty((nb, n + 3))
-        action[:, :n] = rate_cmd / self.v_max
+        if self.target_range_m is None:
+            action[:, :n] = rate_cmd / self.v_max
+        else:
+            # target reels (actuators.reel_command: target): the servo runs at (target - l)/T,
+            # so the rate command is the target l + rate x T, as an action over the range
+            lo, hi = self.target_range_m
+            rate = np.clip(rate_cmd, -self.v_max, self.v_max)
+            target = length_m + rate * self.target_time_s
+            action[:, :n] = 2.0 * (target - lo) / (hi - lo) - 1.0
         action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0
         return np.clip(action, -1.0, 1.0)
 

@@ -30,6 +30,13 @@ SCENARIOS: dict[str, str] = {
     "TetherGym/Formation-v1": "formation",
     # HaloStationkeeping under a differential solar radiation pressure (not in the paper)
     "TetherGym/HaloStationkeepingSRP-v1": "halo_stationkeeping_srp",
+    # v2: the same tasks with target reels and line thrust (actuators.reel_command,
+    # actuators.thrust_frame); short names still resolve to v1
+    "TetherGym/HaloStationkeeping-v2": "halo_stationkeeping_v2",
+    "TetherGym/HaloDeployment-v2": "halo_deployment_v2",
+    "TetherGym/HaloRetrieval-v2": "halo_retrieval_v2",
+    "TetherGym/L2StaticReconfiguration-v2": "l2_static_reconfiguration_v2",
+    "TetherGym/HaloStationkeepingSRP-v2": "halo_stationkeeping_srp_v2",
 }
 
 

@@ -22,7 +22,6 @@ from tether_gym.physics import units
 
 B = 16  # 8 antithetic pairs
 HOLDS = (1, 2, 5, 20, 100)
-TARGET = dict(reel_command="target", governor_reel_in_pace=0.5)
 
 
 def _venv(scenario: str, **ov) -> TetherFormationVectorEnv:
@@ -99,9 +98,9 @@ def test_a_target_is_approached_and_is_a_stop(action, expected_m):
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
-    """HaloStationkeeping, 120 days: measured -0.4 to +1.5 % of the 100 m range with targets
-    (and the task's reel-in pace); rate commands lose 48 % at hold 1 (next test)."""
-    drift, ended = _drift_percent("halo_stationkeeping", 120, hold, **TARGET)
+    """HaloStationkeeping-v2 (targets over 150-250 m, a reel-in pace of 0.5), 120 days:
+    measured -1.5 to +3.3 % of the range; rate commands lose 48 % at hold 1 (next test)."""
+    drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
@@ -112,31 +111,30 @@ def test_rate_commands_ratchet_where_targets_do_not():
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
-    """HaloRetrieval, range 50-500 m, 200 days: measured within 0.6 % over 460 days."""
-    drift, ended = _drift_percent("halo_retrieval", 200, hold, reel_target_range_m=[50, 500],
-                                  **TARGET)
+    """HaloRetrieval-v2 (targets over the 45-600 m limits), 200 days: measured within 0.7 %
+    of the range at every hold."""
+    drift, ended = _drift_percent("halo_retrieval_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.xfail(strict=True, reason="L2StaticReconfiguration with targets redrawn every "
-                   "step drifts -22.6 % of its 10-50 km range (measured; -13.3 % at hold 2, "
-                   "-4.3 % at 5, within 0.5 % from 20): a payout is braked at the hardware's "
-                   "rate, a reel-in only as fast as the tension allows, so a target that flips "
-                   "every day stops the payouts at once and lets the reel-ins coast")
+@pytest.mark.xfail(strict=True, reason="L2StaticReconfiguration-v2 with targets redrawn every "
+                   "step ends 22.7 % of its 1-60 km range short of action 0's length at day "
+                   "200 (measured: 17.0 km against 30.4 km; -15.6 % at hold 2, -6.9 % at 5, "
+                   "within 1.1 % from 20): each target that lands below the length stops the "
+                   "payout at the reel's hardware rate (the target is a stop), while the "
+                   "payout regains its speed only at the tension's pace")
 def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip():
-    drift, _ = _drift_percent("l2_static_reconfiguration", 200, 1,
-                              reel_target_range_m=[10000, 50000], reel_command="target")
+    drift, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1)
     assert abs(drift) <= 5.0, drift
 
 
-@pytest.mark.xfail(strict=True, reason="HaloDeployment with targets over 50-500 m: held "
-                   "random targets slacken 1-8 of 16 episodes (measured; 8 at hold 20): the "
-                   "range's centre leaves the formation almost without spin (h = l^2 (theta' "
-                   "+ 1) is kept: 30 n at 50 m is 0.02 n at 275 m), where the tidal tension "
-                   "across the Sun line is negative; the governor does not prevent it")
+@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (targets over 10-600 m): held random "
+                   "targets slacken 1-10 of 16 episodes (measured; 10 at hold 20): a payout "
+                   "from 50 m leaves the formation almost without spin (h = l^2 (theta' + 1) "
+                   "is kept: 30 n at 50 m is 0.0 n at 305 m), where the tidal tension across "
+                   "the Sun line is negative; the governor does not prevent it")
 def test_held_zero_mean_targets_keep_the_deployment_taut():
-    _, ended = _drift_percent("halo_deployment", 460, 20, reel_target_range_m=[50, 500],
-                              **TARGET)
+    _, ended = _drift_percent("halo_deployment_v2", 460, 20)
     assert ended == 0, ended
 
 

@@ -199,3 +199,27 @@ def test_docs_table_is_current():
 
     doc = (Path(C.__file__).resolve().parents[2] / "docs" / "environments.md").read_text()
     assert C.describe() in doc
+
+
+def test_a_scenario_file_may_build_on_a_base(tmp_path):
+    """``base:`` names a shipped scenario or a file relative to this one; its settings come
+    first.  The v2 tasks are their v1 files with other actuators."""
+    v1, v2 = C.load_scenario("halo_retrieval"), C.load_scenario("halo_retrieval_v2")
+    assert v2.name == "halo_retrieval_v2" and v2.actuators.reel_command == "target"
+    assert v2.task == v1.task and v2.reward == v1.reward and v2.formation == v1.formation
+    (tmp_path / "a.yaml").write_text("base: halo_retrieval\nname: a\ntask:\n"
+                                     "  horizon_days: 100.0\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.yaml").write_text("base: ../a.yaml\nname: b\n")
+    b = C.load_scenario(tmp_path / "sub" / "b.yaml")
+    assert (b.name, b.task.horizon_days, b.formation) == ("b", 100.0, v1.formation)
+    (tmp_path / "c.yaml").write_text("base: d.yaml\n")
+    (tmp_path / "d.yaml").write_text("base: c.yaml\n")
+    with pytest.raises(ConfigError, match="a cycle of base files"):
+        C.load_scenario(tmp_path / "c.yaml")
+    (tmp_path / "e.yaml").write_text("base: nowhere.yaml\n")
+    with pytest.raises(ConfigError, match="base = 'nowhere.yaml'.*no such file"):
+        C.load_scenario(tmp_path / "e.yaml")
+    (tmp_path / "f.yaml").write_text("base: halo_retreival\n")
+    with pytest.raises(ConfigError, match="unknown scenario 'halo_retreival'"):
+        C.load_scenario(tmp_path / "f.yaml")

@@ -960,6 +960,38 @@ def resolve_scenario_path(scenario: str | os.PathLike) -> Path:
     return path
 
 
+def _scenario_file_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict:
+    """A scenario file's settings, with those of the file its ``base:`` names under them (a
+    shipped scenario name, or a path relative to the file), recursively."""
+    data = _read_yaml(path)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ConfigError(f"base = {base!r} in {str(path)!r} has the wrong type: expected a "
+                          "shipped scenario name or a .yaml path")
+    if base.endswith((".yaml", ".yml")) or "/" in base or os.sep in base:
+        base_path = Path(base) if Path(base).is_absolute() else path.parent / base
+        if not base_path.is_file():
+            raise ConfigError(f"base = {base!r} in {str(path)!r}: no such file "
+                              f"({base_path})")
+    else:
+        base_path = resolve_scenario_path(base)
+    key = base_path.resolve()
+    if key in _seen or key == path.resolve():
+        raise ConfigError(f"base = {base!r} in {str(path)!r}: a cycle of base files "
+                          f"({' -> '.join(p.name for p in (*_seen, key))})")
+    merged: dict = {}
+    _merge(merged, _scenario_file_data(base_path, (*_seen, path.resolve())),
+           repr(str(base_path)))
+    _merge(merged, data, repr(str(path)))
+    return merged
+
+
+def _merge_scenario_file(merged: dict, path: Path) -> None:
+    _merge(merged, _scenario_file_data(path), repr(str(path)))
+
+
 def load_scenario(scenario: str | os.PathLike | None = None,
                   config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
                   **overrides) -> ScenarioConfig:
@@ -967,15 +999,16 @@ def load_scenario(scenario: str | os.PathLike | None = None,
 
     Args:
         scenario: a shipped scenario name (see :func:`scenario_names`) or a YAML path; its
-            settings are applied first.
+            settings are applied first.  A file may name another as ``base:`` (a shipped
+            scenario name or a path relative to it): the base's settings come first, the
+            file's on top (a task version that changes a few settings of another).
         config: a YAML path, a nested dict or a ScenarioConfig applied on top of ``scenario``
             (what ``gymnasium.make("TetherGym/Formation-v1", config="my.yaml")`` passes).
         **overrides: leaf keys (``horizon_days=30``) or whole sections (``reward={...}``).
     """
     merged: dict = {}
     if scenario is not None:
-        path = resolve_scenario_path(scenario)
-        _merge(merged, _read_yaml(path), repr(str(path)))
+        _merge_scenario_file(merged, resolve_scenario_path(scenario))
     if config is not None:
         if isinstance(config, ScenarioConfig):
             data, origin = config.to_dict(), "config object"
@@ -983,7 +1016,7 @@ def load_scenario(scenario: str | os.PathLike | None = None,
             data, origin = config, "config dict"
         elif isinstance(config, str | os.PathLike):
             path = resolve_scenario_path(config)
-            data, origin = _read_yaml(path), repr(str(path))
+            data, origin = _scenario_file_data(path), repr(str(path))
         else:
             raise ConfigError(f"config = {config!r} has the wrong type: expected a YAML path, "
                               "a dict or a ScenarioConfig")
@@ -1040,6 +1073,10 @@ def json_schema() -> str:
     schema = ScenarioConfig.model_json_schema(mode="validation")
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "tether-gym scenario"
+    schema["properties"]["base"] = {
+        "type": "string", "title": "Base",
+        "description": "a scenario whose settings come first (a shipped scenario name, or a "
+                       ".yaml path relative to this file); this file's settings go on top"}
     return json.dumps(schema, indent=1, sort_keys=True) + "\n"
 
 

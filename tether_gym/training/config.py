@@ -553,7 +553,10 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
     blocks = load_train_yaml(config_path, args.algo)
     merged: dict[str, Any] = {**TRAIN_KEYS, **sb3_defaults(args.algo)}
     merged["env_overrides"] = {}
-    for name in ("default", short_name(env_id)):
+    # a task's block holds the settings its v1 recipe needed (agent-side action maps among
+    # them); a later version of the task has other actions and takes the default block only
+    names = ("default", short_name(env_id)) if not _later_version(env_id) else ("default",)
+    for name in names:
         for key, value in blocks.get(name, {}).items():
             if isinstance(value, dict) and isinstance(merged.get(key), dict):
                 merged[key] = {**merged[key], **value}  # mappings merge one level deep
@@ -582,9 +585,39 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
             else:
                 merged[key] = value
     merged = validate_config(merged, args.algo, _display_path(config_path))
+    _refuse_maps_on_env_actions(merged, env_id)
     config_file = _display_path(config_path)
     return {"algo": args.algo, "scenario": env_id, "seed": args.seed,
             "config_file": config_file, **merged}
+
+
+def _later_version(env_id: str) -> bool:
+    """Whether ``env_id`` is a registered task past v1 (``TetherGym/HaloRetrieval-v2``)."""
+    version = env_id.rsplit("-v", 1)[-1] if "-v" in env_id else ""
+    return version.isdigit() and int(version) >= 2
+
+
+def _refuse_maps_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
+    """A task whose env already shapes its actions (target reels, line thrust) takes no
+    agent-side map on top: a rate map would drive the targets silently wrong."""
+    from tether_gym.envs import load_scenario
+    from tether_gym.registration import resolve_scenario
+
+    try:
+        cfg = load_scenario(resolve_scenario(env_id)[1], **merged.get("env_overrides", {}))
+    except Exception:  # noqa: BLE001  (a bad scenario is reported where it is built)
+        return
+    act = cfg.actuators
+    if act.reel_command == "rate" and act.thrust_frame == "rotating":
+        return
+    maps = {"action_frame": "env", "reel_action": "rate", "reel_frame": "tether",
+            "residual": "none"}
+    for key, plain in maps.items():
+        if merged.get(key, plain) != plain:
+            raise TrainConfigError(
+                f"{key} = {merged[key]!r} on {env_id}: its env commands target lengths and "
+                f"line thrust itself (actuators.reel_command = {act.reel_command!r}, "
+                f"thrust_frame = {act.thrust_frame!r}); allowed {key} = {plain!r}")
 
 
 def validate_config(merged: Mapping[str, Any], algo: str, where: str) -> dict[str, Any]:
