@@ -744,23 +744,26 @@ def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path, scale):
         obs, *_ = env.step(action)
 
 
-def test_a_v2_task_takes_the_default_block_and_refuses_agent_side_maps():
-    """The v2 tasks shape their actions in the env: the task blocks of the training configs
-    (v1 recipes, with their action maps) do not apply, and a map asked for is refused."""
+def test_env_side_actions_refuse_agent_side_maps():
+    """A scenario whose env shapes its actions (target reels, line thrust: the v2 tasks'
+    actuators) takes no agent-side action map on top: a rate map would drive the targets
+    silently wrong."""
     from tether_gym.training.args import parse_args
     from tether_gym.training.config import resolve_train_config
 
-    v1 = resolve_train_config(parse_args(["--scenario", "HaloStationkeeping"]),
-                              "TetherGym/HaloStationkeeping-v1")
-    assert (v1["action_frame"], v1["reel_action"]) == ("project", "delta")  # its v1 recipe
-    v2 = resolve_train_config(parse_args(["--scenario", "TetherGym/HaloStationkeeping-v2"]),
-                              "TetherGym/HaloStationkeeping-v2")
-    assert (v2["action_frame"], v2["reel_action"], v2["reel_frame"]) == ("env", "rate", "tether")
-    assert v2["train_reward"] == {}
+    env_side = ["--env-override", "reel_command=target", "--env-override",
+                "thrust_frame=tether_line"]
+    base = ["--scenario", "HaloStationkeeping", *env_side, "--set", "action_frame=env",
+            "--set", "reel_action=rate", "--set", "reel_frame=tether"]
+    cfg = resolve_train_config(parse_args(base), "TetherGym/HaloStationkeeping-v1")
+    assert cfg["env_overrides"] == {"reel_command": "target", "thrust_frame": "tether_line"}
     for key, value in (("action_frame", "project"), ("reel_action", "delta"),
                        ("reel_frame", "modes"), ("residual", "classical")):
-        args = parse_args(["--scenario", "TetherGym/HaloStationkeeping-v2", "--set",
-                           f"{key}={value}"])
+        args = parse_args([*base, "--set", f"{key}={value}"])
         with pytest.raises(train.TrainConfigError, match=f"{key} = '{value}' on TetherGym/"
-                           f"HaloStationkeeping-v2: its env commands target lengths"):
-            resolve_train_config(args, "TetherGym/HaloStationkeeping-v2")
+                           f"HaloStationkeeping-v1: its env commands target lengths"):
+            resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
+    # the task's own block (project frame, rate-change reels) is refused the same way
+    with pytest.raises(train.TrainConfigError, match="action_frame = 'project'"):
+        resolve_train_config(parse_args(["--scenario", "HaloStationkeeping", *env_side]),
+                             "TetherGym/HaloStationkeeping-v1")

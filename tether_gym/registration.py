@@ -30,13 +30,9 @@ SCENARIOS: dict[str, str] = {
     "TetherGym/Formation-v1": "formation",
     # HaloStationkeeping under a differential solar radiation pressure (not in the paper)
     "TetherGym/HaloStationkeepingSRP-v1": "halo_stationkeeping_srp",
-    # v2: the same tasks with target reels and line thrust (actuators.reel_command,
-    # actuators.thrust_frame); short names still resolve to v1
-    "TetherGym/HaloStationkeeping-v2": "halo_stationkeeping_v2",
-    "TetherGym/HaloDeployment-v2": "halo_deployment_v2",
-    "TetherGym/HaloRetrieval-v2": "halo_retrieval_v2",
-    "TetherGym/L2StaticReconfiguration-v2": "l2_static_reconfiguration_v2",
-    "TetherGym/HaloStationkeepingSRP-v2": "halo_stationkeeping_srp_v2",
+    # The v2 tasks (configs/scenarios/*_v2.yaml: target reels, line thrust) are not registered
+    # until their reward and agents are final: an id is a promise that its task stays as it is,
+    # and a registered v2 makes Gymnasium call every v1 id out of date
 }
 
 

@@ -106,7 +106,8 @@ def test_static_formation_reels_out_on_its_tension():
         assert ep.success
 
 
-V2_TASKS = ("HaloStationkeeping", "HaloDeployment", "HaloRetrieval", "L2StaticReconfiguration")
+V2_TASKS = ("halo_stationkeeping_v2", "halo_deployment_v2", "halo_retrieval_v2",
+            "l2_static_reconfiguration_v2")
 
 
 @pytest.mark.parametrize("task", V2_TASKS)
@@ -114,7 +115,7 @@ def test_the_controller_wins_every_v2_task(task):
     """The v2 tasks' target reels and line thrust: the controller turns its rate command into
     the target l + rate x T the servo runs to, and its thrust is already along the line.
     16 held-out episodes each (the slow test below: 100)."""
-    result = evaluate({"classical": "classical", "zero": "zero"}, f"TetherGym/{task}-v2",
+    result = evaluate({"classical": "classical", "zero": "zero"}, task,
                       n_episodes=16, seed=10_000)
     assert result.policies["classical"].success_rate == 1.0
     assert result.policies["zero"].success_rate == 0.0
@@ -123,5 +124,5 @@ def test_the_controller_wins_every_v2_task(task):
 @pytest.mark.slow
 @pytest.mark.parametrize("task", V2_TASKS)
 def test_the_controller_wins_every_v2_task_on_100_episodes(task):
-    result = evaluate(["classical"], f"TetherGym/{task}-v2", n_episodes=100, seed=10_000)
+    result = evaluate(["classical"], task, n_episodes=100, seed=10_000)
     assert result.policies["classical"].success_rate >= 0.99

@@ -143,9 +143,8 @@ class TetherFormationEnv(gym.Env):
 
     Registered scenarios (``configs/scenarios/*.yaml``): ``TetherGym/HaloStationkeeping-v1``,
     ``TetherGym/HaloDeployment-v1``, ``TetherGym/HaloRetrieval-v1``,
-    ``TetherGym/L2StaticReconfiguration-v1``, ``TetherGym/HaloStationkeepingSRP-v1``, their
-    ``-v2`` versions (see the version history) and ``TetherGym/Formation-v1`` (anything, from
-    a config file or keywords).
+    ``TetherGym/L2StaticReconfiguration-v1``, ``TetherGym/HaloStationkeepingSRP-v1`` and
+    ``TetherGym/Formation-v1`` (anything, from a config file or keywords).
 
     ## Action Space
 
@@ -322,14 +321,15 @@ class TetherFormationEnv(gym.Env):
 
     ## Version History
 
-    - v2 (in progress): the same tasks with actions an exploring agent cannot steer by
-      themselves, in the env: each reel action asks for a length over the reel's limits
-      (``actuators.reel_command: target``, approached with a 15-day time constant, the
-      target a stop), only the thrust along the tether line is fired
+    - v2 (in progress, not registered yet: ``scenario="<task>_v2"``): the same tasks with
+      actions an exploring agent cannot steer by themselves, in the env: each reel action
+      asks for a length over the reel's limits (``actuators.reel_command: target``,
+      approached with a 15-day time constant, the target a stop), only the thrust along the
+      tether line is fired
       (``actuators.thrust_frame: tether_line``), and every halo task's governor paces its
       reel-ins (``governor_reel_in_pace: 0.5``).  The reward, success criterion and
       observation are v1's.  The classical controller wins every v2 task; no agent is
-      trained on v2 yet, and the panel and the shipped agents are v1's.
+      trained on v2 yet.
     - v1: a return that ranks by success (success bonus, bounded per-step quality,
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
       the last info, from the ``success`` section); an asymmetric reel bound (outward by the

@@ -553,10 +553,7 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
     blocks = load_train_yaml(config_path, args.algo)
     merged: dict[str, Any] = {**TRAIN_KEYS, **sb3_defaults(args.algo)}
     merged["env_overrides"] = {}
-    # a task's block holds the settings its v1 recipe needed (agent-side action maps among
-    # them); a later version of the task has other actions and takes the default block only
-    names = ("default", short_name(env_id)) if not _later_version(env_id) else ("default",)
-    for name in names:
+    for name in ("default", short_name(env_id)):
         for key, value in blocks.get(name, {}).items():
             if isinstance(value, dict) and isinstance(merged.get(key), dict):
                 merged[key] = {**merged[key], **value}  # mappings merge one level deep
@@ -589,12 +586,6 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
     config_file = _display_path(config_path)
     return {"algo": args.algo, "scenario": env_id, "seed": args.seed,
             "config_file": config_file, **merged}
-
-
-def _later_version(env_id: str) -> bool:
-    """Whether ``env_id`` is a registered task past v1 (``TetherGym/HaloRetrieval-v2``)."""
-    version = env_id.rsplit("-v", 1)[-1] if "-v" in env_id else ""
-    return version.isdigit() and int(version) >= 2
 
 
 def _refuse_maps_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
