@@ -254,6 +254,8 @@ def run_cleanrl(path: Path, source: str, env_id: str, total: int, seed: int,
                 out_dir: Path) -> dict:
     """CleanRL's patched script as ``__main__`` on ``env_id``; its summary."""
     name = env_id.removeprefix("TetherGym/").rsplit("-v", 1)[0]
+    if env_id.startswith(f"{PREVIEW_NAMESPACE}/"):  # a preview: its version in the file names
+        name = env_id.split("/", 1)[1]
     recorder = EpisodeRecorder(env_id, out_dir / f"episodes_{name}.csv", total)
     module = types.ModuleType("__main__")
     module.__file__ = str(path)
@@ -327,6 +329,31 @@ def _load() -> tuple[float, float, float]:
         return (float("nan"),) * 3
 
 
+#: the namespace an unregistered scenario gets in this process only (the v2 scenarios before
+#: their ids exist): CleanRL still sees nothing but gym.make(id)
+PREVIEW_NAMESPACE = "TetherGymPreview"
+
+
+def _preview_id(name: str) -> str:
+    """``name`` itself if it is a registered id; for a shipped scenario without an id
+    (``halo_retrieval_v2``), ``TetherGymPreview/HaloRetrieval-v2``, registered here."""
+    if name in gym.registry:
+        return name
+    from tether_gym.registration import SCENARIOS, scenario_names
+
+    if name not in scenario_names() or name in SCENARIOS.values():
+        return name
+    stem, _, version = name.rpartition("_v")
+    if not (stem and version.isdigit()):
+        return name
+    task = "".join(part.capitalize() if part != "l2" else "L2" for part in stem.split("_"))
+    env_id = f"{PREVIEW_NAMESPACE}/{task}-v{version}"
+    if env_id not in gym.registry:
+        gym.register(id=env_id, entry_point="tether_gym.envs.formation_env:TetherFormationEnv",
+                     kwargs={"scenario": name}, max_episode_steps=None)
+    return env_id
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cleanrl", required=True, metavar="PATH",
@@ -334,7 +361,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true",
                     help=f"{QUICK_STEPS} steps (one rollout) on the first id only")
     ap.add_argument("--ids", nargs="+", default=None, metavar="ID",
-                    help="env ids (default: the four v1 tasks; --quick: the first)")
+                    help="env ids (default: the four v1 tasks; --quick: the first), or names "
+                         "of unregistered shipped scenarios (halo_retrieval_v2), registered "
+                         f"in this process only as {PREVIEW_NAMESPACE}/<Task>-v<k>")
     ap.add_argument("--total-timesteps", type=int, default=None,
                     help=f"CleanRL's --total-timesteps per id (default 2000000, --quick "
                          f"{QUICK_STEPS})")
@@ -348,9 +377,11 @@ def main(argv=None) -> int:
     if total < CLEANRL_BATCH:
         ap.error(f"--total-timesteps must be >= {CLEANRL_BATCH} (CleanRL's rollout: 1 env x "
                  "2048 steps; fewer trains nothing)")
+    ids = [_preview_id(i) for i in ids]
     unknown = [i for i in ids if i not in gym.registry]
     if unknown:
-        ap.error(f"unknown env id(s): {', '.join(unknown)}")
+        ap.error(f"unknown env id(s): {', '.join(unknown)} (allowed: registered ids, or the "
+                 f"name of an unregistered shipped scenario such as halo_retrieval_v2)")
     try:
         path = cleanrl_path(args.cleanrl).resolve()
         text = read_checked(path)
