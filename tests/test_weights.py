@@ -123,6 +123,31 @@ def test_restore_refuses_links_unlisted_members_and_bad_checksums(tmp_path):
         weights.restore(plain, tmp_path / "d4")
 
 
+def test_restore_refuses_malformed_manifests_and_short_archives(tmp_path):
+    for i, body in enumerate([b"[1, 2]", b"{not json", b'{"format": 1, "files": [{"path": 1}]}',
+                              b'{"format": 2, "files": []}']):
+        arc = _tar(tmp_path / f"m{i}.tar.gz", [_member(weights.MANIFEST, body)])
+        with pytest.raises(weights.WeightsError, match="MANIFEST.json"):
+            weights.restore(arc, tmp_path / f"d{i}")
+    # a well-formed archive that lacks a file its manifest lists: truncated
+    arc = _tar(tmp_path / "short.tar.gz", [_manifest({"a.zip": b"a", "b.zip": b"b"}),
+                                           _member("a.zip", b"a")])
+    with pytest.raises(weights.WeightsError, match="truncated: 1 file.*first: b.zip"):
+        weights.restore(arc, tmp_path / "short")
+    assert (tmp_path / "short" / "a.zip").read_bytes() == b"a"  # what arrived is kept
+
+
+def test_a_write_error_is_not_called_a_bad_archive(tmp_path):
+    src = tmp_path / "src"
+    _make_results(src)
+    out = weights.archive(tmp_path / "w.tar.gz", src)
+    dst = tmp_path / "dst"
+    (dst / "benchmark/runs/A/model.zip").mkdir(parents=True)  # a directory where a file goes
+    with pytest.raises(OSError) as exc:
+        weights.restore(out, dst)
+    assert not isinstance(exc.value, weights.WeightsError)
+
+
 def test_restore_refuses_truncated_and_altered_archives(tmp_path):
     src = tmp_path / "src"
     _make_results(src)
@@ -175,8 +200,19 @@ def test_restore_from_git_history(history):
     assert set(again.skipped) == WEIGHTS and not again.written
     with pytest.raises(weights.WeightsError, match="tracked no weight files"):
         weights.restore_from_git("HEAD", root, repo=repo)
-    with pytest.raises(weights.WeightsError, match="git rev-parse"):
+    with pytest.raises(weights.WeightsError, match="'no-such-rev' is not a commit of this clone"):
         weights.restore_from_git("no-such-rev", root, repo=repo)
+    # a relative root is the repository's, whatever the working directory
+    (root / "benchmark/runs/A/model.zip").unlink()
+    again = weights.restore_from_git(old, "results", repo=repo)
+    assert again.written == ["benchmark/runs/A/model.zip"]
+
+
+def test_restore_from_git_outside_a_repository(tmp_path):
+    if shutil.which("git") is None:
+        pytest.skip("needs git")
+    with pytest.raises(weights.WeightsError, match="git rev-parse --show-toplevel: .*not a git"):
+        weights.restore_from_git("HEAD", tmp_path / "results", repo=tmp_path)
 
 
 def _finished_run(tmp_path: Path) -> Path:
@@ -244,16 +280,15 @@ def test_git_ignores_run_weights_and_logs():
 
 
 def test_no_weights_tracked_outside_the_shipped_agents_and_the_benchmark_runs():
-    """Outside ``agents/pretrained/`` no weight file is tracked, but for the benchmark runs'
-    (``results/benchmark/runs/``), which leave with the next submission: one submission's
-    diff is capped, and their removal is 164 MiB of it."""
+    """Outside ``agents/pretrained/`` no weight file is tracked, but for the v1 benchmark
+    runs' (``results/benchmark/runs/``, 164 MiB), which leave the tree in a later revision."""
     stray = [p for p in _tracked() if p.startswith("results/") and weights.is_weight_file(p)
              and not p.startswith("results/benchmark/runs/")]
     assert stray == []
 
 
-@pytest.mark.xfail(strict=True, reason="the benchmark runs' weights (164 MiB) are still "
-                   "tracked; they leave the tree in the next submission")
+@pytest.mark.xfail(strict=True, reason="the v1 benchmark runs' weights (164 MiB) are still "
+                   "tracked; they leave the tree in a later revision")
 def test_the_tracked_tree_is_at_most_25_mb():
     size = sum((REPO / p).stat().st_size for p in _tracked() if (REPO / p).is_file())
     assert size <= 25e6, f"{size / 1e6:.1f} MB tracked"

@@ -6,7 +6,8 @@ learning curves read nothing else.  A run's weights, the files this module calls
 :data:`WEIGHT_PATTERNS` (``model.zip``, ``best_model.zip``, their VecNormalize ``.pkl`` files
 and ``checkpoints/``), stay on the machine that trained the run and are ignored by git; so are
 its console logs and SB3's ``progress.csv``.  Only the shipped agents
-(``agents/pretrained/``) are committed.
+(``agents/pretrained/``) are meant to be committed; the v1 benchmark runs' weights
+(``results/benchmark/runs/``) are still tracked and leave the tree in a later revision.
 
 Two ways bring the weights of runs you did not train back under ``results/``, both commands
 of ``python -m tether_gym.training.benchmark``:
@@ -19,11 +20,12 @@ of ``python -m tether_gym.training.benchmark``:
   under ``results/`` (runs whose weights were committed before the repository stopped
   storing them).
 
-A restore writes each file atomically (a temporary file, checked against its checksum, then
-renamed), skips files already present with the right content, and so resumes where an
-interrupted restore stopped.  It refuses members outside the target directory (absolute paths,
-``..``, links), members the manifest does not list, checksum mismatches and truncated
-archives, each with an error naming the file.
+A restore writes each file atomically (a temporary file, checked against the archive's
+checksum or, from git, written from git's object, then renamed), skips files already present
+with the right content, and so resumes where an interrupted restore stopped.  It refuses
+members outside the target directory (absolute paths, ``..``, links), members the manifest
+does not list, malformed manifests, checksum mismatches and truncated archives, each with an
+error naming the file.
 """
 
 from __future__ import annotations
@@ -80,8 +82,9 @@ def weight_files(root: str | os.PathLike = DEFAULT_ROOT) -> list[Path]:
 
 
 def _how_to_get(run_dir: Path) -> str:
-    return ("git keeps no run weights: train the run here, or restore its weights with "
-            "`python -m tether_gym.training.benchmark restore ARCHIVE` (an archive made by its "
+    return ("git keeps no run weights (of the runs, it still tracks only the v1 benchmark's): "
+            "train the run here, or restore its weights with `python -m "
+            "tether_gym.training.benchmark restore ARCHIVE` (an archive made by its "
             "`archive` command) or `... restore --git REV` (a commit that still tracked them)")
 
 
@@ -189,6 +192,36 @@ def _check_archive_checksum(path: Path) -> None:
                            f"the download is incomplete or altered")
 
 
+def _unreadable(path: Path, exc: BaseException) -> WeightsError:
+    return WeightsError(f"{path}: unreadable or truncated archive ({exc}); download it again "
+                        f"(what was restored so far is kept, and checked again on the next "
+                        f"restore)")
+
+
+def _read_manifest(path: Path, raw: bytes) -> dict[str, dict]:
+    """The manifest's entries by path, each checked: a str path, an int size >= 0 and a
+    64-digit hex SHA-256."""
+    try:
+        manifest = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise WeightsError(f"{path}: {MANIFEST} is not JSON ({exc})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != 1 \
+            or not isinstance(manifest.get("files"), list):
+        raise WeightsError(f"{path}: {MANIFEST} is not a format-1 manifest (expected "
+                           f'{{"format": 1, "files": [...]}})')
+    out = {}
+    for i, e in enumerate(manifest["files"]):
+        ok = (isinstance(e, dict) and isinstance(e.get("path"), str)
+              and isinstance(e.get("size"), int) and e["size"] >= 0
+              and isinstance(e.get("sha256"), str) and len(e["sha256"]) == 64
+              and all(c in "0123456789abcdef" for c in e["sha256"]))
+        if not ok:
+            raise WeightsError(f"{path}: {MANIFEST} files[{i}] = {e!r}: expected a path, a "
+                               f"size >= 0 and a 64-digit hex sha256")
+        out[e["path"]] = e
+    return out
+
+
 def restore(path: str | os.PathLike, root: str | os.PathLike = DEFAULT_ROOT) -> RestoreReport:
     """Unpack the weights archive ``path`` (made by :func:`archive`) into ``root``.
 
@@ -200,48 +233,62 @@ def restore(path: str | os.PathLike, root: str | os.PathLike = DEFAULT_ROOT) -> 
         raise WeightsError(f"{path}: no such archive")
     _check_archive_checksum(path)
     report = RestoreReport()
+    seen: set[str] = set()
     try:
-        with tarfile.open(path, "r:gz") as tar:
+        tar = tarfile.open(path, "r:gz")
+    except (tarfile.ReadError, EOFError, OSError, zlib.error) as exc:
+        raise _unreadable(path, exc) from exc
+    with tar:
+        try:
             first = tar.next()
             if first is None or first.name != MANIFEST or not first.isfile():
                 raise WeightsError(f"{path}: its first member is not {MANIFEST} (not an "
                                    f"archive made by the benchmark's archive command)")
-            manifest = json.loads(tar.extractfile(first).read())
-            expected = {e["path"]: e for e in manifest.get("files", [])}
-            for e in expected:
-                _safe_target(root, e, str(path))
-            seen = set()
-            for member in tar:
-                if member.offset == first.offset:  # the manifest, read above
-                    continue
-                if member.name not in expected:
-                    raise WeightsError(f"{path}: member {member.name!r} is not in its "
-                                       f"manifest: refused")
-                if not member.isfile():
-                    raise WeightsError(f"{path}: member {member.name!r} is not a regular "
-                                       f"file (links and devices are refused)")
-                entry = expected[member.name]
-                target = _safe_target(root, member.name, str(path))
-                seen.add(member.name)
-                if target.is_file() and target.stat().st_size == entry["size"] \
-                        and _sha256_file(target) == entry["sha256"]:
-                    report.skipped.append(member.name)
-                    continue
-                src = tar.extractfile(member)
-                h = hashlib.sha256()
-                with atomic_path(target) as tmp:
-                    with open(tmp, "wb") as f:
-                        while chunk := src.read(_CHUNK):
-                            h.update(chunk)
-                            f.write(chunk)
-                    if h.hexdigest() != entry["sha256"]:
-                        raise WeightsError(f"{path}: {member.name}: SHA-256 {h.hexdigest()} "
-                                           f"does not match the manifest's {entry['sha256']}")
-                report.written.append(member.name)
-    except (tarfile.ReadError, EOFError, OSError, zlib.error, json.JSONDecodeError) as exc:
-        raise WeightsError(f"{path}: unreadable or truncated archive ({exc}); download it "
-                           f"again (what was restored so far is kept, and checked again on the "
-                           f"next restore)") from exc
+            expected = _read_manifest(path, tar.extractfile(first).read())
+            members = iter(tar)
+        except (tarfile.ReadError, EOFError, OSError, zlib.error) as exc:
+            raise _unreadable(path, exc) from exc
+        for e in expected:
+            _safe_target(root, e, str(path))
+        while True:
+            try:
+                member = next(members, None)
+            except (tarfile.ReadError, EOFError, OSError, zlib.error) as exc:
+                raise _unreadable(path, exc) from exc
+            if member is None:
+                break
+            if member.offset == first.offset:  # the manifest, read above
+                continue
+            if member.name not in expected:
+                raise WeightsError(f"{path}: member {member.name!r} is not in its "
+                                   f"manifest: refused")
+            if not member.isfile():
+                raise WeightsError(f"{path}: member {member.name!r} is not a regular "
+                                   f"file (links and devices are refused)")
+            entry = expected[member.name]
+            target = _safe_target(root, member.name, str(path))
+            seen.add(member.name)
+            if target.is_file() and target.stat().st_size == entry["size"] \
+                    and _sha256_file(target) == entry["sha256"]:
+                report.skipped.append(member.name)
+                continue
+            src = tar.extractfile(member)
+            h = hashlib.sha256()
+            with atomic_path(target) as tmp:  # a write error is reported as it is
+                with open(tmp, "wb") as f:
+                    while True:
+                        try:
+                            chunk = src.read(_CHUNK)
+                        except (tarfile.ReadError, EOFError, OSError, zlib.error) as exc:
+                            raise _unreadable(path, exc) from exc
+                        if not chunk:
+                            break
+                        h.update(chunk)
+                        f.write(chunk)
+                if h.hexdigest() != entry["sha256"]:
+                    raise WeightsError(f"{path}: {member.name}: SHA-256 {h.hexdigest()} "
+                                       f"does not match the manifest's {entry['sha256']}")
+            report.written.append(member.name)
     missing = sorted(set(expected) - seen)
     if missing:
         raise WeightsError(f"{path}: truncated: {len(missing)} file(s) of its manifest are "
@@ -256,7 +303,8 @@ def _git(args: Sequence[str], repo: Path, **kw) -> subprocess.CompletedProcess:
     except FileNotFoundError:
         raise WeightsError("restore --git needs the git command") from None
     except subprocess.CalledProcessError as exc:
-        msg = exc.stderr.decode(errors="replace").strip() if exc.stderr else ""
+        err = exc.stderr or b""
+        msg = (err.decode(errors="replace") if isinstance(err, bytes) else err).strip()
         raise WeightsError(f"git {' '.join(args)}: {msg or exc}") from None
 
 
@@ -272,16 +320,22 @@ def _git_blob_id(path: Path) -> str:
 def restore_from_git(rev: str, root: str | os.PathLike = DEFAULT_ROOT,
                      repo: str | os.PathLike = ".") -> RestoreReport:
     """Write the weight files that commit ``rev`` of the repository ``repo`` tracked under
-    ``root`` (a path inside ``repo``) into ``root``: atomically, skipping files already in
-    place with that content."""
+    ``root`` (a directory inside ``repo``; relative to ``repo`` if relative) into ``root``:
+    atomically, skipping files already in place with that content (git's SHA-1 object id)."""
     repo = Path(repo)
     root = Path(root)
+    if not root.is_absolute():
+        root = repo / root
     top = Path(_git(["rev-parse", "--show-toplevel"], repo, text=True).stdout.strip())
     try:
         prefix = (root.resolve().relative_to(top.resolve())).as_posix()
     except ValueError:
         raise WeightsError(f"{root}: not inside the repository {top}") from None
-    _git(["rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"], repo)
+    try:
+        _git(["rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"], repo)
+    except WeightsError:
+        raise WeightsError(f"git: {rev!r} is not a commit of this clone (a shallow clone "
+                           f"lacks the history: git fetch --unshallow)") from None
     listing = _git(["ls-tree", "-r", "-z", rev, "--", prefix], top).stdout.split(b"\0")
     report = RestoreReport()
     for line in filter(None, listing):
