@@ -344,9 +344,10 @@ def _preview_id(name: str) -> str:
     if name not in scenario_names() or name in SCENARIOS.values():
         return name
     stem, _, version = name.rpartition("_v")
-    if not (stem and version.isdigit()):
+    ids = {scenario: env_id for env_id, scenario in SCENARIOS.items()}
+    if not (stem and version.isdigit() and stem in ids):
         return name
-    task = "".join(part.capitalize() if part != "l2" else "L2" for part in stem.split("_"))
+    task = ids[stem].split("/", 1)[1].rsplit("-v", 1)[0]  # the v1 task's own spelling
     env_id = f"{PREVIEW_NAMESPACE}/{task}-v{version}"
     if env_id not in gym.registry:
         gym.register(id=env_id, entry_point="tether_gym.envs.formation_env:TetherFormationEnv",

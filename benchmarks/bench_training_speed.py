@@ -246,7 +246,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true",
                     help="4096 env-steps per run (two rollouts)")
     ap.add_argument("--ids", nargs="+", default=list(DEFAULT_IDS), metavar="ID",
-                    help="tether-gym ids (default: the four v1 tasks)")
+                    help="tether-gym ids or shipped scenario names (default: the four v1 "
+                         "tasks)")
     ap.add_argument("--n-envs", nargs="+", type=int, default=[16, 1], metavar="N",
                     help="numbers of envs, each timed in turn (default: 16 1)")
     ap.add_argument("--steps", type=int, default=None,
@@ -259,9 +260,13 @@ def main(argv=None) -> int:
     steps = args.steps if args.steps is not None else (4096 if args.quick else 100_000)
     if steps < 1 or any(n < 1 for n in args.n_envs):
         ap.error("--steps and --n-envs must be >= 1")
-    unknown = [i for i in args.ids if i not in gym.registry]
+    from tether_gym.registration import scenario_names
+
+    # a registered id, or a shipped scenario without one (the v2 scenarios): SB3VecEnv takes both
+    unknown = [i for i in args.ids if i not in gym.registry and i not in scenario_names()]
     if unknown:
-        ap.error(f"unknown env id(s): {', '.join(unknown)}")
+        ap.error(f"unknown env id(s): {', '.join(unknown)} (allowed: registered ids or shipped "
+                 f"scenario names)")
     normalize = not args.no_normalize
 
     torch.set_num_threads(1)

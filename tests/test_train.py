@@ -761,9 +761,21 @@ def test_env_side_actions_refuse_agent_side_maps():
                        ("reel_frame", "modes"), ("residual", "classical")):
         args = parse_args([*base, "--set", f"{key}={value}"])
         with pytest.raises(train.TrainConfigError, match=f"{key} = '{value}' on TetherGym/"
-                           f"HaloStationkeeping-v1: its env commands target lengths"):
+                           f"HaloStationkeeping-v1: its env shapes these actions itself"):
             resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
+    # each option refuses only the maps of its own actions: a thrust frame over target
+    # reels with the rotating frame's thrust, a reel map with line thrust
+    reels_only = ["--scenario", "HaloStationkeeping", "--env-override", "reel_command=target",
+                  "--set", "reel_action=rate", "--set", "reel_frame=tether"]
+    cfg = resolve_train_config(parse_args([*reels_only, "--set", "action_frame=project"]),
+                               "TetherGym/HaloStationkeeping-v1")
+    assert cfg["action_frame"] == "project"
+    line_only = ["--scenario", "HaloStationkeeping", "--env-override",
+                 "thrust_frame=tether_line", "--set", "action_frame=env"]
+    cfg = resolve_train_config(parse_args([*line_only, "--set", "reel_action=delta"]),
+                               "TetherGym/HaloStationkeeping-v1")
+    assert cfg["reel_action"] == "delta"
     # the task's own block (project frame, rate-change reels) is refused the same way
-    with pytest.raises(train.TrainConfigError, match="action_frame = 'project'"):
+    with pytest.raises(train.TrainConfigError, match="reel_action = 'delta'|action_frame = "):
         resolve_train_config(parse_args(["--scenario", "HaloStationkeeping", *env_side]),
                              "TetherGym/HaloStationkeeping-v1")

@@ -62,8 +62,12 @@ def _did_you_mean(s: str, names: list[str]) -> str:
     spellings.update({n.lower(): n for n in names})
     key = s.lower()
     close = difflib.get_close_matches(key, list(spellings), n=1, cutoff=0.6)
-    if not close:  # a prefix ("HaloDeploy") is close to one name only by its start
-        close = [k for k in spellings if k.startswith(key) and len(key) >= 4][:1]
+    if not close:  # a prefix ("HaloDeploy") is close to a name only by its start: name it if
+        # it is the only one it starts (among the spellings of one scenario)
+        starts = {spellings[k] for k in spellings if k.startswith(key) and len(key) >= 4}
+        targets = {resolve_scenario(n)[1] for n in starts if n in SCENARIOS
+                   or n in names or f"TetherGym/{n}-v1" in SCENARIOS}
+        close = [k for k in spellings if k.startswith(key)][:1] if len(targets) == 1 else []
     return f" (did you mean {spellings[close[0]]!r}?)" if close else ""
 
 

@@ -3,6 +3,7 @@
 # asks for a length over the task's range, and only the thrust along the tether line is fired.
 base: halo_retrieval
 name: halo_retrieval_v2
+description: "retrieve 500 m -> 50 m on the schedule of Eq. 27, keeping plane and spacing; v2: target reels, line thrust"
 actuators:
   reel_command: target
   reel_target_range_m: null   # the length limits: action -1 asks for min_tether_length_m, +1 for max_tether_length_m

@@ -3,6 +3,7 @@
 # asks for a length over the task's range, and only the thrust along the tether line is fired.
 base: halo_stationkeeping
 name: halo_stationkeeping_v2
+description: "keep spin, plane and orbit for two halo periods with constant 200 m tethers; v2: target reels, line thrust"
 actuators:
   reel_command: target
   reel_target_range_m: [150.0, 250.0]   # action -1 asks for 150 m, +1 for 250 m

@@ -3,6 +3,7 @@
 # asks for a length over the task's range, and only the thrust along the tether line is fired.
 base: l2_static_reconfiguration
 name: l2_static_reconfiguration_v2
+description: "deploy 10 km -> 50 km and retrieve back on the linear schedule of Eq. 26 at L2; v2: target reels, line thrust"
 actuators:
   reel_command: target
   reel_target_range_m: null   # the length limits: action -1 asks for min_tether_length_m, +1 for max_tether_length_m

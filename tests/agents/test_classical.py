@@ -126,3 +126,10 @@ def test_the_controller_wins_every_v2_task(task):
 def test_the_controller_wins_every_v2_task_on_100_episodes(task):
     result = evaluate(["classical"], task, n_episodes=100, seed=10_000)
     assert result.policies["classical"].success_rate >= 0.99
+
+
+@pytest.mark.slow
+def test_the_controller_keeps_its_srp_row_on_v2():
+    """HaloStationkeepingSRP: 96 % on v1's panel and on v2 (100 held-out episodes)."""
+    result = evaluate(["classical"], "halo_stationkeeping_srp_v2", n_episodes=100, seed=10_000)
+    assert result.policies["classical"].success_rate >= 0.95

@@ -133,7 +133,9 @@ def test_success_and_return_rank_the_panel_alike(task):
 #: policies: where an episode ends on the edge of a success condition, a last-bit difference
 #: decides it.
 SPREAD_EPISODES = 3
-SCRATCH_SPREAD_EPISODES = 25
+#: per from-scratch agent: the measured move plus a margin (about half of it, at least 4)
+SCRATCH_SPREAD_EPISODES = {"halo_deployment_ppo": 25, "halo_retrieval_ppo": 10,
+                           "halo_stationkeeping_ppo": 5, "l2_static_reconfiguration_ppo": 5}
 
 
 def _cells(table: str) -> dict[str, list[str]]:
@@ -150,18 +152,19 @@ def _failure(cell: str) -> tuple[str, int]:
     return m.group(1), int(m.group(2))
 
 
-def assert_panel_rows_agree(expected: str, fresh: str, scratch: set[str]) -> None:
+def assert_panel_rows_agree(expected: str, fresh: str, scratch: dict[str, int]) -> None:
     """The panel table ``fresh`` agrees with ``expected`` row by row within the spread the
     module's constants state: success and failure counts within their episodes, returns
-    within 0.01 (an agent of ``scratch``: 10.5 per episode of its spread, what a success
-    flip moves), min tension within 5 % (or 1e-10 N) and delta-v within 5 % (or 1e-6 m/s).
-    Everything outside the table (the caption) is equal."""
+    within 0.01 (an agent of ``scratch``, label -> its spread in episodes: 10.5 per episode of
+    it, what a success flip moves), min tension within 10 % (or 1e-12 N) and delta-v within
+    30 % (or 1e-8 m/s: the controller's near-zero thrust moves by a quarter between machines,
+    2.94e-9 against 3.66e-9 m/s).  Everything outside the table (the caption) is equal."""
     strip = re.compile(r"^\| `.*$", re.M)
     assert strip.sub("", fresh) == strip.sub("", expected), "the text around the rows differs"
     old, new = _cells(expected), _cells(fresh)
     assert list(old) == list(new), (list(old), list(new))
     for name in old:
-        spread = SCRATCH_SPREAD_EPISODES if name in scratch else SPREAD_EPISODES
+        spread = scratch.get(name, SPREAD_EPISODES)
         (s0, r0, f0, t0, v0), (s1, r1, f1, t1, v1) = old[name], new[name]
         where = f"{name}: {old[name]} against {new[name]}"
         assert abs(int(s0.rstrip(" %")) - int(s1.rstrip(" %"))) <= spread, where
@@ -175,14 +178,16 @@ def assert_panel_rows_agree(expected: str, fresh: str, scratch: set[str]) -> Non
         assert abs(k0 - k1) <= spread, where
         if name not in scratch and k0 > spread:
             assert n0 == n1, where
-        assert float(t1) == pytest.approx(float(t0), rel=0.05, abs=1e-10), where
-        assert float(v1) == pytest.approx(float(v0), rel=0.05, abs=1e-6), where
+        assert float(t1) == pytest.approx(float(t0), rel=0.1, abs=1e-12), where
+        assert float(v1) == pytest.approx(float(v0), rel=0.3, abs=1e-8), where
 
 
-def _scratch_rows() -> set[str]:
-    """The panel's from-scratch agents: every shipped agent but the residuals."""
-    return {f"pretrained/{p.stem}" for p in PRETRAINED_DIR.glob("*.zip")
-            if not p.stem.endswith("_residual")}
+def _scratch_rows() -> dict[str, int]:
+    """The panel's from-scratch agents (every shipped agent but the residuals) and their
+    spreads; a new one needs its spread measured first."""
+    stems = [p.stem for p in PRETRAINED_DIR.glob("*.zip") if not p.stem.endswith("_residual")]
+    assert set(stems) == set(SCRATCH_SPREAD_EPISODES), stems
+    return {f"pretrained/{stem}": SCRATCH_SPREAD_EPISODES[stem] for stem in stems}
 
 
 @pytest.mark.slow
@@ -213,14 +218,18 @@ def test_panel_comparison_catches_what_moves_too_far():
     base = head + ("| `classical` | 100 % | 10.437 ± 0.003 | — | 1.02e-11 | 2.94e-09 |\n"
                    "| `pretrained/a` | 57 % | 6.133 ± 4.986 | final length (36/100) | 1e-11 "
                    "| 0 |\n\ncaption\n")
+    agent = {"pretrained/a": 25}
     assert_panel_rows_agree(base, base.replace("57 %", "37 %").replace("6.133", "4.131")
-                            .replace("(36/100)", "(56/100)"), {"pretrained/a"})
-    assert_panel_rows_agree(base, base.replace("2.94e-09", "3.66e-09"), {"pretrained/a"})
+                            .replace("(36/100)", "(56/100)"), agent)
+    assert_panel_rows_agree(base, base.replace("2.94e-09", "3.66e-09"), agent)
     for bad in (base.replace("100 %", "96 %"), base.replace("10.437", "10.45"),
                 base.replace("57 %", "31 %"), base.replace("caption", "other caption"),
-                base.replace("1.02e-11", "2e-10"), base.replace("2.94e-09", "2e-05")):
+                base.replace("1.02e-11", "1.2e-11"), base.replace("2.94e-09", "2e-08")):
         with pytest.raises(AssertionError):
-            assert_panel_rows_agree(base, bad, {"pretrained/a"})
+            assert_panel_rows_agree(base, bad, agent)
+    with pytest.raises(AssertionError):  # a tighter spread for another agent
+        assert_panel_rows_agree(base, base.replace("57 %", "47 %").replace("6.133", "5.1"),
+                                {"pretrained/a": 5})
 
 
 def test_every_registered_task_is_in_the_panel():

@@ -93,15 +93,16 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
     98 %), 99 % (station-keeping, 100 %) and 99 % (static round trip, 98 %), with the laws and
     the controller unchanged: these agents are marginal policies of a chaotic system, and the
     last bits of libm and torch decide episodes that end on the edge of a success condition.
-    So the rate is checked within ``SCRATCH_SPREAD_EPISODES`` (the measured 20 plus a margin);
-    on one machine an evaluation repeats bit for bit (tests/agents/test_evaluate.py)."""
+    So the rate is checked within the agent's ``SCRATCH_SPREAD_EPISODES`` (its measured move
+    plus a margin); on one machine an evaluation repeats bit for bit
+    (tests/agents/test_evaluate.py)."""
     from tests.agents.test_panel import SCRATCH_SPREAD_EPISODES
 
     meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
     result = evaluate([f"{PRETRAINED / stem}.zip"], short, n_episodes=100, seed=10_000)
     (agent,) = result.policies.values()
     assert abs(agent.success_rate - meta["held_out_success_rate"]) \
-        <= SCRATCH_SPREAD_EPISODES / 100 + 1e-12, (agent.success_rate, meta)
+        <= SCRATCH_SPREAD_EPISODES[stem] / 100 + 1e-12, (agent.success_rate, meta)
     assert agent.success_rate > 0.0
     won = agent.values("success") > 0.5
     # the success section's tolerance, max(1 m, 2 % of the final target)

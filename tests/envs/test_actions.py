@@ -167,16 +167,29 @@ def test_random_thrust_along_the_line_does_not_scissor_the_pair(hold):
     line = _random_thrust("tether_line", hold)
     assert line["slack"] == 0 and line["worst_spacing_deg"].max() < 20.0, line
     rotating = _random_thrust("rotating", hold)
-    assert rotating["slack"] >= B // 2, rotating
+    assert rotating["slack"] >= B // 4, rotating  # the contrast (measured 8 and 16 of 16)
 
 
-def test_only_the_force_along_the_line_is_fired():
-    """A force along the tether line is fired whole, one across it (in the spin plane) hardly
-    at all: its component on the line aimed half an interval ahead."""
-    env = _venv("halo_stationkeeping", thrust_frame="tether_line")
-    env.reset(seed=0)
+def _line_and_turn(env):
+    """The line u_1 - u_2 (B, 3) and half an interval's turn of it, from the state."""
     y = env._batch.y
     line = y[:, 6:9] - y[:, 12:15]
+    spin = np.zeros(len(y))
+    for o in (6, 12):
+        spin += (y[:, o] * y[:, o + 4] - y[:, o + 1] * y[:, o + 3]) / (y[:, o] ** 2
+                                                                     + y[:, o + 1] ** 2)
+    return line, 0.5 * spin / 2 * env._batch.dt
+
+
+@pytest.mark.parametrize("spin_nmean", [10.0, 30.0])
+def test_only_the_force_along_the_aimed_line_is_fired(spin_nmean):
+    """A force along the tether line as it is now is fired as its component on the line as it
+    will be halfway through the interval: cos of the half-interval turn, a force across it in
+    the spin plane sin of it (0.086 rad at 10 n, 0.26 rad at 30 n: the lead is seen)."""
+    env = _venv("halo_stationkeeping", thrust_frame="tether_line", spin_nmean=spin_nmean,
+                spin_range_nmean=[spin_nmean, spin_nmean])
+    env.reset(seed=0)
+    line, turn = _line_and_turn(env)
     line /= np.linalg.norm(line, axis=1, keepdims=True)
     across = np.stack([-line[:, 1], line[:, 0], np.zeros(B)], axis=1)
     across /= np.linalg.norm(across, axis=1, keepdims=True)
@@ -184,9 +197,21 @@ def test_only_the_force_along_the_line_is_fired():
     a[: B // 2, 2:] = line[: B // 2]
     a[B // 2:, 2:] = across[B // 2:]
     _, _, _, _, info = env.step(a)
-    fmax = env.config.actuators.max_thrust_newton
-    fired = info["thrust_newton"] / fmax
-    spin = env.config.formation.spin_nmean
-    turn = 0.5 * spin * units.days_to_tau(env.config.task.control_interval_days)
-    np.testing.assert_allclose(fired[: B // 2], np.abs(np.cos(turn)), atol=0.05)
-    assert np.all(fired[B // 2:] <= np.abs(np.sin(turn)) + 0.05)
+    fired = info["thrust_newton"] / env.config.actuators.max_thrust_newton
+    np.testing.assert_allclose(fired[: B // 2], np.abs(np.cos(turn[: B // 2])), atol=2e-3)
+    np.testing.assert_allclose(fired[B // 2:], np.abs(np.sin(turn[B // 2:])), atol=2e-3)
+    assert np.all(np.abs(np.sin(turn)) > 0.05)  # a lead of 0 would fire ~0 across the line
+
+
+def test_a_fast_spin_fires_the_force_as_commanded():
+    """Above 1 rad of turn per interval a held force sweeps across the line: fired whole."""
+    env = _venv("halo_stationkeeping", thrust_frame="tether_line", spin_nmean=80.0,
+                spin_range_nmean=[80.0, 80.0])
+    env.reset(seed=0)
+    _, turn = _line_and_turn(env)
+    assert np.all(2 * np.abs(turn) > 1.0)
+    a = np.zeros((B, 5), np.float32)
+    a[:, 4] = 1.0  # along z, across the spin plane
+    _, _, _, _, info = env.step(a)
+    np.testing.assert_allclose(info["thrust_newton"], env.config.actuators.max_thrust_newton,
+                               rtol=1e-12)

@@ -331,9 +331,10 @@ class ActuatorConfig(_Section):
                                   "low end, +1 its high end), the reel runs at (target - l)/"
                                   "reel_target_time_days within its rate limit and stops at "
                                   "the target (the target is a stop, as the length limits "
-                                  "are, with the same braking curve), so zero-mean "
-                                  "exploration moves the mean target, not a ratchet of the "
-                                  "rates")
+                                  "are, with the same braking curve; the tension governor "
+                                  "may still reel in past it to keep a tether taut), so "
+                                  "zero-mean exploration moves the mean target, not a "
+                                  "ratchet of the rates")
     reel_target_range_m: tuple[float, float] | None = _spec(
         None, "range", 0.0, 1e9, unit="m", optional=True,
         doc="with reel_command 'target': the lengths actions -1 and +1 ask for, within "
@@ -349,8 +350,10 @@ class ActuatorConfig(_Section):
                                   "through the interval, is fired: a force across a "
                                   "collinear pair turns its tethers oppositely (scissors "
                                   "it).  While the line turns by more than 1 rad per "
-                                  "interval the force is fired as commanded (a held force "
-                                  "sweeps across the line and averages out)")
+                                  "interval (a spin above ~58 n at a 1-day interval) the "
+                                  "force is fired as commanded: a held force sweeps across "
+                                  "the line and averages out.  A degenerate line (both "
+                                  "subsatellites on one side) fires nothing")
 
 
 class RewardConfig(_Section):
@@ -980,7 +983,7 @@ def _scenario_file_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict:
     key = base_path.resolve()
     if key in _seen or key == path.resolve():
         raise ConfigError(f"base = {base!r} in {str(path)!r}: a cycle of base files "
-                          f"({' -> '.join(p.name for p in (*_seen, key))})")
+                          f"({' -> '.join(p.name for p in (*_seen, path.resolve(), key))})")
     merged: dict = {}
     _merge(merged, _scenario_file_data(base_path, (*_seen, path.resolve())),
            repr(str(base_path)))

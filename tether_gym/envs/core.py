@@ -639,11 +639,15 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         uy = s.y[b, 7] - s.y[b, 13]
         uz = s.y[b, 8] - s.y[b, 14]
         spin = 0.0
+        n_in_plane = 0
         for i in range(2):
             o = 6 + 6 * i
             rho2 = s.y[b, o] ** 2 + s.y[b, o + 1] ** 2
             if rho2 > 1e-24:
-                spin += 0.5 * (s.y[b, o] * s.y[b, o + 4] - s.y[b, o + 1] * s.y[b, o + 3]) / rho2
+                spin += (s.y[b, o] * s.y[b, o + 4] - s.y[b, o + 1] * s.y[b, o + 3]) / rho2
+                n_in_plane += 1
+        if n_in_plane > 0:
+            spin /= n_in_plane
         if abs(spin) * dt <= LINE_TURN_MAX_RAD:
             beta = LINE_LEAD * spin * dt
             cb = math.cos(beta)
@@ -651,15 +655,18 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             ax = cb * ux - sb * uy
             ay = sb * ux + cb * uy
             an = math.sqrt(ax * ax + ay * ay + uz * uz)
+            along = 0.0  # a degenerate line (both subsatellites on one side): no thrust
             if an > 1e-12:
                 ax /= an
                 ay /= an
                 az = uz / an
                 along = fp[0] * ax + fp[1] * ay + fp[2] * az
-                fp[0] = along * ax
-                fp[1] = along * ay
-                fp[2] = along * az
-                thrust_frac = abs(along) / p.fmax if p.fmax > 0.0 else 0.0
+            else:
+                ax = ay = az = 0.0
+            fp[0] = along * ax
+            fp[1] = along * ay
+            fp[2] = along * az
+            thrust_frac = abs(along) / p.fmax if p.fmax > 0.0 else 0.0
     fsub = np.zeros((n, 3))
     if p.srp_on:
         # solar radiation pressure: the forces physics.srp built at the reset

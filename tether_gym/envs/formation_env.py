@@ -328,8 +328,8 @@ class TetherFormationEnv(gym.Env):
       tether line is fired
       (``actuators.thrust_frame: tether_line``), and every halo task's governor paces its
       reel-ins (``governor_reel_in_pace: 0.5``).  The reward, success criterion and
-      observation are v1's.  The classical controller wins every v2 task; no agent is
-      trained on v2 yet.
+      observation are v1's.  The classical controller wins the four tasks' v2 (and keeps
+      its 96 % on the SRP variant); no agent is trained on v2 yet.
     - v1: a return that ranks by success (success bonus, bounded per-step quality,
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
       the last info, from the ``success`` section); an asymmetric reel bound (outward by the

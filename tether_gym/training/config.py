@@ -589,26 +589,29 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
 
 
 def _refuse_maps_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
-    """A task whose env already shapes its actions (target reels, line thrust) takes no
-    agent-side map on top: a rate map would drive the targets silently wrong."""
-    from tether_gym.envs import load_scenario
+    """A scenario whose env shapes its actions takes no agent-side map of the same actions on
+    top: with target reels (``reel_command: target``) no reel map (a rate map would drive the
+    targets silently wrong), with line thrust (``thrust_frame: tether_line``) no thrust
+    frame, and with either no residual on the controller's rate commands."""
+    from tether_gym.envs import ConfigError, load_scenario
     from tether_gym.registration import resolve_scenario
 
     try:
         cfg = load_scenario(resolve_scenario(env_id)[1], **merged.get("env_overrides", {}))
-    except Exception:  # noqa: BLE001  (a bad scenario is reported where it is built)
+    except (ConfigError, ValueError):  # reported where the env is built, with its context
         return
     act = cfg.actuators
-    if act.reel_command == "rate" and act.thrust_frame == "rotating":
-        return
-    maps = {"action_frame": "env", "reel_action": "rate", "reel_frame": "tether",
-            "residual": "none"}
+    maps: dict[str, str] = {}
+    if act.reel_command == "target":
+        maps.update(reel_action="rate", reel_frame="tether", residual="none")
+    if act.thrust_frame == "tether_line":
+        maps.update(action_frame="env", residual="none")
     for key, plain in maps.items():
         if merged.get(key, plain) != plain:
             raise TrainConfigError(
-                f"{key} = {merged[key]!r} on {env_id}: its env commands target lengths and "
-                f"line thrust itself (actuators.reel_command = {act.reel_command!r}, "
-                f"thrust_frame = {act.thrust_frame!r}); allowed {key} = {plain!r}")
+                f"{key} = {merged[key]!r} on {env_id}: its env shapes these actions itself "
+                f"(actuators.reel_command = {act.reel_command!r}, thrust_frame = "
+                f"{act.thrust_frame!r}); allowed {key} = {plain!r}")
 
 
 def validate_config(merged: Mapping[str, Any], algo: str, where: str) -> dict[str, Any]:
