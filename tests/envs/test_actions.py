@@ -215,3 +215,38 @@ def test_a_fast_spin_fires_the_force_as_commanded():
     _, _, _, _, info = env.step(a)
     np.testing.assert_allclose(info["thrust_newton"], env.config.actuators.max_thrust_newton,
                                rtol=1e-12)
+
+
+def _gaussian_exploration(scenario: str, **ov) -> tuple[dict, float]:
+    """Termination reasons and mean length of 32 episodes under N(0, 1) actions clipped to
+    [-1, 1], redrawn every step (a fresh PPO policy's exploration, log std 0)."""
+    env = TetherFormationVectorEnv(32, scenario=scenario, autoreset_mode=AutoresetMode.DISABLED,
+                                   **ov)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    ended = np.zeros(32, dtype=bool)
+    steps = np.zeros(32)
+    for _ in range(env.config.task.horizon_days.__int__()):
+        a = np.clip(rng.normal(0.0, 1.0, (32, env.config.n_tethers + 3)), -1, 1)
+        _, _, term, trunc, info = env.step(a.astype(np.float32))
+        steps[~ended] += 1
+        ended |= term | trunc
+        if ended.all():
+            break
+    reasons, counts = np.unique(info["termination_reason"], return_counts=True)
+    return dict(zip(reasons.tolist(), counts.tolist(), strict=True)), float(steps.mean())
+
+
+def test_exploration_without_thrust_keeps_the_retrieval_orbit():
+    reasons, steps = _gaussian_exploration("halo_retrieval_v2", max_thrust_newton=0.0)
+    assert reasons == {"": 32} and steps == 460.0, (reasons, steps)
+
+
+@pytest.mark.xfail(strict=True, reason="HaloRetrieval-v2: a fresh policy's exploration (N(0, 1) "
+                   "actions) loses the orbit on 32 of 32 episodes after 317 steps on average "
+                   "(measured; none without thrust, the test above): the thrust is fired whole "
+                   "above ~58 n of spin, most of the retrieval, and random thrust drifts the "
+                   "parent off the halo; stock CleanRL PPO wins no episode in 1e6 steps")
+def test_exploration_keeps_the_retrieval_orbit():
+    reasons, _ = _gaussian_exploration("halo_retrieval_v2")
+    assert reasons.get("halo_deviation", 0) == 0, reasons
