@@ -61,13 +61,13 @@ actuators:
   max_tether_length_m: 1000.0
   # maximum parent thrust (|F| at |action| = 1); it must stay well below the tether tensions, ~1e-7 N at 200 m, 10 n [N]
   max_thrust_newton: 1.0e-07
-  # what a reel action commands: 'rate', the reel rate (action x max_reel_rate_m_s); 'target', a length: the action maps linearly onto reel_target_range_m (-1 its low end, +1 its high end), the reel runs at (target - l)/reel_target_time_days within its rate limit and stops at the target (the target is a stop, as the length limits are, with the same braking curve), so zero-mean exploration moves the mean target, not a ratchet of the rates
+  # what a reel action commands: 'rate', the reel rate (action x max_reel_rate_m_s); 'target', a length: the action maps linearly onto reel_target_range_m (-1 its low end, +1 its high end), the reel runs at (target - l)/reel_target_time_days within its rate limit and stops at the target (the target is a stop, as the length limits are, with the same braking curve; the tension governor may still reel in past it to keep a tether taut), so zero-mean exploration moves the mean target, not a ratchet of the rates
   reel_command: rate
   # with reel_command 'target': the lengths actions -1 and +1 ask for, within [min_tether_length_m, max_tether_length_m]; null: those limits [m]
   reel_target_range_m: null
   # with reel_command 'target': the time constant of the reel's approach to its target [days]
   reel_target_time_days: 15.0
-  # the parent's thrust action: 'rotating', a force in the rotating frame (x, y, z) x max_thrust_newton; 'tether_line' (N = 2), only its part along the tether line u_1 - u_2, aimed at the line as it will be halfway through the interval, is fired: a force across a collinear pair turns its tethers oppositely (scissors it).  While the line turns by more than 1 rad per interval the force is fired as commanded (a held force sweeps across the line and averages out)
+  # the parent's thrust action: 'rotating', a force in the rotating frame (x, y, z) x max_thrust_newton; 'tether_line' (N = 2), only its part along the tether line u_1 - u_2, aimed at the line as it will be halfway through the interval, is fired: a force across a collinear pair turns its tethers oppositely (scissors it).  While the line turns by more than 1 rad per interval (a spin above ~58 n at a 1-day interval) the force is fired as commanded: a held force sweeps across the line and averages out.  A degenerate line (both subsatellites on one side) fires nothing
   thrust_frame: rotating
 reward:
   # paid on the last step of a successful episode
