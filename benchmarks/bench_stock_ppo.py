@@ -298,6 +298,8 @@ def markdown(res: dict) -> str:
         f"{', '.join(f'{v:.2f}' for v in res['load_avg_start'])} at the start, "
         f"{', '.join(f'{v:.2f}' for v in res['load_avg_end'])} at the end.",
         "",
+        *([f"Diagnostic, not the task: scenario overrides {res['env_overrides']}.", ""]
+          if res.get("env_overrides") else []),
         "| env id | steps | wall s | steps/s | episodes | success, last tenth "
         "| mean return, first tenth | mean return, last tenth |",
         "|---|---:|---:|---:|---:|---:|---:|---:|",
@@ -332,6 +334,18 @@ def _load() -> tuple[float, float, float]:
 #: the namespace an unregistered scenario gets in this process only (the v2 scenarios before
 #: their ids exist): CleanRL still sees nothing but gym.make(id)
 PREVIEW_NAMESPACE = "TetherGymPreview"
+
+
+def _diagnostic_id(env_id: str, overrides: dict) -> str:
+    """``env_id`` with scenario overrides (a diagnostic, not the task): registered here as
+    ``TetherGymPreview/<Task>Diagnostic-v<k>``, its overrides in the env's kwargs."""
+    spec = gym.spec(env_id)
+    name, version = env_id.split("/", 1)[1].rsplit("-v", 1)
+    new_id = f"{PREVIEW_NAMESPACE}/{name}Diagnostic-v{version}"
+    if new_id not in gym.registry:
+        gym.register(id=new_id, entry_point=spec.entry_point,
+                     kwargs={**spec.kwargs, **overrides}, max_episode_steps=None)
+    return new_id
 
 
 def _preview_id(name: str) -> str:
@@ -369,6 +383,9 @@ def main(argv=None) -> int:
                     help=f"CleanRL's --total-timesteps per id (default 2000000, --quick "
                          f"{QUICK_STEPS})")
     ap.add_argument("--seed", type=int, default=1, help="CleanRL's --seed (default 1, its own)")
+    ap.add_argument("--env-override", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scenario override for a diagnostic run (max_thrust_newton=0): the "
+                         f"id runs as {PREVIEW_NAMESPACE}/<Task>Diagnostic-v<k>, not the task")
     ap.add_argument("--torch-threads", type=int, default=1, help="torch threads (1)")
     ap.add_argument("--out", metavar="DIR", default=DEFAULT_OUT,
                     help=f"directory of the CSVs, logs and summary (default {DEFAULT_OUT})")
@@ -383,6 +400,17 @@ def main(argv=None) -> int:
     if unknown:
         ap.error(f"unknown env id(s): {', '.join(unknown)} (allowed: registered ids, or the "
                  f"name of an unregistered shipped scenario such as halo_retrieval_v2)")
+    if args.env_override:
+        from tether_gym.envs import ConfigError, load_scenario
+        from tether_gym.overrides import parse_assignments
+
+        try:
+            overrides = parse_assignments(args.env_override, "--env-override")
+            for env_id in ids:
+                load_scenario(gym.spec(env_id).kwargs["scenario"], **overrides)
+        except (ConfigError, ValueError) as exc:
+            ap.error(str(exc))
+        ids = [_diagnostic_id(i, overrides) for i in ids]
     try:
         path = cleanrl_path(args.cleanrl).resolve()
         text = read_checked(path)
@@ -405,7 +433,8 @@ def main(argv=None) -> int:
            "machine": f"{platform.machine()}, nproc {len(os.sched_getaffinity(0))}",
            "versions": {"python": platform.python_version(), "gymnasium": gym.__version__,
                         "torch": torch.__version__, "numpy": np.__version__},
-           "load_avg_start": _load()}
+           "load_avg_start": _load(),
+           "env_overrides": overrides if args.env_override else {}}
     print(f"stock CleanRL PPO ({'quick' if args.quick else 'full'}): {CLEANRL_FILE} at "
           f"{CLEANRL_COMMIT[:12]}, default hyperparameters, {total} steps per id, seed "
           f"{args.seed}; gymnasium {gym.__version__}, torch {torch.__version__} "
