@@ -117,19 +117,27 @@ def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
+@pytest.mark.parametrize("hold", [20, 100])
+def test_targets_held_20_steps_or_more_do_not_drift_the_static_round_trip(hold):
+    """L2StaticReconfiguration-v2 (1-60 km), 200 days: measured -0.7 and -1.1 % of the range."""
+    drift, ended = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
+    assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
 @pytest.mark.xfail(strict=True, reason="L2StaticReconfiguration-v2 with targets redrawn every "
-                   "step ends 22.7 % of its 1-60 km range short of action 0's length at day "
-                   "200 (measured: 17.0 km against 30.4 km; -15.6 % at hold 2, -6.9 % at 5, "
-                   "within 1.1 % from 20): each target that lands below the length stops the "
-                   "payout at the reel's hardware rate (the target is a stop), while the "
-                   "payout regains its speed only at the tension's pace")
-def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip():
-    drift, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1)
+                   "1, 2 or 5 steps ends 22.7, 15.6 and 6.9 % of its 1-60 km range short of "
+                   "action 0's length at day 200 (measured; at hold 1 17.0 km against 30.4 "
+                   "km): each target that lands below the length stops the payout at the "
+                   "reel's hardware rate (the target is a stop), while the payout regains its "
+                   "speed only at the tension's pace")
+@pytest.mark.parametrize("hold", [1, 2, 5])
+def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
+    drift, _ = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
     assert abs(drift) <= 5.0, drift
 
 
-@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (targets over 10-600 m): held random "
-                   "targets slacken 1-10 of 16 episodes (measured; 10 at hold 20): a payout "
+@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (targets over 10-600 m): random "
+                   "targets held 20 steps slacken 10 of 16 episodes (measured): a payout "
                    "from 50 m leaves the formation almost without spin (h = l^2 (theta' + 1) "
                    "is kept: 30 n at 50 m is 0.0 n at 305 m), where the tidal tension across "
                    "the Sun line is negative; the governor does not prevent it")
