@@ -336,8 +336,7 @@ class ClassicalController:
         self.f_max = cfg.actuators.max_thrust_newton
         self.v_max = cfg.actuators.max_reel_rate_m_s
         if act.reel_command == "target":
-            self.target_range_m = (act.reel_target_range_m if act.reel_target_range_m is not None
-                                   else (act.min_tether_length_m, act.max_tether_length_m))
+            self.target_range_m = act.target_range
             self.target_time_s = act.reel_target_time_days * units.SECONDS_PER_DAY
         else:
             self.target_range_m = None

@@ -29,18 +29,28 @@ def _venv(scenario: str, **ov) -> TetherFormationVectorEnv:
                                     **ov)
 
 
-def _mean_length(scenario: str, days: int, hold: int | None, seed: int = 0, **ov):
-    """Mean tether length [m] after ``days`` under antithetic uniform reel actions redrawn
-    every ``hold`` steps (None: action 0), zero thrust; and how many episodes terminated."""
+def _mean_length(scenario: str, days: int, hold: int | None, seed: int = 0,
+                 draw: str = "uniform", **ov):
+    """Mean tether length [m] after ``days`` under antithetic reel actions, zero thrust; and
+    how many episodes terminated.  ``draw``: ``uniform`` in [-1, 1] or ``bang`` (+-1, a
+    saturated policy), redrawn every ``hold`` steps (None: action 0); or ``ou``, an
+    Ornstein-Uhlenbeck process of time constant ``hold`` steps and std 0.6, clipped."""
     env = _venv(scenario, **ov)
     env.reset(seed=seed)
     n = env.config.n_tethers
     rng = np.random.default_rng(seed + 1000 * (hold or 0))
     a = np.zeros((B, n + 3), np.float32)
+    x = np.zeros((B // 2, n))
     ended = np.zeros(B, dtype=bool)
     for k in range(days):
-        if hold and k % hold == 0:
-            half = rng.uniform(-1.0, 1.0, (B // 2, n))
+        half = None
+        if draw == "ou":
+            x += -x / hold + np.sqrt(2.0 / hold) * 0.6 * rng.normal(size=x.shape)
+            half = np.clip(x, -1.0, 1.0)
+        elif hold and k % hold == 0:
+            half = (rng.uniform(-1.0, 1.0, (B // 2, n)) if draw == "uniform"
+                    else rng.choice([-1.0, 1.0], (B // 2, n)))
+        if half is not None:
             a[:, :n] = np.concatenate([half, -half])
         _, _, term, trunc, _ = env.step(a)
         ended |= term
@@ -49,12 +59,11 @@ def _mean_length(scenario: str, days: int, hold: int | None, seed: int = 0, **ov
     return float(units.nd_to_m(env._batch.l.mean())), int(ended.sum())
 
 
-def _drift_percent(scenario, days, hold, **ov) -> tuple[float, int]:
+def _drift_percent(scenario, days, hold, draw="uniform", **ov) -> tuple[float, int]:
     cfg = load_scenario(scenario, **ov)
-    lo, hi = cfg.actuators.reel_target_range_m or (cfg.actuators.min_tether_length_m,
-                                                   cfg.actuators.max_tether_length_m)
+    lo, hi = cfg.actuators.target_range
     base, _ = _mean_length(scenario, days, None, **ov)
-    mean, ended = _mean_length(scenario, days, hold, **ov)
+    mean, ended = _mean_length(scenario, days, hold, draw=draw, **ov)
     return 100.0 * (mean - base) / (hi - lo), ended
 
 
@@ -102,6 +111,28 @@ def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
     measured -1.5 to +3.3 % of the range; rate commands lose 48 % at hold 1 (next test)."""
     drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
+@pytest.mark.parametrize("scenario, days", [("halo_stationkeeping_v2", 120),
+                                             ("halo_retrieval_v2", 200)])
+@pytest.mark.parametrize("tau", [3, 30])
+def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
+    """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
+    within 0.7 % of the range on both tasks."""
+    drift, ended = _drift_percent(scenario, days, tau, draw="ou")
+    assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
+@pytest.mark.xfail(strict=True, reason="saturated reel actions (+-1) redrawn every step drift "
+                   "the targets: measured -11.7 % of the range on HaloStationkeeping-v2 (-2.6 "
+                   "% at hold 5) and +17.6 % on HaloRetrieval-v2 (+10.7 % at hold 5, +2.2 % "
+                   "at 50); a full-range flip asks for the rate limit both ways, and the reel's "
+                   "inward and outward limits differ, the likely cause")
+@pytest.mark.parametrize("scenario, days", [("halo_stationkeeping_v2", 120),
+                                             ("halo_retrieval_v2", 200)])
+def test_saturated_exploration_does_not_drift_the_targets(scenario, days):
+    drift, _ = _drift_percent(scenario, days, 1, draw="bang")
+    assert abs(drift) <= 4.0, drift
 
 
 def test_rate_commands_ratchet_where_targets_do_not():

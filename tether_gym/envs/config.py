@@ -356,6 +356,15 @@ class ActuatorConfig(_Section):
                                   "subsatellites on one side) fires nothing")
 
 
+    @property
+    def target_range(self) -> tuple[float, float]:
+        """The lengths [m] reel actions -1 and +1 ask for with ``reel_command: target``:
+        ``reel_target_range_m``, or the length limits where it is null."""
+        if self.reel_target_range_m is not None:
+            return tuple(self.reel_target_range_m)
+        return (self.min_tether_length_m, self.max_tether_length_m)
+
+
 class RewardConfig(_Section):
     """The reward: a success bonus, and bounded shaping that can never outweigh it.
 

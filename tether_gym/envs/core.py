@@ -1007,8 +1007,7 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
     l_ref = float(max(l0.max(), wl.max()))
     accel_in = (act.max_reel_accel_m_s2 if act.max_reel_inward_accel_m_s2 is None
                 else act.max_reel_inward_accel_m_s2)
-    target_range = (act.reel_target_range_m if act.reel_target_range_m is not None
-                    else (act.min_tether_length_m, act.max_tether_length_m))
+    target_range = act.target_range
     params = Params(
         dt=dt, horizon=n_steps,
         interp=1 if task.interpolation == "exponential" else 0,
