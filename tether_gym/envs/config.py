@@ -1000,10 +1000,6 @@ def _scenario_file_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict:
     return merged
 
 
-def _merge_scenario_file(merged: dict, path: Path) -> None:
-    _merge(merged, _scenario_file_data(path), repr(str(path)))
-
-
 def load_scenario(scenario: str | os.PathLike | None = None,
                   config: str | os.PathLike | Mapping | ScenarioConfig | None = None,
                   **overrides) -> ScenarioConfig:
@@ -1020,7 +1016,8 @@ def load_scenario(scenario: str | os.PathLike | None = None,
     """
     merged: dict = {}
     if scenario is not None:
-        _merge_scenario_file(merged, resolve_scenario_path(scenario))
+        path = resolve_scenario_path(scenario)
+        _merge(merged, _scenario_file_data(path), repr(str(path)))
     if config is not None:
         if isinstance(config, ScenarioConfig):
             data, origin = config.to_dict(), "config object"

@@ -474,42 +474,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     rs.add_argument("--root", type=Path, default=Path("results"),
                     help="the results directory (default: results)")
     args = parser.parse_args(argv)
-    if args.command in ("archive", "restore"):
-        from tether_gym.training import weights
+    if args.command == "restore" and (args.archive is None) == (args.git is None):
+        parser.error("restore: give an ARCHIVE or --git REV (one of them)")
+    from tether_gym.training import weights
 
-        try:
-            if args.command == "archive":
-                out = weights.archive(args.out, args.root)
-                print(f"{out} ({out.stat().st_size / 2**20:.1f} MiB), {out}.sha256")
-            elif (args.archive is None) == (args.git is None):
-                parser.error("restore: give an ARCHIVE or --git REV (one of them)")
-            elif args.git is not None:
-                print(weights.restore_from_git(args.git, args.root))
-            else:
-                print(weights.restore(args.archive, args.root))
-        except weights.WeightsError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        return 0
-    from tether_gym.training.weights import WeightsError
-
-    if args.command == "ship":
-        try:
+    try:  # the commands that need run weights: a missing or bad file is exit 2, named
+        if args.command == "archive":
+            out = weights.archive(args.out, args.root)
+            print(f"{out} ({out.stat().st_size / 2**20:.1f} MiB), {out}.sha256")
+            return 0
+        if args.command == "restore":
+            print(weights.restore_from_git(args.git, args.root) if args.git is not None
+                  else weights.restore(args.archive, args.root))
+            return 0
+        if args.command == "ship":
             print(ship(args.run, args.dest, best=args.best))
-        except WeightsError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        return 0
-    if args.command == "reevaluate":
-        from tether_gym.training.evaluation import reevaluate
+            return 0
+        if args.command == "reevaluate":
+            from tether_gym.training.evaluation import reevaluate
 
-        try:
             for run in args.runs:
                 reevaluate(run)
-        except WeightsError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        return 0
+            return 0
+    except weights.WeightsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.command == "report":
         print(report(args.runs, args.out, args.figures, args.readme, args.tasks))
         return 0
