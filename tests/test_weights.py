@@ -279,16 +279,13 @@ def test_git_ignores_run_weights_and_logs():
     assert set(proc.stdout.split()) == set(paths)
 
 
-def test_no_weights_tracked_outside_the_shipped_agents_and_the_benchmark_runs():
-    """Outside ``agents/pretrained/`` no weight file is tracked, but for the v1 benchmark
-    runs' (``results/benchmark/runs/``, 164 MiB), which leave the tree in a later revision."""
-    stray = [p for p in _tracked() if p.startswith("results/") and weights.is_weight_file(p)
-             and not p.startswith("results/benchmark/runs/")]
+def test_no_weights_tracked_outside_the_shipped_agents():
+    """Outside ``agents/pretrained/`` no weight file is tracked."""
+    stray = [p for p in _tracked() if not p.startswith("agents/pretrained/")
+             and weights.is_weight_file(p)]
     assert stray == []
 
 
-@pytest.mark.xfail(strict=True, reason="the v1 benchmark runs' weights (164 MiB) are still "
-                   "tracked; they leave the tree in a later revision")
 def test_the_tracked_tree_is_at_most_25_mb():
     size = sum((REPO / p).stat().st_size for p in _tracked() if (REPO / p).is_file())
     assert size <= 25e6, f"{size / 1e6:.1f} MB tracked"

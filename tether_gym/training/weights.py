@@ -6,8 +6,7 @@ learning curves read nothing else.  A run's weights, the files this module calls
 :data:`WEIGHT_PATTERNS` (``model.zip``, ``best_model.zip``, their VecNormalize ``.pkl`` files
 and ``checkpoints/``), stay on the machine that trained the run and are ignored by git; so are
 its console logs and SB3's ``progress.csv``.  Only the shipped agents
-(``agents/pretrained/``) are meant to be committed; the v1 benchmark runs' weights
-(``results/benchmark/runs/``) are still tracked and leave the tree in a later revision.
+(``agents/pretrained/``) are committed.
 
 Two ways bring the weights of runs you did not train back under ``results/``, both commands
 of ``python -m tether_gym.training.benchmark``:
@@ -82,7 +81,7 @@ def weight_files(root: str | os.PathLike = DEFAULT_ROOT) -> list[Path]:
 
 
 def _how_to_get(run_dir: Path) -> str:
-    return ("git keeps no run weights (of the runs, it still tracks only the v1 benchmark's): "
+    return ("git keeps no run weights: "
             "train the run here, or restore its weights with `python -m "
             "tether_gym.training.benchmark restore ARCHIVE` (an archive made by its "
             "`archive` command) or `... restore --git REV` (a commit that still tracked them)")
