@@ -155,108 +155,15 @@ braking_share 0.3. LQR: 1 km, 0.1 mm/s, and half the maximum acceleration.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
-import scipy.linalg
-from scipy.integrate import solve_ivp
 
 from tether_gym.agents.base import observation_decoder
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
-from tether_gym.physics import halo, units
-
-
-@functools.lru_cache(maxsize=16)
-def interval_matrices(reference_key: tuple, interval_tau: float
-                      ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Zero-order-hold discretisation of Hill's equations along the reference.
-
-    Returns (Phi (M, 6, 6), Gamma (M, 6, 3), bin_tau): over bin k of the period (M bins of
-    bin_tau ~ ``interval_tau``), Phi_k is the state-transition matrix and Gamma_k the
-    response to a unit acceleration held over the bin, from the variational equations
-    integrated along the reference (DOP853, rtol 1e-11).  At the L2 point: one bin, from the
-    matrix exponential, and bin_tau = inf.
-    """
-    b = np.zeros((6, 3))
-    b[3:, :] = np.eye(3)
-    if reference_key[0] == "point":
-        a = halo.hill_jacobian(np.array([reference_key[1], 0, 0, 0, 0, 0]))
-        aug = np.zeros((9, 9))
-        aug[:6, :6] = a
-        aug[:6, 6:] = b
-        e = scipy.linalg.expm(aug * interval_tau)
-        return e[None, :6, :6], e[None, :6, 6:], math.inf
-    _, orbit_name, period = reference_key
-    ref = _reference(orbit_name)
-    m = max(1, int(round(period / interval_tau)))
-    h = period / m
-    phis = np.empty((m, 6, 6))
-    gams = np.empty((m, 6, 3))
-
-    def rhs(t, s):
-        x = s[:6]
-        jac = halo.hill_jacobian(x)
-        out = np.empty(60)
-        out[:6] = halo.hill_rhs(t, x)
-        out[6:42] = (jac @ s[6:42].reshape(6, 6)).ravel()
-        out[42:] = (jac @ s[42:].reshape(6, 3) + b).ravel()
-        return out
-
-    for k in range(m):
-        s0 = np.concatenate([ref.state_at_phase(k / m), np.eye(6).ravel(), np.zeros(18)])
-        sol = solve_ivp(rhs, (0.0, h), s0, method="DOP853", rtol=1e-11, atol=1e-13)
-        phis[k] = sol.y[6:42, -1].reshape(6, 6)
-        gams[k] = sol.y[42:, -1].reshape(6, 3)
-    return phis, gams, h
-
-
-@functools.lru_cache(maxsize=16)
-def periodic_lqr_gains(reference_key: tuple, interval_tau: float, q_pos: float, q_vel: float,
-                       r_acc: float, n_periods: int = 6) -> tuple[np.ndarray, float]:
-    """Phase-indexed LQR gains (M, 3, 6) of the centre of mass about the reference.
-
-    The periodic Riccati recursion over :func:`interval_matrices`, iterated backward over
-    ``n_periods`` periods (it converges in two or three); at the L2 point the discrete
-    algebraic Riccati equation.  Weights diag(q_pos x3, q_vel x3) and r_acc I (nondimensional
-    units).  Returns (gains, bin_tau).
-    """
-    phis, gams, h = interval_matrices(reference_key, interval_tau)
-    q = np.diag([q_pos] * 3 + [q_vel] * 3)
-    r = np.eye(3) * r_acc
-    if math.isinf(h):
-        p = scipy.linalg.solve_discrete_are(phis[0], gams[0], q, r)
-        k = np.linalg.solve(r + gams[0].T @ p @ gams[0], gams[0].T @ p @ phis[0])
-        return k[None], h
-    m = phis.shape[0]
-    p = q.copy()
-    gains = np.zeros((m, 3, 6))
-    for _ in range(n_periods):
-        for k in range(m - 1, -1, -1):
-            phi, gam = phis[k], gams[k]
-            kk = np.linalg.solve(r + gam.T @ p @ gam, gam.T @ p @ phi)
-            gains[k] = kk
-            p = q + phi.T @ p @ (phi - gam @ kk)
-            p = 0.5 * (p + p.T)
-    return gains, h
-
-
-def _reference(orbit_name: str) -> halo.ReferenceHalo:
-    kind, _, rest = orbit_name.partition(":")
-    if kind == "family":
-        family, az = rest.split("@")
-        return halo.reference_halo(halo.halo_orbit(float(az), family))
-    return halo.reference_halo(orbit_name)
-
-
-def _reference_key(cfg: ScenarioConfig, params: core.EnvParams | core.FormationBatch) -> tuple:
-    """The cache key of the scenario's reference (``params.reference``, of either)."""
-    o = cfg.orbit
-    if o.reference == "l2_point":
-        return ("point", float(params.reference.states[0, 0]))
-    name = f"family:{o.family}@{o.az_km}" if o.reference == "family" else o.reference
-    return ("halo", name, float(params.reference.period))
+from tether_gym.physics import units
+from tether_gym.physics.stationkeeping import periodic_lqr_gains
 
 
 class ClassicalController:
@@ -341,6 +248,7 @@ class ClassicalController:
         else:
             self.target_range_m = None
         self._decoder = observation_decoder(cfg)
+        self.env_holds_halo = act.thrust_command == "hold"
         self.target_spin = cfg.task.target_spin_nmean
         # a static formation: no spin asked, none given, none drawn
         self.static = (self.target_spin <= 0.0 and cfg.formation.spin_nmean == 0.0
@@ -356,8 +264,8 @@ class ClassicalController:
         r_acc = 1.0 / (thrust_share * acc_max) ** 2
         q_pos = 1.0 / units.km_to_nd(position_scale_km) ** 2
         q_vel = 1.0 / units.m_s_to_nd(velocity_scale_m_s) ** 2
-        self.gains, self.bin_tau = periodic_lqr_gains(_reference_key(cfg, ep), ep.dt, q_pos,
-                                                      q_vel, r_acc)
+        self.gains, self.bin_tau = periodic_lqr_gains(core.reference_key(cfg, ep.reference),
+                                                      ep.dt, q_pos, q_vel, r_acc)
 
     # ------------------------------------------------------------------------------------
     def _act(self, o: np.ndarray) -> np.ndarray:
@@ -514,7 +422,12 @@ class ClassicalController:
             rate = np.clip(rate_cmd, -self.v_max, self.v_max)
             target = length_m + rate * self.target_time_s
             action[:, :n] = 2.0 * (target - lo) / (hi - lo) - 1.0
-        action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0
+        if self.env_holds_halo:
+            # actuators.thrust_command 'hold': the env flies these same gains itself, so the
+            # controller adds no correction
+            action[:, n:] = 0.0
+        else:
+            action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0
         return np.clip(action, -1.0, 1.0)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):

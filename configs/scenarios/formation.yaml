@@ -69,6 +69,10 @@ actuators:
   reel_target_time_days: 15.0
   # the parent's thrust action: 'rotating', a force in the rotating frame (x, y, z) x max_thrust_newton; 'tether_line' (N = 2), only its part along the tether line u_1 - u_2, aimed at the line as it will be halfway through the interval, is fired: a force across a collinear pair turns its tethers oppositely (scissors it).  While the line turns by more than 1 rad per interval (a spin above ~58 n at a 1-day interval) the force is fired as commanded: a held force sweeps across the line and averages out.  A degenerate line (both subsatellites on one side) fires nothing
   thrust_frame: rotating
+  # what the thrust action is: 'direct', the parent's force (thrust_frame's components x max_thrust_newton); 'hold', a correction on the env's own station-keeping loop: each interval the env fires the periodic-LQR thrust that holds the formation's centre of mass on the reference (the classical controller's gains: 1 km, 0.1 mm/s, half the maximum acceleration), adds the action's thrust x thrust_residual_share x max_thrust_newton, caps the sum at max_thrust_newton and so that no tension drops by more than 60 %, then fires it in thrust_frame.  An exploring agent then cannot push the parent off the unstable halo
+  thrust_command: direct
+  # with thrust_command 'hold': the thrust the action commands at |action| = 1, as a fraction of max_thrust_newton (0: the thrust action is ignored)
+  thrust_residual_share: 0.1
 reward:
   # paid on the last step of a successful episode
   success_bonus: 10.0

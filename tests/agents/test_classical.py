@@ -8,18 +8,18 @@ import pytest
 from tether_gym.agents import classical
 from tether_gym.agents.evaluate import evaluate
 from tether_gym.envs import core, load_scenario
-from tether_gym.physics import halo
+from tether_gym.physics import halo, stationkeeping
 
 
 def _key(cfg):
-    return classical._reference_key(cfg, core.FormationBatch(cfg, 1))
+    return core.reference_key(cfg, core.env_params(cfg).reference)
 
 
 def test_interval_matrices_compose_to_the_monodromy():
     """The product of the per-interval STMs over a period is the orbit's monodromy matrix:
     its largest eigenvalue is the physics core's (1502 for the southern Genesis halo)."""
     cfg = load_scenario("halo_stationkeeping")
-    phis, gams, _ = classical.interval_matrices(_key(cfg), core.FormationBatch(cfg, 1).dt)
+    phis, gams, _ = stationkeeping.interval_matrices(_key(cfg), core.FormationBatch(cfg, 1).dt)
     mono = np.eye(6)
     for phi in phis:
         mono = phi @ mono
@@ -33,7 +33,7 @@ def test_periodic_lqr_stabilises_the_halo():
     """Closed loop over one period, prod (Phi_k - Gamma_k K_k): spectral radius < 1."""
     cfg = load_scenario("halo_stationkeeping")
     ctl = classical.ClassicalController(cfg)
-    phis, gams, _ = classical.interval_matrices(_key(cfg), ctl.dt_tau)
+    phis, gams, _ = stationkeeping.interval_matrices(_key(cfg), ctl.dt_tau)
     closed = np.eye(6)
     for phi, gam, k in zip(phis, gams, ctl.gains, strict=True):
         closed = (phi - gam @ k) @ closed
@@ -45,7 +45,7 @@ def test_lqr_at_the_l2_point():
     """At L2 the saddle +-sqrt(1 + 2 sqrt 7) = +-2.5083 n (Hill) is stabilised."""
     cfg = load_scenario("l2_static_reconfiguration")
     ctl = classical.ClassicalController(cfg)
-    phis, gams, _ = classical.interval_matrices(_key(cfg), ctl.dt_tau)
+    phis, gams, _ = stationkeeping.interval_matrices(_key(cfg), ctl.dt_tau)
     open_rate = np.log(np.max(np.abs(np.linalg.eigvals(phis[0])))) / ctl.dt_tau
     assert open_rate == pytest.approx(np.sqrt(1 + 2 * np.sqrt(7)), rel=1e-6)
     rho = np.max(np.abs(np.linalg.eigvals(phis[0] - gams[0] @ ctl.gains[0])))
@@ -112,13 +112,16 @@ V2_TASKS = ("halo_stationkeeping_v2", "halo_deployment_v2", "halo_retrieval_v2",
 
 @pytest.mark.parametrize("task", V2_TASKS)
 def test_the_controller_wins_every_v2_task(task):
-    """The v2 tasks' target reels and line thrust: the controller turns its rate command into
-    the target l + rate x T the servo runs to, and its thrust is already along the line.
-    16 held-out episodes each (the slow test below: 100)."""
+    """The v2 tasks' target reels and env-held halo: the controller turns its rate command
+    into the target l + rate x T the servo runs to and leaves the thrust to the env's loop
+    (its own gains).  16 held-out episodes each (the slow test below: 100).  The zero action
+    fails every task but the station-keeping, whose only difficulty on v1 was the halo: with
+    the halo the env's, holding still keeps the 200 m pair (docs/environments.md)."""
     result = evaluate({"classical": "classical", "zero": "zero"}, task,
                       n_episodes=16, seed=10_000)
     assert result.policies["classical"].success_rate == 1.0
-    assert result.policies["zero"].success_rate == 0.0
+    zero = result.policies["zero"].success_rate
+    assert zero == (1.0 if task == "halo_stationkeeping_v2" else 0.0)
 
 
 @pytest.mark.slow

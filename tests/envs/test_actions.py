@@ -279,13 +279,3 @@ def _gaussian_exploration(scenario: str, **ov) -> tuple[dict, float]:
 def test_exploration_without_thrust_keeps_the_retrieval_orbit():
     reasons, steps = _gaussian_exploration("halo_retrieval_v2", max_thrust_newton=0.0)
     assert reasons == {"": 32} and steps == 460.0, (reasons, steps)
-
-
-@pytest.mark.xfail(strict=True, reason="HaloRetrieval-v2: a fresh policy's exploration (N(0, 1) "
-                   "actions) loses the orbit on 32 of 32 episodes after 317 steps on average "
-                   "(measured; none without thrust, the test above): the thrust is fired whole "
-                   "above ~58 n of spin, most of the retrieval, and random thrust drifts the "
-                   "parent off the halo; stock CleanRL PPO wins no episode in 1e6 steps")
-def test_exploration_keeps_the_retrieval_orbit():
-    reasons, _ = _gaussian_exploration("halo_retrieval_v2")
-    assert reasons.get("halo_deviation", 0) == 0, reasons

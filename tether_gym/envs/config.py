@@ -354,6 +354,24 @@ class ActuatorConfig(_Section):
                                   "force is fired as commanded: a held force sweeps across "
                                   "the line and averages out.  A degenerate line (both "
                                   "subsatellites on one side) fires nothing")
+    thrust_command: str = _spec("direct", "str", choices=("direct", "hold"),
+                                doc="what the thrust action is: 'direct', the parent's "
+                                    "force (thrust_frame's components x max_thrust_newton); "
+                                    "'hold', a correction on the env's own station-keeping "
+                                    "loop: each interval the env fires the periodic-LQR "
+                                    "thrust that holds the formation's centre of mass on "
+                                    "the reference (the classical controller's gains: 1 km, "
+                                    "0.1 mm/s, half the maximum acceleration), adds the "
+                                    "action's thrust x thrust_residual_share x "
+                                    "max_thrust_newton, caps the sum at max_thrust_newton "
+                                    "and so that no tension drops by more than 60 %, then "
+                                    "fires it in thrust_frame.  An exploring agent then "
+                                    "cannot push the parent off the unstable halo")
+    thrust_residual_share: float = _spec(0.1, "float", 0.0, 1.0,
+                                         doc="with thrust_command 'hold': the thrust the "
+                                             "action commands at |action| = 1, as a "
+                                             "fraction of max_thrust_newton (0: the thrust "
+                                             "action is ignored)")
 
 
     @property

@@ -45,7 +45,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from tether_gym.physics import eom, halo, srp, statics, units
+from tether_gym.physics import eom, halo, srp, statics, stationkeeping, units
 from tether_gym.physics.integrate import dop853_interval, init_geometry
 from tether_gym.physics.laws import SEG_POLY, eval_segments, waypoint_lengths
 
@@ -77,6 +77,8 @@ class Params(NamedTuple):
     target_hi: float  # the length action +1 asks for
     target_time: float  # the reel's time constant toward its target [tau]
     thrust_line: bool  # thrust fired along the tether line (actuators.thrust_frame)
+    thrust_hold: bool  # the env's station-keeping loop flies the thrust (thrust_command hold)
+    residual_share: float  # with thrust_hold: the action's thrust at |action| = 1, / fmax
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
@@ -130,6 +132,7 @@ class TaskArrays(NamedTuple):
     ref_states: np.ndarray  # (M+1, 6) reference halo samples (or the L2 point)
     ref_acc: np.ndarray  # (M+1, 3)
     ref_mode: np.ndarray  # (M+1, 6) left eigenvector of the unstable mode (halo.UnstableMode)
+    hold_gains: np.ndarray  # (M, 3, 6) phase-indexed LQR gains of thrust_command 'hold'
 
 
 class BatchState(NamedTuple):
@@ -215,6 +218,14 @@ GOVERNOR_AIM = 1.5
 #: LINE_TURN_MAX_RAD per interval (as the classical controller fires its force)
 LINE_LEAD = 0.5
 LINE_TURN_MAX_RAD = 1.0
+
+#: thrust_command 'hold': the station-keeping loop's LQR weights (Bryson's rule, the classical
+#: controller's defaults): 1 km, 0.1 mm/s and half the maximum acceleration; and the share of
+#: a tension its thrust (with the action's correction) may take away
+HOLD_POSITION_SCALE_KM = 1.0
+HOLD_VELOCITY_SCALE_M_S = 1.0e-4
+HOLD_THRUST_SHARE = 0.5
+HOLD_TENSION_SHARE = 0.6
 
 PARALLEL_MIN_BATCH = 64
 
@@ -541,6 +552,59 @@ def _reel_segments(seg, t0, l, ld, acc):
 
 
 @njit(cache=True)
+def _hold_thrust(b, s, p, task, t, fp):
+    """thrust_command 'hold': fp (the action's force) becomes residual_share x fp plus the
+    station-keeping thrust -K_k dx of the centre of mass's deviation dx from the reference
+    (K_k: task.hold_gains at the reference's phase), capped at fmax."""
+    n = s.l.shape[1]
+    yb = s.y[b]
+    ref = np.empty(6)
+    halo.hermite_reference_state(task.ref_states, task.ref_acc, p.period, t - p.t_ref0, ref)
+    dev = np.empty(6)
+    for q in range(6):
+        dev[q] = yb[q] - ref[q]
+    for i in range(n):
+        o = 6 + 6 * i
+        for q in range(3):
+            dev[q] += s.mu[b, i] * s.l[b, i] * yb[o + q]
+            dev[3 + q] += s.mu[b, i] * (s.ld[b, i] * yb[o + q] + s.l[b, i] * yb[o + 3 + q])
+    m = task.hold_gains.shape[0]
+    k = 0
+    if p.has_phase:
+        x = (t - p.t_ref0) / p.period
+        k = int((x - math.floor(x)) * m) % m
+    nrm = 0.0
+    for c in range(3):
+        u = 0.0
+        for q in range(6):
+            u -= task.hold_gains[k, c, q] * dev[q]
+        fp[c] = p.residual_share * fp[c] + u
+        nrm += fp[c] * fp[c]
+    nrm = math.sqrt(nrm)
+    if nrm > p.fmax:
+        for c in range(3):
+            fp[c] *= p.fmax / nrm
+
+
+@njit(cache=True)
+def _hold_tension_cap(b, s, fp):
+    """Scale fp so that no tension (per unit m_i, at the last control instant) drops by more
+    than HOLD_TENSION_SHARE: a parent force F unloads tether i by F.u_i per unit total mass.
+    Returns the scale."""
+    scale = 1.0
+    for i in range(s.l.shape[1]):
+        o = 6 + 6 * i
+        toward = fp[0] * s.y[b, o] + fp[1] * s.y[b, o + 1] + fp[2] * s.y[b, o + 2]
+        if s.tens[b, i] <= 0.0:
+            scale = 0.0
+        elif toward > 0.0:
+            scale = min(scale, HOLD_TENSION_SHARE * s.tens[b, i] / toward)
+    for c in range(3):
+        fp[c] *= scale
+    return scale
+
+
+@njit(cache=True)
 def _step_member(b, actions, s, out, p, sc, task, model):
     n = s.l.shape[1]
     dim = s.y.shape[1]
@@ -632,6 +696,12 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
+    effort = thrust_frac  # the reward's effort: the thrust the action commands
+    if p.thrust_hold:
+        effort = thrust_frac * p.residual_share
+        _hold_thrust(b, s, p, task, t0, fp)
+        thrust_frac = math.sqrt(fp[0] * fp[0] + fp[1] * fp[1] + fp[2] * fp[2]) / p.fmax \
+            if p.fmax > 0.0 else 0.0
     if p.thrust_line and n == 2:
         # only the part along the tether line u_1 - u_2 is fired, aimed at the line as it
         # will be LINE_LEAD through the interval (it turns about z at the mean theta')
@@ -667,6 +737,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             fp[1] = along * ay
             fp[2] = along * az
             thrust_frac = abs(along) / p.fmax if p.fmax > 0.0 else 0.0
+    if p.thrust_hold:
+        thrust_frac *= _hold_tension_cap(b, s, fp)
     fsub = np.zeros((n, 3))
     if p.srp_on:
         # solar radiation pressure: the forces physics.srp built at the reset
@@ -794,7 +866,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             if not math.isfinite(out.obs[b, k]):
                 r = REASON_NUMERICAL
     out.reason[b] = r
-    _reward(b, s, out, p, task, thrust_frac, limited, close, r, s.steps[b] >= p.horizon, sc)
+    _reward(b, s, out, p, task, effort, limited, close, r, s.steps[b] >= p.horizon, sc)
 
 
 @njit(cache=True)
@@ -884,6 +956,26 @@ def build_reference(cfg: ScenarioConfig, lengths_nd: np.ndarray, mass_ratios: np
     ref = halo.reference_halo(orbit)
     return Reference(np.ascontiguousarray(ref.states), np.ascontiguousarray(ref.accelerations),
                      float(ref.period), True, label, ref.unstable_mode)
+
+
+def reference_key(cfg: ScenarioConfig, reference: Reference) -> tuple:
+    """The key :mod:`~tether_gym.physics.stationkeeping` names ``cfg.orbit``'s reference by."""
+    o = cfg.orbit
+    if o.reference == "l2_point":
+        return ("point", float(reference.states[0, 0]))
+    name = f"family:{o.family}@{o.az_km}" if o.reference == "family" else o.reference
+    return ("halo", name, float(reference.period))
+
+
+def _hold_gains(cfg: ScenarioConfig, reference: Reference, dt: float, fmax: float
+                ) -> np.ndarray:
+    """The station-keeping loop's gains (M, 3, 6) with thrust_command 'hold' (else zeros)."""
+    if cfg.actuators.thrust_command != "hold" or fmax <= 0.0:
+        return _read_only(np.zeros((1, 3, 6)))
+    gains, _ = stationkeeping.periodic_lqr_gains(
+        reference_key(cfg, reference), dt, 1.0 / units.km_to_nd(HOLD_POSITION_SCALE_KM) ** 2,
+        1.0 / units.m_s_to_nd(HOLD_VELOCITY_SCALE_M_S) ** 2, 1.0 / (HOLD_THRUST_SHARE * fmax) ** 2)
+    return _read_only(np.ascontiguousarray(gains))
 
 
 @dataclass(frozen=True, eq=False)
@@ -1029,6 +1121,8 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         target_lo=units.m_to_nd(target_range[0]), target_hi=units.m_to_nd(target_range[1]),
         target_time=units.days_to_tau(act.reel_target_time_days),
         thrust_line=act.thrust_frame == "tether_line",
+        thrust_hold=act.thrust_command == "hold",
+        residual_share=float(act.thrust_residual_share),
         srp_on=bool(cfg.srp.srp_enabled),
         period=float(reference.period), has_phase=bool(reference.has_phase),
         t_ref0=-cfg.orbit.start_phase * float(reference.period),
@@ -1056,7 +1150,8 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
     task_arrays = TaskArrays(wt=_read_only(wt), wl=_read_only(wl),
                              ref_states=np.ascontiguousarray(reference.states),
                              ref_acc=np.ascontiguousarray(reference.accelerations),
-                             ref_mode=np.ascontiguousarray(reference.mode.vectors))
+                             ref_mode=np.ascontiguousarray(reference.mode.vectors),
+                             hold_gains=_hold_gains(cfg, reference, dt, params.fmax))
     # nominal tension per unit m_i of a tether along x: l ((theta'+1)^2 + 8) (U_xx = 9)
     obs_scales = ob.ObsScales(
         pos_den=max(1.0, math.asinh(term.max_halo_deviation_km / ob.OBS_POS_SMALL_KM)),
