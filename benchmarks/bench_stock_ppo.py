@@ -72,6 +72,7 @@ import gymnasium as gym
 import numpy as np
 
 import tether_gym  # noqa: F401  (registers the ids: all CleanRL gets from this project)
+from tether_gym import registration
 from tether_gym.io import atomic_write_text
 
 #: the CleanRL commit the patches are written for, and its file's SHA-256
@@ -331,9 +332,9 @@ def _load() -> tuple[float, float, float]:
         return (float("nan"),) * 3
 
 
-#: the namespace an unregistered scenario gets in this process only (the v2 scenarios before
-#: their ids exist): CleanRL still sees nothing but gym.make(id)
-PREVIEW_NAMESPACE = "TetherGymPreview"
+#: the namespace of the v2 tasks in progress (the package registers them), and of the
+#: diagnostics registered here
+PREVIEW_NAMESPACE = registration.PREVIEW_NAMESPACE
 
 
 def _diagnostic_id(env_id: str, overrides: dict) -> str:
@@ -349,24 +350,12 @@ def _diagnostic_id(env_id: str, overrides: dict) -> str:
 
 
 def _preview_id(name: str) -> str:
-    """``name`` itself if it is a registered id; for a shipped scenario without an id
-    (``halo_retrieval_v2``), ``TetherGymPreview/HaloRetrieval-v2``, registered here."""
+    """``name`` itself if it is a registered id; for a v2 scenario in progress
+    (``halo_retrieval_v2``), its preview id ``TetherGymPreview/HaloRetrieval-v2``."""
     if name in gym.registry:
         return name
-    from tether_gym.registration import SCENARIOS, scenario_names
-
-    if name not in scenario_names() or name in SCENARIOS.values():
-        return name
-    stem, _, version = name.rpartition("_v")
-    ids = {scenario: env_id for env_id, scenario in SCENARIOS.items()}
-    if not (stem and version.isdigit() and stem in ids):
-        return name
-    task = ids[stem].split("/", 1)[1].rsplit("-v", 1)[0]  # the v1 task's own spelling
-    env_id = f"{PREVIEW_NAMESPACE}/{task}-v{version}"
-    if env_id not in gym.registry:
-        gym.register(id=env_id, entry_point="tether_gym.envs.formation_env:TetherFormationEnv",
-                     kwargs={"scenario": name}, max_episode_steps=None)
-    return env_id
+    ids = {scenario: env_id for env_id, scenario in registration.PREVIEW_SCENARIOS.items()}
+    return ids.get(name, name)
 
 
 def main(argv=None) -> int:
@@ -376,9 +365,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true",
                     help=f"{QUICK_STEPS} steps (one rollout) on the first id only")
     ap.add_argument("--ids", nargs="+", default=None, metavar="ID",
-                    help="env ids (default: the four v1 tasks; --quick: the first), or names "
-                         "of unregistered shipped scenarios (halo_retrieval_v2), registered "
-                         f"in this process only as {PREVIEW_NAMESPACE}/<Task>-v<k>")
+                    help="env ids (default: the four v1 tasks; --quick: the first), or the "
+                         "scenario names of the v2 tasks in progress (halo_retrieval_v2 for "
+                         f"{PREVIEW_NAMESPACE}/HaloRetrieval-v2)")
     ap.add_argument("--total-timesteps", type=int, default=None,
                     help=f"CleanRL's --total-timesteps per id (default 2000000, --quick "
                          f"{QUICK_STEPS})")
@@ -399,7 +388,7 @@ def main(argv=None) -> int:
     unknown = [i for i in ids if i not in gym.registry]
     if unknown:
         ap.error(f"unknown env id(s): {', '.join(unknown)} (allowed: registered ids, or the "
-                 f"name of an unregistered shipped scenario such as halo_retrieval_v2)")
+                 f"scenario name of a v2 task in progress such as halo_retrieval_v2)")
     if args.env_override:
         from tether_gym.envs import ConfigError, load_scenario
         from tether_gym.overrides import parse_assignments

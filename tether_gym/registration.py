@@ -18,8 +18,9 @@ import sys
 
 from tether_gym.resources import scenario_dir
 
-__all__ = ["SCENARIOS", "register_envs", "register_on_gymnasium_import", "resolve_env_id",
-           "resolve_scenario", "scenario_names", "short_name", "task_stem"]
+__all__ = ["PREVIEW_NAMESPACE", "PREVIEW_SCENARIOS", "SCENARIOS", "register_envs",
+           "register_on_gymnasium_import", "resolve_env_id", "resolve_scenario", "scenario_names",
+           "short_name", "task_stem"]
 
 #: registered id -> scenario name (``configs/scenarios/<name>.yaml``)
 SCENARIOS: dict[str, str] = {
@@ -30,9 +31,20 @@ SCENARIOS: dict[str, str] = {
     "TetherGym/Formation-v1": "formation",
     # HaloStationkeeping under a differential solar radiation pressure (not in the paper)
     "TetherGym/HaloStationkeepingSRP-v1": "halo_stationkeeping_srp",
-    # The v2 tasks (configs/scenarios/*_v2.yaml: target reels, line thrust) are not registered
-    # until their reward and agents are final: an id is a promise that its task stays as it is,
-    # and a registered v2 makes Gymnasium call every v1 id out of date
+}
+
+#: The v2 tasks while they are in progress (configs/scenarios/*_v2.yaml): registered in a
+#: namespace of their own, so that any library can make them from an id alone, while saying
+#: that they may still change.  They move to ``TetherGym/<Task>-v2`` once their reward and
+#: agents are final: an id there promises that its task stays as it is (and a ``TetherGym``
+#: v2 makes Gymnasium call every v1 id out of date).
+PREVIEW_NAMESPACE = "TetherGymPreview"
+PREVIEW_SCENARIOS: dict[str, str] = {
+    f"{PREVIEW_NAMESPACE}/HaloStationkeeping-v2": "halo_stationkeeping_v2",
+    f"{PREVIEW_NAMESPACE}/HaloDeployment-v2": "halo_deployment_v2",
+    f"{PREVIEW_NAMESPACE}/HaloRetrieval-v2": "halo_retrieval_v2",
+    f"{PREVIEW_NAMESPACE}/L2StaticReconfiguration-v2": "l2_static_reconfiguration_v2",
+    f"{PREVIEW_NAMESPACE}/HaloStationkeepingSRP-v2": "halo_stationkeeping_srp_v2",
 }
 
 
@@ -84,12 +96,14 @@ def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
     s = str(name)
     if s in SCENARIOS:
         return s, SCENARIOS[s]
+    if s in PREVIEW_SCENARIOS:
+        return s, PREVIEW_SCENARIOS[s]
     if s.startswith("TetherGym/") and s.endswith("-v0") and s[:-3] + "-v1" in SCENARIOS:
         return s[:-3] + "-v1", SCENARIOS[s[:-3] + "-v1"]
     for candidate in (f"TetherGym/{s}", f"TetherGym/{s}-v1"):
         if candidate in SCENARIOS:
             return candidate, SCENARIOS[candidate]
-    ids = {v: k for k, v in SCENARIOS.items()}
+    ids = {v: k for k, v in {**PREVIEW_SCENARIOS, **SCENARIOS}.items()}
     names = scenario_names()
     if s in names:
         return ids.get(s), s
@@ -118,7 +132,7 @@ def register_envs() -> None:
     """Register every id with Gymnasium (idempotent)."""
     import gymnasium as gym
 
-    for env_id, scenario in SCENARIOS.items():
+    for env_id, scenario in {**SCENARIOS, **PREVIEW_SCENARIOS}.items():
         if env_id in gym.registry:
             continue
         gym.register(

@@ -129,6 +129,10 @@ def test_resolve_scenario_accepts_ids_short_names_and_scenario_names():
     with pytest.raises(ValueError) as exc:
         resolve_scenario("xyz")
     assert "did you mean" not in str(exc.value)
+    # the v2 tasks in progress: their preview ids, from the id or the scenario name
+    assert resolve_scenario("TetherGymPreview/HaloRetrieval-v2") == \
+        ("TetherGymPreview/HaloRetrieval-v2", "halo_retrieval_v2")
+    assert resolve_scenario("halo_retrieval_v2")[0] == "TetherGymPreview/HaloRetrieval-v2"
 
 
 # ------------------------------------------------------------------------------------------

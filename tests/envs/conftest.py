@@ -9,8 +9,11 @@ import pytest
 
 import tether_gym  # noqa: F401  (registers the ids)
 from tether_gym.envs import SCENARIOS
+from tether_gym.registration import PREVIEW_SCENARIOS
 
 ENV_IDS = tuple(SCENARIOS)
+#: the v2 tasks in progress, registered as TetherGymPreview/<Task>-v2
+PREVIEW_IDS = tuple(PREVIEW_SCENARIOS)
 
 #: Warnings the checkers may raise that are not defects of these envs (empty so far: every
 #: warning of gymnasium's and SB3's checkers fails the test).

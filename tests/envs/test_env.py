@@ -13,10 +13,10 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from tether_gym.envs import core
 from tether_gym.envs.config import ConfigError
 
-from .conftest import ENV_IDS, NO_NOISE, WarningsAsFailures, random_actions
+from .conftest import ENV_IDS, NO_NOISE, PREVIEW_IDS, WarningsAsFailures, random_actions
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", ENV_IDS + PREVIEW_IDS)
 def test_gymnasium_check_env(env_id):
     with WarningsAsFailures():
         env = gym.make(env_id)
@@ -26,7 +26,7 @@ def test_gymnasium_check_env(env_id):
         env.step(env.action_space.sample())
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", ENV_IDS + PREVIEW_IDS)
 def test_sb3_check_env(env_id):
     with WarningsAsFailures():
         sb3_check_env(gym.make(env_id).unwrapped, warn=True)
