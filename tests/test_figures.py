@@ -25,12 +25,14 @@ def test_quick_figures_written_as_png(tmp_path):
         _check_png(path)
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_quick_figure_with_printed_equations(tmp_path):
     paths = figures.write_figures(tmp_path, equations="paper", figures=["fig12"], quick=True)
     assert [p.name for p in paths] == ["fig12.png", "fig12_b.png", "fig12_d.png"]
     _check_png(paths[0])
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_readme_panels_are_shown_at_their_own_size_with_readme_sized_text(tmp_path):
     """Issue 13: in the README (~830 px wide, 16 px text) a panel is shown unscaled when it is
     at most 830 px wide, and its smallest text (8 pt at 150 dpi) is then 16.7 px high."""

@@ -133,6 +133,7 @@ def test_off_policy_training_round_trip(tmp_path, algo):
     assert rows[0]["policy"] == algo and int(rows[0]["episodes"]) == 1
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_same_seed_same_actions(tmp_path):
     actions = []
     for k in range(2):
