@@ -153,3 +153,36 @@ def test_held_exploration_keeps_every_v2_halo(task, hold):
     res = _run(env, _gaussian((B, env.config.n_tethers + 3), hold, seed=hold))
     allowed = 2 if (task == "halo_stationkeeping_v2" and hold == 100) else 0
     assert res["reasons"].get("halo_deviation", 0) <= allowed, res["reasons"]
+
+
+@pytest.mark.parametrize("task", ["l2_static_reconfiguration_v2", "halo_stationkeeping_v2"])
+def test_the_loop_fires_what_the_classical_controller_would(task):
+    """Two code paths, one law: the kernel's loop against the controller's numpy LQR (from
+    the float32 observation, with thrust_command 'direct'), the fired thrust of 8 episodes
+    over 60 steps from the same states.  At L2 (one gain, a line that hardly turns) they
+    agree within 5 % (measured 0.97-1.006 from the 1st to the 99th percentile).  On the halo
+    the medians agree within 10 % (measured 1.04), single steps by a factor of up to ~4:
+    the controller projects its force on the line as it is and then turns it by the lead,
+    the kernel projects on the line as it will be halfway through the interval, and the
+    LQR's force is mostly across the line, so the small along-line part moves with the
+    angle."""
+    env = _venv(task, n=8)
+    ctl = ClassicalController(load_scenario(task, thrust_command="direct"))
+    fmax = env.config.actuators.max_thrust_newton
+    obs, _ = env.reset(seed=0)
+    ratios = []
+    for _ in range(60):
+        a = ctl.predict(obs)[0]
+        expected = np.linalg.norm(a[:, 2:], axis=1) * fmax
+        a[:, 2:] = 0.0  # the env's loop alone
+        obs, _, _, _, info = env.step(a)
+        fired = np.asarray(info["thrust_newton"])
+        m = expected > 1e-3 * fmax
+        ratios.extend(fired[m] / expected[m])
+    r = np.asarray(ratios)
+    assert r.size > 200, r.size
+    if task.startswith("l2"):
+        assert 0.95 <= np.percentile(r, 1) and np.percentile(r, 99) <= 1.05, \
+            np.percentile(r, [1, 99])
+    else:
+        assert abs(np.median(r) - 1.0) < 0.1, np.median(r)
