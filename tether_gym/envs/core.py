@@ -188,6 +188,13 @@ METRICS = (
  M_SEP, M_EP_HALO, M_EP_TENSION, M_EP_PHI, M_EP_SPACING, M_EP_SEP, M_GOVERNED,
  M_HALO_MODE) = range(len(METRICS))
 
+#: the cost signal's terms, Safety-Gymnasium's convention (info["cost"] is their sum): each is
+#: 1 on a step whose interval violated its constraint, else 0, with the reel governor on or
+#: off alike: a tension below actuators.governor_min_tension_newton (the margin), a
+#: separation below termination.min_separation_m (the floor), a halo deviation beyond
+#: success.halo_tolerance_km (the mission's limit)
+COST_KEYS = ("cost_tension", "cost_separation", "cost_halo")
+
 # episode extremes
 EP_HALO, EP_TENSION, EP_PHI, EP_SPACING, EP_SEP = range(5)
 EP_SIZE = 5
@@ -1411,11 +1418,23 @@ class FormationBatch:
     def truncated(self) -> np.ndarray:
         return self.state.steps >= self.horizon_steps
 
+    def costs(self, metrics: np.ndarray) -> np.ndarray:
+        """The cost terms (B, 3) (:data:`COST_KEYS`, 0 or 1) of metrics rows (B, len(METRICS))."""
+        c = self.cfg
+        return np.stack([
+            metrics[:, M_MIN_TENSION] < c.actuators.governor_min_tension_newton,
+            metrics[:, M_SEP] < c.termination.min_separation_m,
+            metrics[:, M_HALO_KM] > c.success.halo_tolerance_km], axis=1).astype(np.float64)
+
     def info(self, b: int) -> dict:
-        """The info dict of formation b (SI metrics, reward terms, success, termination)."""
+        """The info dict of formation b (SI metrics, reward terms, costs, success,
+        termination)."""
         out = self.output
         info = dict(zip(REWARD_KEYS, out.terms[b].tolist(), strict=True))
         info.update(zip(METRICS, out.metrics[b].tolist(), strict=True))
+        cost = self.costs(out.metrics[b:b + 1])[0]
+        info.update(zip(COST_KEYS, cost.tolist(), strict=True))
+        info["cost"] = float(cost.sum())
         info.update(zip(TETHER_METRICS, out.tm[b].copy(), strict=True))
         reason = TERMINATION_REASONS[out.reason[b]]
         info["termination_reason"] = reason

@@ -40,7 +40,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from . import core
 from .vector_env import TetherFormationVectorEnv
 
-_SCALAR_KEYS = core.REWARD_KEYS + core.METRICS
+_SCALAR_KEYS = core.REWARD_KEYS + core.METRICS + core.COST_KEYS + ("cost",)
 #: optional keys of the vector env's info copied into each sub-env's info dict
 _OPTIONAL_KEYS = (("is_success", bool), ("success_failures", str))
 #: the scalar env's attributes that differ between sub-envs -> the vector env's (B, ...) one

@@ -233,6 +233,12 @@ class TetherFormationVectorEnv(VectorEnv):
         for k, key in enumerate(core.TETHER_METRICS):
             info[key] = tm[:, k, :]
             info[f"_{key}"] = ones
+        cost = b.costs(metrics)
+        for k, key in enumerate(core.COST_KEYS):
+            info[key] = cost[:, k]
+            info[f"_{key}"] = ones
+        info["cost"] = cost.sum(axis=1)
+        info["_cost"] = ones
         info["termination_reason"] = _REASONS[out.reason]
         info["_termination_reason"] = ones
         info["is_success"] = out.success.copy()
