@@ -212,3 +212,13 @@ def test_reel_limit_term_is_the_command_the_floor_removed():
     plain.reset(seed=1)
     ret, *_ = fly(plain, lambda o: np.array([-1.0, -1.0, 0.0, 0.0, 0.0], np.float32), seed=1)
     assert np.isfinite(ret)
+
+
+def test_every_shipped_task_ranks_by_success():
+    """The return ranks policies by success on every shipped scenario: the bonus's tenth
+    exceeds the widest spread the shaping can give two episodes (``rank_margin`` > 0)."""
+    from tether_gym.envs import load_scenario
+    from tether_gym.registration import scenario_names
+
+    margins = {n: load_scenario(n).reward.rank_margin for n in scenario_names()}
+    assert all(m > 0 for m in margins.values()), margins
