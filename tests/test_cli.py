@@ -17,12 +17,25 @@ def run(*args, timeout=300):
     return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("sub", [[], ["replay"], ["evaluate"], ["reproduce"], ["benchmark"],
-                                 ["benchmark", "envs"]])
-def test_help(sub):
-    proc = run(*sub, "--help")
+def test_help_of_the_console_script():
+    proc = run("--help")
     assert proc.returncode == 0, proc.stderr
     assert "usage:" in proc.stdout
+
+
+@pytest.mark.parametrize("sub", [["replay"], ["evaluate"], ["reproduce"], ["benchmark"],
+                                 ["benchmark", "envs"]])
+def test_help(sub, capsys, monkeypatch):
+    """Each subcommand's help, in process (the console script itself: the test above)."""
+    from tether_gym import cli
+
+    monkeypatch.setattr(sys, "argv", ["tether-gym"])
+    try:
+        code = cli.main([*sub, "--help"])  # `benchmark --help` returns, argparse exits
+    except SystemExit as exc:
+        code = exc.code
+    assert code in (0, None)
+    assert "usage:" in capsys.readouterr().out
 
 
 def test_replay_end_to_end(tmp_path):
