@@ -20,7 +20,7 @@ from tether_gym.envs.formation_env import TetherFormationEnv
 from tether_gym.envs.sb3 import SB3VecEnv
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
 
-B = 8
+B = 4
 
 
 def _episode_costs(env, policy, seed: int = 10_000) -> dict:
