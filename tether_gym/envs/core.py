@@ -703,9 +703,10 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     thrust_frac = min(nrm, 1.0)
     for k in range(3):
         fp[k] *= scale
-    effort = thrust_frac  # the reward's effort: the thrust the action commands
+    # the reward's effort: the thrust the action commands (with 'hold', its correction on the
+    # env's loop; else the thrust fired, set below)
+    effort = thrust_frac * p.residual_share
     if p.thrust_hold:
-        effort = thrust_frac * p.residual_share
         _hold_thrust(b, s, p, task, t0, fp)
         thrust_frac = math.sqrt(fp[0] * fp[0] + fp[1] * fp[1] + fp[2] * fp[2]) / p.fmax \
             if p.fmax > 0.0 else 0.0
@@ -746,6 +747,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             thrust_frac = abs(along) / p.fmax if p.fmax > 0.0 else 0.0
     if p.thrust_hold:
         thrust_frac *= _hold_tension_cap(b, s, fp)
+    else:
+        effort = thrust_frac
     fsub = np.zeros((n, 3))
     if p.srp_on:
         # solar radiation pressure: the forces physics.srp built at the reset
