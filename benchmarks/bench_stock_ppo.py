@@ -9,6 +9,8 @@ Run as::
     python benchmarks/bench_stock_ppo.py --cleanrl /tmp/cleanrl           # 2e6 steps per id
     python benchmarks/bench_stock_ppo.py --cleanrl /tmp/cleanrl --ids TetherGym/HaloRetrieval-v1 \\
         --total-timesteps 500000 --seed 2 --out runs/stock_ppo_retrieval
+    python benchmarks/bench_stock_ppo.py table runs/a runs/b   # one table over several runs
+    python benchmarks/bench_stock_ppo.py table --readme README.md   # the README's table
 
 What it measures: whether an unmodified stock algorithm, CleanRL's single-file
 ``cleanrl/ppo_continuous_action.py`` with its default hyperparameters (1 env, 2048 steps a
@@ -314,6 +316,98 @@ def markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _first_success_step(csv_path: Path) -> int | None:
+    """The global step at which the first training episode succeeded (None: none did)."""
+    with open(csv_path, encoding="utf-8", newline="") as f:
+        for row in csv.DictReader(f):
+            if row["is_success"] == "1":
+                return int(row["global_step"])
+    return None
+
+
+def best_tenth(csv_path: Path) -> float:
+    """The highest success rate of the ten consecutive tenths of the training episodes (the
+    last tenth's is the summary's; a run that learned and then lost it shows here)."""
+    flags = [r["is_success"] == 1 for r in _read_episodes(csv_path) if r["is_success"] != ""]
+    if not flags:
+        return float("nan")
+    k = max(1, math.ceil(len(flags) / 10))
+    return max(sum(flags[i:i + k]) / len(flags[i:i + k]) for i in range(0, len(flags), k))
+
+
+#: the runs the README's table shows (``table --readme README.md`` rewrites it), relative to
+#: the repository
+README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
+               "results/benchmark/stock_ppo_v2_hold/retrieval",
+               "results/benchmark/stock_ppo_v2_hold/retrieval_shaped",
+               "results/benchmark/stock_ppo_v2_hold/static",
+               "results/benchmark/stock_ppo_v2_hold/static_shaped",
+               "results/benchmark/stock_ppo_v2_hold/deployment")
+README_MARKERS = ("<!-- stock_ppo:table start -->", "<!-- stock_ppo:table end -->")
+
+
+def readme_block(text: str) -> str:
+    """The README's table, between :data:`README_MARKERS` (a ValueError if absent)."""
+    start, end = README_MARKERS
+    if text.count(start) != 1 or text.count(end) != 1:
+        raise ValueError(f"the README needs one {start} ... {end} block")
+    return text.split(start, 1)[1].split(end, 1)[0].strip("\n") + "\n"
+
+
+def table(run_dirs: list[Path], root: Path) -> str:
+    """One markdown table over the summaries of several ``--out`` directories (the README's):
+    the id (a diagnostic's overrides named), steps, wall time, the load at the end, the
+    episodes, the first successful episode's step and the last tenth's success rate."""
+    lines = ["| env id | steps | wall min (load at the end) | episodes | first success at step "
+             "| success, best tenth | success, last tenth |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for d in run_dirs:
+        res = _summary_of(d)
+        for r in res["runs"]:
+            first = _first_success_step(d / Path(r["csv"]).name)
+            label = r["env_id"]
+            if res.get("env_overrides"):
+                label += " with " + ", ".join(f"`{k}={v}`" for k, v in res["env_overrides"].items())
+            if res.get("stopped"):
+                label += f", stopped at {r['steps']:,} of {r['total_timesteps']:,}"
+            page = d / ("summary.md" if (d / "summary.md").is_file() else Path(r["csv"]).name)
+            link = page.relative_to(root).as_posix()
+            load = "-" if res.get("load_avg_end") is None else f"{res['load_avg_end'][0]:.1f}"
+            lines.append(f"| [{label}]({link}) | {r['steps']:,} | {r['wall_s'] / 60:.0f} "
+                         f"({load}) | {r['episodes']:,} | "
+                         f"{'-' if first is None else f'{first:,}'} | "
+                         f"{_pct(best_tenth(d / Path(r['csv']).name))} | "
+                         f"{_pct(r['success_rate_last_tenth'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def _read_episodes(csv_path: Path) -> list[dict]:
+    with open(csv_path, encoding="utf-8", newline="") as f:
+        return [{**r, "return": float(r["return"]),
+                 "is_success": "" if r["is_success"] == "" else int(r["is_success"])}
+                for r in csv.DictReader(f)]
+
+
+def _summary_of(d: Path) -> dict:
+    """A run's summary.json; for a run stopped before its end (no summary.json), the summary
+    of its episodes CSV (``stopped`` set; the load and the step budget from ``stopped.json``,
+    which names them, else unknown)."""
+    if (d / "summary.json").is_file():
+        return json.loads((d / "summary.json").read_text(encoding="utf-8"))
+    csvs = sorted(d.glob("episodes_*.csv"))
+    if len(csvs) != 1:
+        raise ValueError(f"{d}: no summary.json and not one episodes_*.csv")
+    rows = _read_episodes(csvs[0])
+    if not rows:
+        raise ValueError(f"{csvs[0]}: no episode")
+    meta = json.loads((d / "stopped.json").read_text(encoding="utf-8")) \
+        if (d / "stopped.json").is_file() else {}
+    steps, wall = int(rows[-1]["global_step"]), float(rows[-1]["wall_s"])
+    run = {"env_id": rows[0]["env_id"], "total_timesteps": meta.get("total_timesteps", 0),
+           **summarize(rows, steps, wall), "csv": csvs[0].name}
+    return {"stopped": True, "env_overrides": meta.get("env_overrides", {}),
+            "load_avg_end": meta.get("load_avg_end"), "runs": [run]}
+
+
 def _json_safe(obj):
     """NaN (no episode, no success key) as null: strict JSON."""
     if isinstance(obj, float) and obj != obj:
@@ -359,6 +453,43 @@ def _preview_id(name: str) -> str:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["table"]:
+        tp = argparse.ArgumentParser(prog="bench_stock_ppo.py table",
+                                     description="one markdown table over several runs' "
+                                                 "summaries (relative links from --root)")
+        tp.add_argument("dirs", nargs="*", type=Path, metavar="DIR",
+                        help="--out directories holding a summary.json (default, with "
+                             "--readme: the README's runs)")
+        tp.add_argument("--root", type=Path, default=Path.cwd(),
+                        help="the directory the links are relative to (default: here)")
+        tp.add_argument("--readme", type=Path, default=None, metavar="README",
+                        help="rewrite the table between the README's stock_ppo:table markers "
+                             "(atomically) instead of printing it")
+        targs = tp.parse_args(argv[1:])
+        root = (targs.readme.parent if targs.readme else targs.root).resolve()
+        dirs = targs.dirs or ([root / d for d in README_RUNS] if targs.readme else [])
+        if not dirs:
+            tp.error("no run directories (give DIRs, or --readme for the README's runs)")
+        missing = [str(d) for d in dirs if not (d / "summary.json").is_file()
+                   and len(list(d.glob("episodes_*.csv"))) != 1]
+        if missing:
+            tp.error(f"no summary.json (nor one episodes CSV) in: {', '.join(missing)}")
+        body = table([d.resolve() for d in dirs], root)
+        if targs.readme is None:
+            print(body, end="")
+            return 0
+        text = targs.readme.read_text(encoding="utf-8")
+        try:
+            readme_block(text)
+        except ValueError as exc:
+            tp.error(str(exc))
+        start, end = README_MARKERS
+        head, rest = text.split(start, 1)
+        tail = rest.split(end, 1)[1]
+        atomic_write_text(targs.readme, f"{head}{start}\n{body}{end}{tail}")
+        print(f"wrote the table of {len(dirs)} runs into {targs.readme}")
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cleanrl", required=True, metavar="PATH",
                     help=f"a CleanRL checkout at {CLEANRL_COMMIT[:12]} or its {CLEANRL_FILE}")

@@ -104,6 +104,50 @@ def test_bench_training_speed_quick_runs(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["speed.md"]  # no temp file left over
 
 
+def _stock_bench():
+    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
+                                                  _PATH.with_name("bench_stock_ppo.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench
+
+
+def test_readme_stock_ppo_table_is_the_runs_summaries():
+    """The README's CleanRL table is what ``bench_stock_ppo.py table --readme`` writes from
+    the committed runs' summaries (their success rates, steps and wall times), and each
+    run's numbers are its episodes CSV's: the last tenth's success rate recomputed."""
+    import csv
+    import math
+
+    bench = _stock_bench()
+    repo = _PATH.parents[1]
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    dirs = [repo / d for d in bench.README_RUNS]
+    assert bench.readme_block(readme) == bench.table(dirs, repo)
+    for d in dirs:
+        run = bench._summary_of(d)["runs"][0]  # summary.json, or a stopped run's CSV
+        with open(d / Path(run["csv"]).name, encoding="utf-8", newline="") as f:
+            rows = list(csv.DictReader(f))
+        k = math.ceil(len(rows) / 10)
+        assert len(rows) == run["episodes"] and k == run["tenth"]
+        flags = [r["is_success"] == "1" for r in rows[-k:] if r["is_success"] != ""]
+        assert sum(flags) / len(flags) == pytest.approx(run["success_rate_last_tenth"]), d
+
+
+def test_bench_stock_ppo_table_needs_summaries(tmp_path, capsys):
+    bench = _stock_bench()
+    with pytest.raises(SystemExit):
+        bench.main(["table", str(tmp_path)])
+    assert "no summary.json (nor one episodes CSV) in" in capsys.readouterr().err
+    readme = tmp_path / "README.md"
+    readme.write_text("no markers\n", encoding="utf-8")
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "summary.json").write_text('{"runs": [], "load_avg_end": [0, 0, 0]}')
+    with pytest.raises(SystemExit):
+        bench.main(["table", "--readme", str(readme), str(tmp_path / "r")])
+    assert "needs one <!-- stock_ppo:table start -->" in capsys.readouterr().err
+
+
 def test_bench_stock_ppo_refuses_other_file(tmp_path, capsys):
     """bench_stock_ppo.py refuses a CleanRL file whose SHA-256 is not the pinned one, before
     anything runs (in process: nothing is trained)."""
