@@ -105,6 +105,7 @@ def check_smoke_run(out: Path) -> None:
     assert all(int(r["episodes"]) == 2 for r in rows)
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 @pytest.mark.parametrize("algo", ["sac", "td3"])
 def test_off_policy_training_round_trip(tmp_path, algo):
     """``train.py --algo sac | td3`` with its committed config (a few hundred steps): the run
@@ -169,6 +170,7 @@ class RecordStart(BaseCallback):
         return True
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_resume_from_checkpoint(tmp_path):
     args = small_args(tmp_path, "--set", "checkpoint_freq=512")
     with pytest.raises(KeyboardInterrupt):
@@ -232,6 +234,7 @@ def test_residual_run(tmp_path):
     assert (run_dir / "episode.rrd").is_file()
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_validation_curve_is_logged_and_matches_an_independent_evaluation(tmp_path):
     """val_freq: the deterministic policy on validation seeds during training, appended to
     logs/validation.csv; the last row is what the evaluator gives the final model."""

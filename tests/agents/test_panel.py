@@ -50,6 +50,7 @@ def test_panel_policies_cover_every_task():
         panel_policies("Formation")
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_tiny_panel_regenerates_bit_for_bit(tmp_path, capsys):
     """Every task, 3 episodes of 10 days: a rerun of the command rewrites the README's panel
     sections with the same bytes, and leaves the rest of the file alone."""

@@ -89,6 +89,7 @@ def test_action_factor_is_the_derivative_of_the_action():
     assert pumping.action_factor(30.0) == pytest.approx(1.003, abs=0.001)
 
 
+@pytest.mark.slow  # default suite: about 2 minutes
 def test_core_pumps_the_action_at_the_local_gain_on_the_halo():
     """On the southern Genesis halo at Omega = 30, two periods from apogee: the core's action
     grows at the window mean of gain_pendulum x action_factor with the local U_xx - U_yy
