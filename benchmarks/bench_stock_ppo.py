@@ -316,19 +316,15 @@ def markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
-def _first_success_step(csv_path: Path) -> int | None:
+def _first_success_step(rows: list[dict]) -> int | None:
     """The global step at which the first training episode succeeded (None: none did)."""
-    with open(csv_path, encoding="utf-8", newline="") as f:
-        for row in csv.DictReader(f):
-            if row["is_success"] == "1":
-                return int(row["global_step"])
-    return None
+    return next((int(r["global_step"]) for r in rows if r["is_success"] == 1), None)
 
 
-def best_tenth(csv_path: Path) -> float:
+def best_tenth(rows: list[dict]) -> float:
     """The highest success rate of the ten consecutive tenths of the training episodes (the
     last tenth's is the summary's; a run that learned and then lost it shows here)."""
-    flags = [r["is_success"] == 1 for r in _read_episodes(csv_path) if r["is_success"] != ""]
+    flags = [r["is_success"] == 1 for r in rows if r["is_success"] != ""]
     if not flags:
         return float("nan")
     k = max(1, math.ceil(len(flags) / 10))
@@ -363,7 +359,8 @@ def table(run_dirs: list[Path], root: Path) -> str:
     for d in run_dirs:
         res = _summary_of(d)
         for r in res["runs"]:
-            first = _first_success_step(d / Path(r["csv"]).name)
+            rows = _read_episodes(d / Path(r["csv"]).name)
+            first = _first_success_step(rows)
             label = r["env_id"]
             if res.get("env_overrides"):
                 label += " with " + ", ".join(f"`{k}={v}`" for k, v in res["env_overrides"].items())
@@ -375,7 +372,7 @@ def table(run_dirs: list[Path], root: Path) -> str:
             lines.append(f"| [{label}]({link}) | {r['steps']:,} | {r['wall_s'] / 60:.0f} "
                          f"({load}) | {r['episodes']:,} | "
                          f"{'-' if first is None else f'{first:,}'} | "
-                         f"{_pct(best_tenth(d / Path(r['csv']).name))} | "
+                         f"{_pct(best_tenth(rows))} | "
                          f"{_pct(r['success_rate_last_tenth'])} |")
     return "\n".join(lines) + "\n"
 
