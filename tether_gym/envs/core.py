@@ -265,6 +265,21 @@ def _wrap(a):
 
 
 @njit(cache=True)
+def _com_deviation(yb, l, ld, mu, ref):
+    """The formation's centre of mass minus the reference state (6,): parent + sum_i
+    mu_i l_i u_i and its rate [nondimensional]."""
+    dev = np.empty(6)
+    for q in range(6):
+        dev[q] = yb[q] - ref[q]
+    for i in range(l.shape[0]):
+        o = 6 + 6 * i
+        for q in range(3):
+            dev[q] += mu[i] * l[i] * yb[o + q]
+            dev[3 + q] += mu[i] * (ld[i] * yb[o + q] + l[i] * yb[o + 3 + q])
+    return dev
+
+
+@njit(cache=True)
 def _mode_coordinate(w, period, tau, yb, l, ld, mu, ref):
     """c = w(phase) . (centre of mass - reference) [nondimensional], w linear between the
     samples (halo.UnstableMode.at_phase).  The formation's centre of mass, parent + sum_i
@@ -275,14 +290,7 @@ def _mode_coordinate(w, period, tau, yb, l, ld, mu, ref):
     x = (tau / period - math.floor(tau / period)) * k
     j = min(int(x), k - 1)
     f = x - j
-    dev = np.empty(6)
-    for q in range(6):
-        dev[q] = yb[q] - ref[q]
-    for i in range(l.shape[0]):
-        o = 6 + 6 * i
-        for q in range(3):
-            dev[q] += mu[i] * l[i] * yb[o + q]
-            dev[3 + q] += mu[i] * (ld[i] * yb[o + q] + l[i] * yb[o + 3 + q])
+    dev = _com_deviation(yb, l, ld, mu, ref)
     c = 0.0
     for q in range(6):
         c += ((1.0 - f) * w[j, q] + f * w[j + 1, q]) * dev[q]
@@ -563,18 +571,9 @@ def _hold_thrust(b, s, p, task, t, fp):
     """thrust_command 'hold': fp (the action's force) becomes residual_share x fp plus the
     station-keeping thrust -K_k dx of the centre of mass's deviation dx from the reference
     (K_k: task.hold_gains at the reference's phase), capped at fmax."""
-    n = s.l.shape[1]
-    yb = s.y[b]
     ref = np.empty(6)
     halo.hermite_reference_state(task.ref_states, task.ref_acc, p.period, t - p.t_ref0, ref)
-    dev = np.empty(6)
-    for q in range(6):
-        dev[q] = yb[q] - ref[q]
-    for i in range(n):
-        o = 6 + 6 * i
-        for q in range(3):
-            dev[q] += s.mu[b, i] * s.l[b, i] * yb[o + q]
-            dev[3 + q] += s.mu[b, i] * (s.ld[b, i] * yb[o + q] + s.l[b, i] * yb[o + 3 + q])
+    dev = _com_deviation(s.y[b], s.l[b], s.ld[b], s.mu[b], ref)
     m = task.hold_gains.shape[0]
     k = 0
     if p.has_phase:
