@@ -242,11 +242,6 @@ class ClassicalController:
         self.total_mass = ep.total_mass_kg
         self.f_max = cfg.actuators.max_thrust_newton
         self.v_max = cfg.actuators.max_reel_rate_m_s
-        if act.reel_command == "target":
-            self.target_range_m = act.target_range
-            self.target_time_s = act.reel_target_time_days * units.SECONDS_PER_DAY
-        else:
-            self.target_range_m = None
         self._decoder = observation_decoder(cfg)
         self.env_holds_halo = act.thrust_command == "hold"
         self.target_spin = cfg.task.target_spin_nmean
@@ -413,15 +408,9 @@ class ClassicalController:
             # outward: do not use the faster inward limit of the hardware
             rate_cmd = np.maximum(rate_cmd, rate_m_s - self.a_max * dt_s)
         action = np.empty((nb, n + 3))
-        if self.target_range_m is None:
-            action[:, :n] = rate_cmd / self.v_max
-        else:
-            # target reels (actuators.reel_command: target): the servo runs at (target - l)/T,
-            # so the rate command is the target l + rate x T, as an action over the range
-            lo, hi = self.target_range_m
-            rate = np.clip(rate_cmd, -self.v_max, self.v_max)
-            target = length_m + rate * self.target_time_s
-            action[:, :n] = 2.0 * (target - lo) / (hi - lo) - 1.0
+        # with target reels the servo runs at (target - l)/T: the rate command is the target
+        # l + rate x T, as an action (core.reel_actions)
+        action[:, :n] = core.reel_actions(self.cfg, rate_cmd, length_m, t_days)
         if self.env_holds_halo:
             # actuators.thrust_command 'hold': the env flies these same gains itself, so the
             # controller adds no correction

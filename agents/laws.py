@@ -41,6 +41,7 @@ from abc import abstractmethod
 import numpy as np
 
 from tether_gym.agents.base import Policy, observation_decoder
+from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.physics import units
 from tether_gym.physics.laws import SEG_EXP, SEG_POLY, ramp
@@ -162,7 +163,9 @@ class LengthLawPolicy(Policy):
 
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         a = np.zeros((obs.shape[0], self.action_size))
-        a[:, :self.n_tethers] = self.commanded_rate_m_s(obs) / self.max_reel_rate_m_s
+        a[:, :self.n_tethers] = core.reel_actions(
+            self.cfg, self.commanded_rate_m_s(obs),
+            self._decoder.decode(obs).tether_length_m, self._decoder.time_days(obs))
         return a
 
 

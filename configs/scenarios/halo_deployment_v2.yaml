@@ -1,13 +1,14 @@
 # Version 2 of halo_deployment: the same task, with actions an exploring agent cannot steer by
 # themselves (docs/environments.md, "Actions that exploration cannot steer"): each reel action
-# asks for a length over the task's range; the env's station-keeping loop holds the halo, the
-# thrust action is a small correction on it, and only the thrust along the tether line is fired.
+# asks for a length relative to the task's schedule (action 0: the scheduled length); the env's
+# station-keeping loop holds the halo, and the thrust action is ignored.
 base: halo_deployment
 name: halo_deployment_v2
-description: "deploy 50 m -> 500 m on the schedule of Eq. 27 while keeping spin and plane; v2: target reels, halo held by the env, line thrust"
+description: "deploy 50 m -> 500 m on the schedule of Eq. 27 while keeping spin and plane; v2: reels relative to the schedule, halo held by the env, line thrust"
 actuators:
-  reel_command: target
-  reel_target_range_m: null   # the length limits: action -1 asks for min_tether_length_m, +1 for max_tether_length_m
+  reel_command: schedule
+  reel_target_span: 3.0   # the scheduled length x 3^a: the halo pumping needs reel rates that a span of 1.5 or 2 does not reach at the short lengths (the controller wins 6 and 56 % of episodes with them, 94 % with 3); 'log' keeps a < -0.5 from asking for the floor
+  reel_target_scale: log
   reel_target_time_days: 15.0
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference

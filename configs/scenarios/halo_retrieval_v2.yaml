@@ -1,13 +1,14 @@
 # Version 2 of halo_retrieval: the same task, with actions an exploring agent cannot steer by
 # themselves (docs/environments.md, "Actions that exploration cannot steer"): each reel action
-# asks for a length over the task's range; the env's station-keeping loop holds the halo, the
-# thrust action is a small correction on it, and only the thrust along the tether line is fired.
+# asks for a length relative to the task's schedule (action 0: the scheduled length); the env's
+# station-keeping loop holds the halo, and the thrust action is ignored.
 base: halo_retrieval
 name: halo_retrieval_v2
-description: "retrieve 500 m -> 50 m on the schedule of Eq. 27, keeping plane and spacing; v2: target reels, halo held by the env, line thrust"
+description: "retrieve 500 m -> 50 m on the schedule of Eq. 27, keeping plane and spacing; v2: reels relative to the schedule, halo held by the env, line thrust"
 actuators:
-  reel_command: target
-  reel_target_range_m: null   # the length limits: action -1 asks for min_tether_length_m, +1 for max_tether_length_m
+  reel_command: schedule
+  reel_target_span: 1.25   # the scheduled length x (1 + 0.25 a): 2 % of the length is 0.08 in action, and the 15-day servo passes ~0.18 of an action's noise to the length; the controller with action noise of std 0.3 still wins 62 % (1.5: 19 % at 0.2)
+  reel_target_scale: linear
   reel_target_time_days: 15.0
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference

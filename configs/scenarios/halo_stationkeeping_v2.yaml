@@ -1,13 +1,14 @@
 # Version 2 of halo_stationkeeping: the same task, with actions an exploring agent cannot steer by
 # themselves (docs/environments.md, "Actions that exploration cannot steer"): each reel action
-# asks for a length over the task's range; the env's station-keeping loop holds the halo, the
-# thrust action is a small correction on it, and only the thrust along the tether line is fired.
+# asks for a length relative to the task's schedule (action 0: the scheduled length); the env's
+# station-keeping loop holds the halo, and the thrust action is ignored.
 base: halo_stationkeeping
 name: halo_stationkeeping_v2
-description: "keep spin, plane and orbit for two halo periods with constant 200 m tethers; v2: target reels, halo held by the env, line thrust"
+description: "keep spin, plane and orbit for two halo periods with constant 200 m tethers; v2: reels relative to the schedule, halo held by the env, line thrust"
 actuators:
-  reel_command: target
-  reel_target_range_m: [150.0, 250.0]   # action -1 asks for 150 m, +1 for 250 m
+  reel_command: schedule
+  reel_target_span: 1.25   # the 200 m x (1 + 0.25 a): the v1 range, 150-250 m
+  reel_target_scale: linear
   reel_target_time_days: 15.0
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference

@@ -1,13 +1,14 @@
 # Version 2 of l2_static_reconfiguration: the same task, with actions an exploring agent cannot steer by
 # themselves (docs/environments.md, "Actions that exploration cannot steer"): each reel action
-# asks for a length over the task's range; the env's station-keeping loop holds the halo, the
-# thrust action is a small correction on it, and only the thrust along the tether line is fired.
+# asks for a length relative to the task's schedule (action 0: the scheduled length); the env's
+# station-keeping loop holds the halo, and the thrust action is ignored.
 base: l2_static_reconfiguration
 name: l2_static_reconfiguration_v2
-description: "deploy 10 km -> 50 km and retrieve back on the linear schedule of Eq. 26 at L2; v2: target reels, halo held by the env, line thrust"
+description: "deploy 10 km -> 50 km and retrieve back on the linear schedule of Eq. 26 at L2; v2: reels relative to the schedule, halo held by the env, line thrust"
 actuators:
-  reel_command: target
-  reel_target_range_m: null   # the length limits: action -1 asks for min_tether_length_m, +1 for max_tether_length_m
+  reel_command: schedule
+  reel_target_span: 1.5   # the scheduled length x (1 + 0.5 a): the controller's turnaround needs more than 1.25 (0 % of episodes); with noise of std 0.1 it wins 100 %
+  reel_target_scale: linear
   reel_target_time_days: 15.0
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference

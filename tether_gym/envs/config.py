@@ -47,6 +47,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
 
+import numpy as np
 import yaml
 from pydantic import (
     AfterValidator,
@@ -324,7 +325,7 @@ class ActuatorConfig(_Section):
     max_thrust_newton: float = _spec(1e-7, "float", 0.0, 10.0, unit="N",
                                 doc="maximum parent thrust (|F| at |action| = 1); it must stay "
                                     "well below the tether tensions, ~1e-7 N at 200 m, 10 n")
-    reel_command: str = _spec("rate", "str", choices=("rate", "target"),
+    reel_command: str = _spec("rate", "str", choices=("rate", "target", "schedule"),
                               doc="what a reel action commands: 'rate', the reel rate "
                                   "(action x max_reel_rate_m_s); 'target', a length: the "
                                   "action maps linearly onto reel_target_range_m (-1 its "
@@ -334,11 +335,30 @@ class ActuatorConfig(_Section):
                                   "are, with the same braking curve; the tension governor "
                                   "may still reel in past it to keep a tether taut), so "
                                   "zero-mean exploration moves the mean target, not a "
-                                  "ratchet of the rates")
+                                  "ratchet of the rates; 'schedule', a target relative to "
+                                  "the task's length schedule: action a asks for the "
+                                  "scheduled length at the interval's end x (1 + (span - 1) "
+                                  "a), or x span^a with reel_target_scale 'log' (span: "
+                                  "reel_target_span; within the length limits), approached "
+                                  "and stopped at as 'target' does, so action 0 follows the "
+                                  "maneuver (late by the servo's lag) and an action error "
+                                  "costs the same fraction of the length at every length")
     reel_target_range_m: tuple[float, float] | None = _spec(
         None, "range", 0.0, 1e9, unit="m", optional=True,
         doc="with reel_command 'target': the lengths actions -1 and +1 ask for, within "
             "[min_tether_length_m, max_tether_length_m]; null: those limits")
+    reel_target_scale: str = _spec("linear", "str", choices=("linear", "log"),
+                                   doc="with reel_command 'target' or 'schedule': how an "
+                                       "action maps onto the target: 'linear', or 'log' "
+                                       "(evenly in the logarithm of the length, so an action "
+                                       "error costs the same fraction of the length at every "
+                                       "length, as the success tolerance does; with 'target' "
+                                       "action 0 then asks for the geometric mean of the "
+                                       "range)")
+    reel_target_span: float = _spec(1.5, "float", 1.0, 1e3, lo_open=True,
+                                    doc="with reel_command 'schedule': action +1 asks "
+                                        "for span x the scheduled length, -1 for (2 - span) "
+                                        "x it ('linear') or 1/span x it ('log')")
     reel_target_time_days: float = _spec(15.0, "float", 0.0, 1e4, lo_open=True, unit="days",
                                          doc="with reel_command 'target': the time constant "
                                              "of the reel's approach to its target")
@@ -381,6 +401,26 @@ class ActuatorConfig(_Section):
         if self.reel_target_range_m is not None:
             return tuple(self.reel_target_range_m)
         return (self.min_tether_length_m, self.max_tether_length_m)
+
+    def target_of_action(self, action):
+        """The target length [m] a reel action in [-1, 1] asks for (``reel_command: target``);
+        the kernel's map, in SI."""
+        lo, hi = self.target_range
+        u = 0.5 * (np.clip(np.asarray(action, dtype=float), -1.0, 1.0) + 1.0)
+        if self.reel_target_scale == "log":
+            return lo * (hi / lo) ** u
+        return lo + u * (hi - lo)
+
+    def action_of_target(self, length_m):
+        """The reel action that asks for a target length [m]: the inverse of
+        :meth:`target_of_action`, clipped to [-1, 1]."""
+        lo, hi = self.target_range
+        length_m = np.asarray(length_m, dtype=float)
+        if self.reel_target_scale == "log":
+            u = np.log(np.maximum(length_m, 1e-300) / lo) / np.log(hi / lo)
+        else:
+            u = (length_m - lo) / (hi - lo)
+        return np.clip(2.0 * u - 1.0, -1.0, 1.0)
 
 
 class RewardConfig(_Section):

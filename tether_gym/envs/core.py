@@ -72,10 +72,13 @@ class Params(NamedTuple):
     governor_min_tension_newton: float
     governor_max_ratio: float  # longest/shortest tether the governor allows (0: no limit)
     governor_reel_in_pace: float  # reel-in speed-up / tension-safe acceleration (0: off)
-    reel_target: bool  # reel actions are target lengths (actuators.reel_command: target)
+    reel_target: bool  # reel actions are target lengths (actuators.reel_command: target, schedule)
+    target_schedule: bool  # the target is relative to the schedule (reel_command: schedule)
+    target_log_span: float  # with target_schedule: log(reel_target_span)
     target_lo: float  # the length action -1 asks for
     target_hi: float  # the length action +1 asks for
     target_time: float  # the reel's time constant toward its target [tau]
+    target_log: bool  # the action maps onto log(length) (actuators.reel_target_scale: log)
     thrust_line: bool  # thrust fired along the tether line (actuators.thrust_frame)
     thrust_hold: bool  # the env's station-keeping loop flies the thrust (thrust_command hold)
     residual_share: float  # with thrust_hold: the action's thrust at |action| = 1, / fmax
@@ -625,6 +628,10 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     #    the reel can still stop, one interval late: s^2/(2a) + 1.5 s dt <= distance left, s
     #    the speed toward the limit; braking an inward motion is an outward acceleration)
     acc = np.empty(n)
+    sched1 = np.empty(n)
+    if p.target_schedule:
+        nxt = np.empty(n)
+        waypoint_lengths(task.wt, task.wl, p.interp, t1, sched1, nxt)
     limited = 0.0
     l_short = s.l[b, 0]
     l_long = s.l[b, 0]
@@ -640,7 +647,16 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         if p.reel_target:
             # a target length: approached at (target - l)/T within the rate limit, and a stop
             # on the way (the braking curve below treats it as it treats the length limits)
-            tgt = p.target_lo + 0.5 * (ai + 1.0) * (p.target_hi - p.target_lo)
+            if p.target_schedule:
+                if p.target_log:
+                    tgt = sched1[i] * math.exp(ai * p.target_log_span)
+                else:
+                    tgt = sched1[i] * (1.0 + ai * (math.exp(p.target_log_span) - 1.0))
+                tgt = min(p.lmax, max(p.lmin, tgt))
+            elif p.target_log:
+                tgt = p.target_lo * (p.target_hi / p.target_lo) ** (0.5 * (ai + 1.0))
+            else:
+                tgt = p.target_lo + 0.5 * (ai + 1.0) * (p.target_hi - p.target_lo)
             c = min(p.vmax, max(-p.vmax, (tgt - li) / p.target_time))
             if tgt < li:
                 lo_stop = max(p.lmin, tgt)
@@ -1126,9 +1142,12 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         governor_reel_in_pace=(float(act.governor_reel_in_pace)
                                if act.reel_governor and act.governor_reel_in_pace
                                else 0.0),
-        reel_target=act.reel_command == "target",
+        reel_target=act.reel_command in ("target", "schedule"),
+        target_schedule=act.reel_command == "schedule",
+        target_log_span=math.log(act.reel_target_span),
         target_lo=units.m_to_nd(target_range[0]), target_hi=units.m_to_nd(target_range[1]),
         target_time=units.days_to_tau(act.reel_target_time_days),
+        target_log=act.reel_target_scale == "log",
         thrust_line=act.thrust_frame == "tether_line",
         thrust_hold=act.thrust_command == "hold",
         residual_share=float(act.thrust_residual_share),
@@ -1449,5 +1468,48 @@ class FormationBatch:
         return np.asarray(force_newton, dtype=float) / self.cfg.actuators.max_thrust_newton
 
     def reel_action(self, rate_m_s) -> np.ndarray:
-        """Action components for reel rates [m/s] (N,)."""
-        return np.asarray(rate_m_s, dtype=float) / self.cfg.actuators.max_reel_rate_m_s
+        """Action components (N,) that command reel rates [m/s] (N,) from formation 0's
+        present state (:func:`reel_actions`: with target reels the action asks for the
+        length the servo's rate reaches)."""
+        t_days = float(units.tau_to_days(self.state.steps[0] * self.dt))
+        return reel_actions(self.cfg, np.asarray(rate_m_s, dtype=float)[None],
+                            units.nd_to_m(self.state.l[:1]), np.array([t_days]))[0]
+
+
+def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days) -> np.ndarray:
+    """The reel actions (B, N) that command reel rates ``rate_m_s`` [m/s] (B, N) of tethers of
+    ``length_m`` [m] (B, N) at times ``t_days`` (B,), in the scenario's reel command
+    (``actuators.reel_command``): ``rate``, the rate over max_reel_rate_m_s (not clipped);
+    ``target`` and ``schedule``, the target l + rate x reel_target_time_days (the servo's
+    rate toward it, the rate clipped to the limit) as an action, clipped to [-1, 1]."""
+    act = cfg.actuators
+    rate = np.asarray(rate_m_s, dtype=float)
+    if act.reel_command == "rate":
+        return rate / act.max_reel_rate_m_s
+    rate = np.clip(rate, -act.max_reel_rate_m_s, act.max_reel_rate_m_s)
+    target = np.asarray(length_m, dtype=float) + rate * act.reel_target_time_days \
+        * units.SECONDS_PER_DAY
+    if act.reel_command == "target":
+        return act.action_of_target(target)
+    sched = scheduled_length_m(cfg, np.asarray(t_days, dtype=float)
+                               + cfg.task.control_interval_days)
+    if act.reel_target_scale == "log":
+        a = np.log(np.maximum(target, 1e-300) / sched) / math.log(act.reel_target_span)
+    else:
+        a = (target / sched - 1.0) / (act.reel_target_span - 1.0)
+    return np.clip(a, -1.0, 1.0)
+
+
+def scheduled_length_m(cfg: ScenarioConfig, t_days) -> np.ndarray:
+    """The task's scheduled lengths [m] (B, N) at times ``t_days`` (B,): the kernel's
+    schedule (Eq. 26 or 27 over each leg, held after the last waypoint)."""
+    task = cfg.task
+    wt = np.array([t for t, _ in task.length_schedule], dtype=float)
+    wl = np.array([ls for _, ls in task.length_schedule], dtype=float)
+    interp = 1 if task.interpolation == "exponential" else 0
+    t = np.atleast_1d(np.asarray(t_days, dtype=float))
+    out = np.empty((t.size, wl.shape[1]))
+    nxt = np.empty(wl.shape[1])
+    for j, tj in enumerate(t.tolist()):
+        waypoint_lengths(wt, wl, interp, tj, out[j], nxt)
+    return out
