@@ -61,10 +61,14 @@ actuators:
   max_tether_length_m: 1000.0
   # maximum parent thrust (|F| at |action| = 1); it must stay well below the tether tensions, ~1e-7 N at 200 m, 10 n [N]
   max_thrust_newton: 1.0e-07
-  # what a reel action commands: 'rate', the reel rate (action x max_reel_rate_m_s); 'target', a length: the action maps linearly onto reel_target_range_m (-1 its low end, +1 its high end), the reel runs at (target - l)/reel_target_time_days within its rate limit and stops at the target (the target is a stop, as the length limits are, with the same braking curve; the tension governor may still reel in past it to keep a tether taut), so zero-mean exploration moves the mean target, not a ratchet of the rates
+  # what a reel action commands: 'rate', the reel rate (action x max_reel_rate_m_s); 'target', a length: the action maps linearly onto reel_target_range_m (-1 its low end, +1 its high end), the reel runs at (target - l)/reel_target_time_days within its rate limit and stops at the target (the target is a stop, as the length limits are, with the same braking curve; the tension governor may still reel in past it to keep a tether taut), so zero-mean exploration moves the mean target, not a ratchet of the rates; 'schedule', a target relative to the task's length schedule: action a asks for the scheduled length at the interval's end x (1 + (span - 1) a), or x span^a with reel_target_scale 'log' (span: reel_target_span; within the length limits), approached and stopped at as 'target' does, so action 0 follows the maneuver (late by the servo's lag) and an action error costs the same fraction of the length at every length
   reel_command: rate
   # with reel_command 'target': the lengths actions -1 and +1 ask for, within [min_tether_length_m, max_tether_length_m]; null: those limits [m]
   reel_target_range_m: null
+  # with reel_command 'target' or 'schedule': how an action maps onto the target: 'linear', or 'log' (evenly in the logarithm of the length, so an action error costs the same fraction of the length at every length, as the success tolerance does; with 'target' action 0 then asks for the geometric mean of the range)
+  reel_target_scale: linear
+  # with reel_command 'schedule': action +1 asks for span x the scheduled length, -1 for (2 - span) x it ('linear') or 1/span x it ('log')
+  reel_target_span: 1.5
   # with reel_command 'target': the time constant of the reel's approach to its target [days]
   reel_target_time_days: 15.0
   # the parent's thrust action: 'rotating', a force in the rotating frame (x, y, z) x max_thrust_newton; 'tether_line' (N = 2), only its part along the tether line u_1 - u_2, aimed at the line as it will be halfway through the interval, is fired: a force across a collinear pair turns its tethers oppositely (scissors it).  While the line turns by more than 1 rad per interval (a spin above ~58 n at a 1-day interval) the force is fired as commanded: a held force sweeps across the line and averages out.  A degenerate line (both subsatellites on one side) fires nothing

@@ -7,7 +7,7 @@ name: halo_deployment_v2
 description: "deploy 50 m -> 500 m on the schedule of Eq. 27 while keeping spin and plane; v2: reels relative to the schedule, halo held by the env, line thrust"
 actuators:
   reel_command: schedule
-  reel_target_span: 3.0   # the scheduled length x 3^a: the halo pumping needs reel rates that a span of 1.5 or 2 does not reach at the short lengths (the controller wins 6 and 56 % of episodes with them, 94 % with 3); 'log' keeps a < -0.5 from asking for the floor
+  reel_target_span: 4.0   # the scheduled length x 4^a: the halo pumping needs reel rates a smaller span does not reach at the short lengths (the controller wins 6, 56 and 94 % of held-out episodes with 1.5, 2 and 3, 100 % with 4); 'log' keeps a < 0 from asking for the floor
   reel_target_scale: log
   reel_target_time_days: 15.0
   thrust_frame: tether_line

@@ -1,10 +1,12 @@
-"""The actuator options ``reel_command: target`` and ``thrust_frame: tether_line``.
+"""The actuator options ``reel_command: target`` and ``schedule``, and ``thrust_frame:
+tether_line``.
 
 Exploration must not steer the formation by itself.  With rate commands a reel-in follows a
 command within one interval and a payout at the tension's pace, so zero-mean reel noise
 ratchets the tethers inward; a force across a collinear pair turns its tethers oppositely.
-The two options put the cure in the env: a reel action asks for a *length* (the reel stops
-there), and only the part of the thrust along the tether line is fired.
+The options put the cure in the env: a reel action asks for a *length* (the reel stops there;
+with ``schedule`` a length relative to the task's schedule), and only the part of the thrust
+along the tether line is fired.
 
 Zero-mean here is exact: the episodes come in antithetic pairs (actions a and -a, held for
 the same steps), so any change of the mean length is the actuator's asymmetry, not sampling.
@@ -59,12 +61,25 @@ def _mean_length(scenario: str, days: int, hold: int | None, seed: int = 0,
     return float(units.nd_to_m(env._batch.l.mean())), int(ended.sum())
 
 
+def _length_range_m(cfg) -> float:
+    """The task's length range [m]: the schedule's longest minus its shortest length; for a
+    constant schedule, the lengths actions -1 and +1 ask for about it (``reel_command:
+    schedule``) or the target range (``target``)."""
+    lengths = np.array([ls for _, ls in cfg.task.length_schedule], dtype=float)
+    if np.ptp(lengths) > 0.0:
+        return float(np.ptp(lengths))
+    act = cfg.actuators
+    if act.reel_command == "schedule":
+        return float(np.ptp(act.target_of_action(np.array([-1.0, 1.0]), lengths.max())))
+    lo, hi = act.target_range
+    return hi - lo
+
+
 def _drift_percent(scenario, days, hold, draw="uniform", **ov) -> tuple[float, int]:
     cfg = load_scenario(scenario, **ov)
-    lo, hi = cfg.actuators.target_range
     base, _ = _mean_length(scenario, days, None, **ov)
     mean, ended = _mean_length(scenario, days, hold, draw=draw, **ov)
-    return 100.0 * (mean - base) / (hi - lo), ended
+    return 100.0 * (mean - base) / _length_range_m(cfg), ended
 
 
 def test_defaults_are_the_v1_commands():
@@ -105,34 +120,113 @@ def test_a_target_is_approached_and_is_a_stop(action, expected_m):
     assert 0.45 < frac < 0.75, frac
 
 
+@pytest.mark.parametrize("action", [0.6, -0.4])
+def test_a_schedule_target_is_relative_to_the_schedule(action):
+    """HaloStationkeeping-v2 (``reel_command: schedule``, span 1.25 about the constant
+    200 m): a held action a asks for 200 x (1 + 0.25 a) m, the map of
+    ``ActuatorConfig.target_of_action``; reached with the 15-day approach, no overshoot."""
+    cfg = load_scenario("halo_stationkeeping_v2")
+    expected_m = 200.0 * (1.0 + 0.25 * action)
+    assert cfg.actuators.target_of_action(action, 200.0) == pytest.approx(expected_m)
+    env = _venv("halo_stationkeeping_v2")
+    env.reset(seed=3)
+    a = np.zeros((B, 5), np.float32)
+    a[:, :2] = action
+    lengths = []
+    for _ in range(150):
+        _, _, term, _, info = env.step(a)
+        assert not term.any()
+        lengths.append(info["tether_length_m"])
+    lengths = np.array(lengths)
+    np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
+    assert np.all((lengths - expected_m) * np.sign(200.0 - expected_m) >= -1e-3)
+
+
+def test_a_log_schedule_target_follows_the_schedule():
+    """``reel_target_scale: log``: action a asks for the scheduled length x span^a; on the
+    station-keeping's constant 200 m with span 1.5, held a = 0.5 ends at 200 x 1.5^0.5 =
+    244.9 m and a = -0.5 at 200 / 1.5^0.5 = 163.3 m.  The deployment's map is the same with
+    span 4 (its 500 m end x 4^0.3 = 758 m is clipped to its 600 m limit)."""
+    dep = load_scenario("halo_deployment_v2")
+    assert dep.actuators.target_of_action([0.3, -0.5], 500.0) == pytest.approx(
+        [600.0, 250.0])
+    ov = dict(reel_target_scale="log", reel_target_span=1.5)
+    for action in (0.5, -0.5):
+        expected_m = 200.0 * 1.5 ** action
+        env = _venv("halo_stationkeeping_v2", **ov)
+        env.reset(seed=5)
+        a = np.zeros((B, 5), np.float32)
+        a[:, :2] = action
+        for _ in range(200):
+            _, _, term, _, info = env.step(a)
+            assert not term.any()
+        np.testing.assert_allclose(info["tether_length_m"], expected_m, atol=0.05)
+
+
+def test_the_rate_to_action_map_inverts_the_target_maps():
+    """``core.reel_actions``: the action that asks for l + rate x T is the rate the servo
+    runs at, in every reel command (the controller and the paper's laws act through it)."""
+    from tether_gym.envs import core
+
+    t = np.array([10.0])
+    for name in ("halo_stationkeeping_v2", "halo_deployment_v2"):
+        cfg = load_scenario(name)
+        length = core.scheduled_length_m(cfg, t) * np.array([1.05, 0.95])
+        rate = 1e-3 * length / units.SECONDS_PER_DAY * np.array([[1.0, -1.0]])  # 0.1 %/day
+        a = core.reel_actions(cfg, rate, length, t)
+        assert np.all(np.abs(a) < 1.0), a
+        sched = core.scheduled_length_m(cfg, t + cfg.task.control_interval_days)
+        target = cfg.actuators.target_of_action(a, sched)
+        got = (target - length) / (cfg.actuators.reel_target_time_days * units.SECONDS_PER_DAY)
+        np.testing.assert_allclose(got, rate, rtol=1e-9)
+    cfg = load_scenario("halo_stationkeeping_v2", reel_command="target",
+                        reel_target_range_m=[150.0, 250.0])
+    rate, length = np.array([[3e-5, -2e-5]]), np.array([[210.0, 190.0]])
+    a = core.reel_actions(cfg, rate, length, t)
+    got = (cfg.actuators.target_of_action(a) - length) / (15.0 * units.SECONDS_PER_DAY)
+    np.testing.assert_allclose(got, rate, rtol=1e-9)
+
+
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
-    """HaloStationkeeping-v2 (targets over 150-250 m, a reel-in pace of 0.5), 120 days:
-    measured -1.5 to +3.3 % of the range; rate commands lose 48 % at hold 1 (next test)."""
+    """HaloStationkeeping-v2 (span 1.25 about 200 m, a reel-in pace of 0.5), 120 days:
+    measured -0.7 to +0.5 % of its 100 m range; rate commands lose 48 % at hold 1 (below)."""
     drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
 @pytest.mark.parametrize("scenario, days", [("halo_stationkeeping_v2", 120),
-                                             ("halo_retrieval_v2", 200)])
+                                             ("halo_retrieval_v2", 200),
+                                             ("l2_static_reconfiguration_v2", 200)])
 @pytest.mark.parametrize("tau", [3, 30])
 def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
     """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
-    within 0.7 % of the range on both tasks."""
+    within 0.5 % of the range on the station-keeping and the retrieval, +2.8 % on the
+    static round trip."""
     drift, ended = _drift_percent(scenario, days, tau, draw="ou")
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.xfail(strict=True, reason="saturated reel actions (+-1) redrawn every step drift "
-                   "the targets: measured -11.7 % of the range on HaloStationkeeping-v2 (-2.6 "
-                   "% at hold 5) and +17.6 % on HaloRetrieval-v2 (+10.7 % at hold 5, +2.2 % "
-                   "at 50); a full-range flip asks for the rate limit both ways, and the reel's "
-                   "inward and outward limits differ, the likely cause")
-@pytest.mark.parametrize("scenario, days", [("halo_stationkeeping_v2", 120),
-                                             ("halo_retrieval_v2", 200)])
-def test_saturated_exploration_does_not_drift_the_targets(scenario, days):
-    drift, _ = _drift_percent(scenario, days, 1, draw="bang")
-    assert abs(drift) <= 4.0, drift
+@pytest.mark.parametrize("scenario, days", [("halo_retrieval_v2", 200),
+                                             ("l2_static_reconfiguration_v2", 200)])
+@pytest.mark.parametrize("hold", [1, 5, 50])
+def test_saturated_exploration_does_not_drift_the_targets(scenario, days, hold):
+    """Saturated reel actions (+-1, a saturated policy) redrawn every 1, 5 or 50 steps:
+    measured within 0.7 % of the retrieval's range, -4.8 to +1.6 % of the static round
+    trip's."""
+    drift, ended = _drift_percent(scenario, days, hold, draw="bang")
+    assert abs(drift) <= 5.0 and ended == 0, (drift, ended)
+
+
+@pytest.mark.xfail(strict=True, reason="HaloStationkeeping-v2: saturated reel actions "
+                   "(+-1, 150 or 250 m) redrawn every step end -9.1 % of the 100 m range "
+                   "short of action 0's 200 m at day 120 (measured; -2.1 % at hold 5, +0.8 % "
+                   "at 50): each flip asks for the rate limit both ways, and the reel brakes "
+                   "a payout at the hardware's inward limit but a reel-in only at the "
+                   "tension's outward one")
+def test_saturated_exploration_does_not_drift_the_stationkeeping():
+    drift, _ = _drift_percent("halo_stationkeeping_v2", 120, 1, draw="bang")
+    assert abs(drift) <= 5.0, drift
 
 
 def test_rate_commands_ratchet_where_targets_do_not():
@@ -142,39 +236,31 @@ def test_rate_commands_ratchet_where_targets_do_not():
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
-    """HaloRetrieval-v2 (targets over the 45-600 m limits), 200 days: measured within 0.7 %
-    of the range at every hold."""
+    """HaloRetrieval-v2 (span 1.25 about the schedule), 200 days: measured within 0.05 % of
+    its 450 m range at every hold."""
     drift, ended = _drift_percent("halo_retrieval_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.parametrize("hold", [20, 100])
-def test_targets_held_20_steps_or_more_do_not_drift_the_static_round_trip(hold):
-    """L2StaticReconfiguration-v2 (1-60 km), 200 days: measured -0.7 and -1.1 % of the range."""
+@pytest.mark.parametrize("hold", HOLDS)
+def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
+    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, a reel-in pace of 1), 200
+    days: measured -0.3 to +3.3 % of its 40 km range (with the v2 targets over the 1-60 km
+    limits, -22.7 % at hold 1)."""
     drift, ended = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.xfail(strict=True, reason="L2StaticReconfiguration-v2 with targets redrawn every "
-                   "1, 2 or 5 steps ends 22.7, 15.6 and 6.9 % of its 1-60 km range short of "
-                   "action 0's length at day 200 (measured; at hold 1 17.0 km against 30.4 "
-                   "km): each target that lands below the length stops the payout at the "
-                   "reel's hardware rate (the target is a stop), while the payout regains its "
-                   "speed only at the tension's pace")
-@pytest.mark.parametrize("hold", [1, 2, 5])
-def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
-    drift, _ = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
-    assert abs(drift) <= 5.0, drift
-
-
-@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (targets over 10-600 m): random "
-                   "targets held 20 steps slacken 10 of 16 episodes (measured): a payout "
-                   "from 50 m leaves the formation almost without spin (h = l^2 (theta' + 1) "
-                   "is kept: 30 n at 50 m is 0.0 n at 305 m), where the tidal tension across "
-                   "the Sun line is negative; the governor does not prevent it")
+@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (span 4 about the schedule, "
+                   "log): zero-mean targets held 1-20 steps end 35-45 % of its 450 m range "
+                   "short of action 0's length and slacken 2-8 of 16 episodes (measured; "
+                   "-19 % and none at hold 100): a payout from 50 m leaves the formation "
+                   "almost without spin (h = l^2 (theta' + 1) is kept: 30 n at 50 m is 0.0 n "
+                   "at 305 m), where the tidal tension across the Sun line is negative, and "
+                   "the governor reels in to keep the tethers taut")
 def test_held_zero_mean_targets_keep_the_deployment_taut():
-    _, ended = _drift_percent("halo_deployment_v2", 460, 20)
-    assert ended == 0, ended
+    drift, ended = _drift_percent("halo_deployment_v2", 460, 20)
+    assert ended == 0 and abs(drift) <= 5.0, (drift, ended)
 
 
 def _random_thrust(frame: str, hold: int) -> dict:

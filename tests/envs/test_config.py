@@ -205,7 +205,7 @@ def test_a_scenario_file_may_build_on_a_base(tmp_path):
     """``base:`` names a shipped scenario or a file relative to this one; its settings come
     first.  The v2 tasks are their v1 files with other actuators."""
     v1, v2 = C.load_scenario("halo_retrieval"), C.load_scenario("halo_retrieval_v2")
-    assert v2.name == "halo_retrieval_v2" and v2.actuators.reel_command == "target"
+    assert v2.name == "halo_retrieval_v2" and v2.actuators.reel_command == "schedule"
     assert v2.task == v1.task and v2.reward == v1.reward and v2.formation == v1.formation
     (tmp_path / "a.yaml").write_text("base: halo_retrieval\nname: a\ntask:\n"
                                      "  horizon_days: 100.0\n")

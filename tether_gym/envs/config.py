@@ -402,22 +402,41 @@ class ActuatorConfig(_Section):
             return tuple(self.reel_target_range_m)
         return (self.min_tether_length_m, self.max_tether_length_m)
 
-    def target_of_action(self, action):
-        """The target length [m] a reel action in [-1, 1] asks for (``reel_command: target``);
-        the kernel's map, in SI."""
+    def target_of_action(self, action, scheduled_m=None):
+        """The target length [m] a reel action in [-1, 1] asks for (``reel_command: target``,
+        or ``schedule`` about the scheduled lengths ``scheduled_m`` [m] at the interval's
+        end); the kernel's map, in SI, within the length limits."""
+        u = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        if self.reel_command == "schedule":
+            if scheduled_m is None:
+                raise ValueError("reel_command 'schedule' needs the scheduled lengths "
+                                 "(scheduled_m)")
+            span = self.reel_target_span
+            factor = span ** u if self.reel_target_scale == "log" else 1.0 + (span - 1.0) * u
+            return np.clip(np.asarray(scheduled_m, dtype=float) * factor,
+                           self.min_tether_length_m, self.max_tether_length_m)
         lo, hi = self.target_range
-        u = 0.5 * (np.clip(np.asarray(action, dtype=float), -1.0, 1.0) + 1.0)
+        u = 0.5 * (u + 1.0)
         if self.reel_target_scale == "log":
             return lo * (hi / lo) ** u
         return lo + u * (hi - lo)
 
-    def action_of_target(self, length_m):
+    def action_of_target(self, length_m, scheduled_m=None):
         """The reel action that asks for a target length [m]: the inverse of
         :meth:`target_of_action`, clipped to [-1, 1]."""
+        length_m = np.maximum(np.asarray(length_m, dtype=float), 1e-300)
+        if self.reel_command == "schedule":
+            if scheduled_m is None:
+                raise ValueError("reel_command 'schedule' needs the scheduled lengths "
+                                 "(scheduled_m)")
+            ratio = length_m / np.asarray(scheduled_m, dtype=float)
+            span = self.reel_target_span
+            a = (np.log(ratio) / np.log(span) if self.reel_target_scale == "log"
+                 else (ratio - 1.0) / (span - 1.0))
+            return np.clip(a, -1.0, 1.0)
         lo, hi = self.target_range
-        length_m = np.asarray(length_m, dtype=float)
         if self.reel_target_scale == "log":
-            u = np.log(np.maximum(length_m, 1e-300) / lo) / np.log(hi / lo)
+            u = np.log(length_m / lo) / np.log(hi / lo)
         else:
             u = (length_m - lo) / (hi - lo)
         return np.clip(2.0 * u - 1.0, -1.0, 1.0)
@@ -878,6 +897,12 @@ class ScenarioConfig(BaseModel):
             if not (a.min_tether_length_m <= lo_t < hi_t <= a.max_tether_length_m):
                 raise ConfigError(f"actuators.reel_target_range_m = {list(a.reel_target_range_m)!r}"
                                   f" is out of range: allowed lo < hi within {lim}")
+        if (a.reel_command == "schedule" and a.reel_target_scale == "linear"
+                and a.reel_target_span > 2.0):
+            raise ConfigError(f"actuators.reel_target_span = {a.reel_target_span!r} is out of "
+                              "range for reel_target_scale 'linear': allowed (1, 2] (action "
+                              "-1 asks for (2 - span) x the schedule); a larger span needs "
+                              "reel_target_scale 'log'")
         if a.thrust_frame == "tether_line" and n != 2:
             raise ConfigError(f"actuators.thrust_frame = 'tether_line' needs a pair of "
                               f"tethers (N = 2), this formation has N = {n}: allowed "

@@ -1491,13 +1491,8 @@ def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days) -> np.ndarray:
         * units.SECONDS_PER_DAY
     if act.reel_command == "target":
         return act.action_of_target(target)
-    sched = scheduled_length_m(cfg, np.asarray(t_days, dtype=float)
-                               + cfg.task.control_interval_days)
-    if act.reel_target_scale == "log":
-        a = np.log(np.maximum(target, 1e-300) / sched) / math.log(act.reel_target_span)
-    else:
-        a = (target / sched - 1.0) / (act.reel_target_span - 1.0)
-    return np.clip(a, -1.0, 1.0)
+    return act.action_of_target(target, scheduled_length_m(
+        cfg, np.asarray(t_days, dtype=float) + cfg.task.control_interval_days))
 
 
 def scheduled_length_m(cfg: ScenarioConfig, t_days) -> np.ndarray:
