@@ -14,3 +14,14 @@ actuators:
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
   governor_reel_in_pace: 1.0         # a reel-in speeds up at most at the tension's pace: at 0.5, zero-mean target noise slows the return leg, +7 % of the 40 km range by day 200 (+3 % at 1.0)
+reward:
+  # the training recipes' shaping, now the task's own reward (rank_margin 1.8 > 0: the success
+  # bonus still outweighs every shaping term).  v1's terms hardly price the schedule: the
+  # zero action's servo lag (11 km at the turnaround) saturates a 200 m length scale, and the
+  # turnaround, checked at one step, is priced by no per-step term
+  length_scale_m: 2000.0       # 2 % of 50 km is 1 km; the lags to close are km
+  length_weight: 1.0
+  quality_budget: 5.0
+  potential_budget: 1.0
+  waypoint_budget: 3.0         # paid at the turnaround: 3 x (1 - its length badness)
+  success_bonus: 120.0

@@ -365,3 +365,21 @@ def _gaussian_exploration(scenario: str, **ov) -> tuple[dict, float]:
 def test_exploration_without_thrust_keeps_the_retrieval_orbit():
     reasons, steps = _gaussian_exploration("halo_retrieval_v2", max_thrust_newton=0.0)
     assert reasons == {"": 32} and steps == 460.0, (reasons, steps)
+
+
+def test_the_stationkeeping_schedule_map_is_its_former_target_range():
+    """HaloStationkeeping-v2's reels (span 1.25 about its constant 200 m) ask for what its
+    first v2 design asked for (targets over 150-250 m): the same episode under random
+    actions, within float rounding (the two maps round differently), so results measured
+    with that design (the stock PPO row) hold for this one."""
+    rng = np.random.default_rng(7)
+    actions = rng.uniform(-1.0, 1.0, (60, B, 5)).astype(np.float32)
+    lengths = []
+    for ov in ({}, dict(reel_command="target", reel_target_range_m=[150.0, 250.0])):
+        env = _venv("halo_stationkeeping_v2", **ov)
+        env.reset(seed=11)
+        for a in actions:
+            _, _, term, _, info = env.step(a)
+            assert not term.any()
+        lengths.append(info["tether_length_m"])
+    np.testing.assert_allclose(lengths[0], lengths[1], rtol=1e-6)

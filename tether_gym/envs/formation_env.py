@@ -323,13 +323,14 @@ class TetherFormationEnv(gym.Env):
 
     - v2 (in progress, registered as ``TetherGymPreview/<Task>-v2``, or
       ``scenario="<task>_v2"``): the same tasks with actions an exploring agent cannot steer
-      by themselves, in the env: each reel action asks for a length over the reel's limits
-      (``actuators.reel_command: target``, approached with a 15-day time constant, the
-      target a stop); the env holds the halo with its own periodic LQR on the centre of mass
+      by themselves, in the env: each reel action asks for a length relative to the task's
+      schedule (``actuators.reel_command: schedule``: the scheduled length x (1 + (span - 1)
+      a), or x span^a on the deployment; approached with a 15-day time constant, the target
+      a stop); the env holds the halo with its own periodic LQR on the centre of mass
       (``actuators.thrust_command: hold``, the classical controller's gains) and ignores the
       thrust action (``thrust_residual_share: 0``); that thrust is fired along the tether
-      line only (``actuators.thrust_frame: tether_line``); every halo task's governor paces
-      its reel-ins (``governor_reel_in_pace: 0.5``).  The reward, success criterion and
+      line only (``actuators.thrust_frame: tether_line``); every governor paces its reel-ins
+      (``governor_reel_in_pace``: 0.5 on the halo, 1 at L2).  The reward, success criterion and
       observation are v1's.  The classical controller wins the four tasks' v2 (and keeps its
       96 % on the SRP variant), and the zero action wins HaloStationkeeping v2 (its only v1
       difficulty was the halo); no agent is trained on v2 yet.  Every step's info, on every
