@@ -320,6 +320,22 @@ def test_committed_configs_are_valid():
     assert ppo["norm_obs"] and ppo["norm_reward"] and ppo["n_envs"] == 16
 
 
+def test_the_v2_recipe_is_one_block_and_its_ids_find_their_blocks():
+    """configs/train/ppo_v2.yaml: each task's block sets total_timesteps only, and a preview
+    id (``TetherGymPreview/<Task>-v2``) reads its task's block, as a v1 id does."""
+    from tether_gym.registration import PREVIEW_NAMESPACE, short_name
+
+    path = train.CONFIG_DIR / "ppo_v2.yaml"
+    raw = yaml.safe_load(path.read_text())
+    assert all(set(block) == {"total_timesteps"} for name, block in raw.items()
+               if name != "default")
+    assert short_name(f"{PREVIEW_NAMESPACE}/HaloRetrieval-v2") == "HaloRetrieval"
+    args = train.Args(algo="ppo", config=str(path))
+    cfg = train.resolve_train_config(args, f"{PREVIEW_NAMESPACE}/HaloStationkeeping-v2")
+    assert cfg["total_timesteps"] == raw["HaloStationkeeping"]["total_timesteps"]
+    assert cfg["norm_obs"] is False and cfg["residual"] == "none"
+
+
 def test_linear_schedule_as_in_the_zoo(tmp_path):
     """``learning_rate: lin_3e-4`` (rl-baselines3-zoo's notation) decays linearly to 0 over
     the run; a malformed one names the key."""

@@ -54,8 +54,9 @@ def scenario_names() -> list[str]:
 
 
 def short_name(env_id: str) -> str:
-    """``"TetherGym/HaloDeployment-v1"`` -> ``"HaloDeployment"``."""
-    return env_id.removeprefix("TetherGym/").rsplit("-v", 1)[0]
+    """``"TetherGym/HaloDeployment-v1"`` -> ``"HaloDeployment"`` (any namespace:
+    ``"TetherGymPreview/HaloDeployment-v2"`` too)."""
+    return env_id.rsplit("/", 1)[-1].rsplit("-v", 1)[0]
 
 
 def task_stem(task: str) -> str:

@@ -144,18 +144,21 @@ def test_the_controller_keeps_its_srp_row_on_v2():
 
 
 @pytest.mark.slow
-def test_the_v2_tolerances_need_a_precise_policy():
+def test_the_v2_tolerances_admit_an_exploring_policy():
     """The controller with Gaussian noise on every action (``classical:noise=std``), 32
-    held-out episodes per task: at std 0.01 it keeps 81-100 % (measured), at 0.1 it wins no
-    retrieval, static round trip or deployment (the final length within max(1 m, 2 %), the
-    static waypoint within 2 %: a target over the reel's range moves by std x range/2, and
-    the 15-day servo passes ~0.18 of it to the length), while the station-keeping keeps
-    97 %.  So a stochastic policy's training episodes succeed only once its std is below a
-    few hundredths (docs/environments.md, "How precise a policy must be")."""
+    held-out episodes per task.  The v2 reels ask for lengths relative to the schedule, so an
+    action error of 0.1 moves the target by 2.5-5 % of the length (span 1.25-1.5) and the
+    15-day servo passes ~0.18 of it to the length: at std 0.1 the controller keeps 97-100 %
+    of the station-keeping, retrieval and static round trip (measured; over the reel's whole
+    range, v2's first design, 0 % on the last two).  The deployment is the exception: its
+    span is 4 (the pumping needs it) and its payouts are fragile, 88 % at 0.01, 0 % at 0.03
+    (docs/environments.md, "How precise a policy must be")."""
     specs = ["classical:noise=0.01", "classical:noise=0.1"]
     for task in V2_TASKS:
         res = evaluate(specs, task, n_episodes=32, seed=10_000).policies
         assert res[specs[0]].success_rate >= 0.75, (task, res[specs[0]].success_rate)
-        fine = task == "halo_stationkeeping_v2"
-        assert (res[specs[1]].success_rate >= 0.9) if fine else \
-            (res[specs[1]].success_rate == 0.0), (task, res[specs[1]].success_rate)
+        rate = res[specs[1]].success_rate
+        if task == "halo_deployment_v2":
+            assert rate == 0.0, (task, rate)
+        else:
+            assert rate >= 0.9, (task, rate)

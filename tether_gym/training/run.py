@@ -89,7 +89,10 @@ def _progress_bar_available() -> bool:
 
 def _new_run_dir(out: Path, env_id: str, algo: str, seed: int) -> Path:
     stamp = f"{dt.datetime.now():%Y%m%d-%H%M%S}"
-    base = out / f"{short_name(env_id)}__{algo}__{seed}__{stamp}"
+    name = short_name(env_id)
+    if not env_id.startswith("TetherGym/"):  # a preview id: its version in the name
+        name = env_id.rsplit("/", 1)[-1]
+    base = out / f"{name}__{algo}__{seed}__{stamp}"
     out.mkdir(parents=True, exist_ok=True)
     run_dir, k = base, 1
     while True:  # two runs (e.g. parallel Tune trials) started within the same second
