@@ -55,7 +55,74 @@ from tether_gym.envs.observation import (
     observation_size,
 )
 
-__all__ = ["ALGORITHMS", "SB3Policy", "sidecar_paths"]
+__all__ = ["ALGORITHMS", "MappedAgentPolicy", "SB3Policy", "acts_on_the_env_alone",
+           "refuse_plain_loading", "sidecar_paths"]
+
+#: What a guarded zip says when loaded with plain ``PPO.load``.
+PLAIN_LOAD_MESSAGE = (
+    "this tether-gym agent maps its observations or actions outside its network (the "
+    "VecNormalize statistics, and any action map named in its .json sidecar), so PPO.load "
+    "alone would act wrongly on gym.make(id).  Load it with "
+    "tether_gym.agents.make_policy('<path of the .zip>') (or SB3Policy.load), which applies "
+    "them; its .predict(obs) has SB3's signature.")
+
+
+class MappedAgentPolicy:
+    """The policy class recorded in a guarded zip (:func:`refuse_plain_loading`): SB3's
+    ``PPO.load`` builds the policy from it and gets a ``RuntimeError`` naming the call to
+    use, instead of a network that silently acts wrongly.  :class:`SB3Policy` loads such a
+    zip with the real policy class."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        raise RuntimeError(PLAIN_LOAD_MESSAGE)
+
+
+def _is_guarded(zip_path: Path) -> bool:
+    import zipfile
+
+    with zipfile.ZipFile(zip_path) as z:
+        data = json.loads(z.read("data"))
+    item = data.get("policy_class")
+    return isinstance(item, dict) and item.get("__qualname__") == MappedAgentPolicy.__name__ \
+        and item.get("__module__") == MappedAgentPolicy.__module__
+
+
+def acts_on_the_env_alone(meta: dict[str, Any], stats_path: Path | None) -> bool:
+    """Whether a model with this sidecar ``meta`` acts right as plain ``PPO.load`` returns
+    it: no residual, no action map and no observation statistics (``stats_path``, its
+    VecNormalize file, normalises rewards only or is absent)."""
+    if meta.get("residual") or (meta.get("action_frame") or "env") != "env" \
+            or (meta.get("reel_action") or "rate") != "rate" \
+            or (meta.get("reel_frame") or "tether") != "tether":
+        return False
+    return stats_path is None or not SB3Policy._read_vecnormalize(stats_path)
+
+
+def refuse_plain_loading(zip_path: str | os.PathLike) -> None:
+    """Record :class:`MappedAgentPolicy` as the zip's policy class (atomically), so that plain
+    ``PPO.load(zip)`` raises instead of returning a model that needs this project's loader.
+    The weights are unchanged; :meth:`SB3Policy.load` still loads it."""
+    import base64
+    import zipfile
+
+    import cloudpickle
+
+    from tether_gym.io import atomic_path
+
+    zip_path = Path(zip_path)
+    with zipfile.ZipFile(zip_path) as z:
+        members = {info.filename: (info, z.read(info.filename)) for info in z.infolist()}
+    data = json.loads(members["data"][1])
+    data["policy_class"] = {
+        ":type:": str(type(MappedAgentPolicy)),
+        ":serialized:": base64.b64encode(cloudpickle.dumps(MappedAgentPolicy)).decode(),
+        "__module__": MappedAgentPolicy.__module__,
+        "__qualname__": MappedAgentPolicy.__name__,
+        "__doc__": MappedAgentPolicy.__doc__}
+    members["data"] = (members["data"][0], json.dumps(data, indent=4).encode())
+    with atomic_path(zip_path) as tmp, zipfile.ZipFile(tmp, "w") as out:
+        for info, payload in members.values():
+            out.writestr(info, payload)
 
 #: Algorithms the loader knows, in the order it tries them without a sidecar.
 ALGORITHMS = ("PPO", "SAC", "TD3")
@@ -264,12 +331,21 @@ class SB3Policy(Policy):
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):
+        guarded = _is_guarded(zip_path)
+
+        def load(name):
+            cls = _algorithm(name)
+            # a guarded zip (refuse_plain_loading) records MappedAgentPolicy: build the
+            # algorithm's own MLP policy, whose weights the zip holds
+            custom = {"policy_class": cls.policy_aliases["MlpPolicy"]} if guarded else None
+            return cls.load(zip_path, device=device, custom_objects=custom)
+
         if algo:
-            return _algorithm(algo).load(zip_path, device=device)
+            return load(algo)
         errors = []
         for name in ALGORITHMS:
             try:
-                model = _algorithm(name).load(zip_path, device=device)
+                model = load(name)
             except Exception as exc:  # any failure means: not this algorithm
                 errors.append(f"{name}: {type(exc).__name__}: {exc}")
                 continue

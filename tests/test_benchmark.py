@@ -74,19 +74,68 @@ def test_report_writes_table_and_readme_section(tmp_path):
     assert np.isfinite(benchmark.read_runs(tmp_path / "runs")[0].wall_seconds)
 
 
+def _save_model(d, name="model", norm_obs=True, env_id="TetherGym/HaloRetrieval-v1", seed=0):
+    """An untrained PPO model and its VecNormalize file, as train.py saves them."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from tether_gym.envs.sb3 import SB3VecEnv
+
+    venv = VecNormalize(SB3VecEnv(env_id, 1), norm_obs=norm_obs)
+    PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=seed, device="cpu").save(
+        d / f"{name}.zip")
+    venv.save(d / f"{name}.vecnormalize.pkl")
+
+
 def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
+    """A model with observation statistics (the v1 recipes): shipped with them, and its zip
+    refuses plain ``PPO.load`` with an error naming the loader that applies them."""
+    from stable_baselines3 import PPO
+
+    from tether_gym.agents.sb3_policy import SB3Policy
+
     d = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 2, 0.93, 9.8,
                  [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.9, 9.6)])
-    (d / "model.zip").write_bytes(b"zip")
-    (d / "model.vecnormalize.pkl").write_bytes(b"stats")
+    _save_model(d)
     (d / "model.json").write_text(json.dumps({"num_timesteps": 1000, "residual": None,
                                               "vecnormalize": "model.vecnormalize.pkl"}))
     out = benchmark.ship(d, tmp_path / "pretrained")
-    assert out.name == "halo_retrieval_ppo.zip" and out.read_bytes() == b"zip"
+    assert out.name == "halo_retrieval_ppo.zip"
     meta = json.loads((tmp_path / "pretrained" / "halo_retrieval_ppo.json").read_text())
     assert meta["vecnormalize"] == "halo_retrieval_ppo.vecnormalize.pkl"
-    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == b"stats"
+    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == \
+        (d / "model.vecnormalize.pkl").read_bytes()
     assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
+    with pytest.raises(RuntimeError, match=r"make_policy\('<path of the \.zip>'\)"):
+        PPO.load(out)
+    obs = np.zeros((1, 30), np.float32)
+    policy = SB3Policy.load(out)
+    assert policy.predict(obs)[0].shape == (1, 5)
+
+
+def test_ship_of_a_model_that_acts_on_the_env_alone_loads_the_standard_way(tmp_path):
+    """No observation statistics and no action map (the v2 recipe): the zip ships alone
+    (its reward statistics are not needed to act) and ``PPO.load(zip)`` predicts on
+    ``gym.make(id)`` what the project's loader predicts."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from tether_gym.agents.sb3_policy import SB3Policy
+
+    d = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 0, 0.9, 9.6,
+                 [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.9, 9.6)])
+    _save_model(d, norm_obs=False, env_id="TetherGymPreview/HaloRetrieval-v2")
+    (d / "model.json").write_text(json.dumps({
+        "num_timesteps": 1000, "residual": None, "vecnormalize": "model.vecnormalize.pkl",
+        "action_frame": "env", "reel_action": "rate", "reel_frame": "tether"}))
+    out = benchmark.ship(d, tmp_path / "pretrained")
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["vecnormalize"] is None
+    assert not list((tmp_path / "pretrained").glob("*.pkl"))
+    obs, _ = gym.make("TetherGymPreview/HaloRetrieval-v2").reset(seed=10_000)
+    plain = PPO.load(out, device="cpu").predict(obs, deterministic=True)[0]
+    ours = SB3Policy.load(out).predict(obs, deterministic=True)[0]
+    np.testing.assert_allclose(plain, ours, rtol=1e-6, atol=1e-7)
 
 
 def test_ship_writes_into_the_checkout_it_runs_in(tmp_path, monkeypatch):
@@ -125,9 +174,8 @@ def test_ship_best_ships_the_best_validation_model(tmp_path):
                  [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.6, 6.0)])
     with (d / "evaluation.csv").open("a") as f:
         f.write("x,ppo-best,100,0.7,7.4\n")
-    for name, body in (("model", b"final"), ("best_model", b"best")):
-        (d / f"{name}.zip").write_bytes(body)
-        (d / f"{name}.vecnormalize.pkl").write_bytes(body + b" stats")
+    for seed, name in enumerate(("model", "best_model")):
+        _save_model(d, name, seed=seed)
     (d / "model.json").write_text(json.dumps({
         "num_timesteps": 1000, "residual": None, "vecnormalize": "model.vecnormalize.pkl",
         "train_config": {"config_file": "configs/train/ppo.yaml"}}))
@@ -137,9 +185,16 @@ def test_ship_best_ships_the_best_validation_model(tmp_path):
         "num_timesteps": 600, "model": "best_model.zip",
         "vecnormalize": "best_model.vecnormalize.pkl"}))
     out = benchmark.ship(d, tmp_path / "pretrained", best=True)
-    assert out.name == "halo_stationkeeping_ppo.zip" and out.read_bytes() == b"best"
+    assert out.name == "halo_stationkeeping_ppo.zip"
+    from tether_gym.agents.sb3_policy import SB3Policy
+
+    obs = np.full((1, 30), 0.1, np.float32)
+    shipped = SB3Policy.load(out).predict(obs)[0]
+    np.testing.assert_allclose(shipped, SB3Policy.load(d / "best_model.zip").predict(obs)[0])
+    assert not np.allclose(shipped, SB3Policy.load(d / "model.zip").predict(obs)[0])
     meta = json.loads((tmp_path / "pretrained" / "halo_stationkeeping_ppo.json").read_text())
-    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == b"best stats"
+    assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == \
+        (d / "best_model.vecnormalize.pkl").read_bytes()
     assert meta["held_out_success_rate"] == 0.7 and meta["num_timesteps"] == 600
     assert meta["model"] == "best_model.zip"
     assert meta["train_config"]["config_file"] == "configs/train/ppo.yaml"

@@ -110,3 +110,19 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
     final = float(np.max(cfg.task.length_schedule[-1][1]))
     tol = max(cfg.success.length_tolerance_m, cfg.success.length_tolerance_fraction * final)
     assert np.all(agent.values("final_length_error_m")[won] <= tol)
+
+
+@pytest.mark.parametrize("zip_path", sorted(PRETRAINED.glob("*.zip")), ids=lambda p: p.stem)
+def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
+    """Every agent shipped for v1 acts through observation statistics or action maps kept
+    outside its network: plain ``PPO.load`` raises, naming the loader, instead of returning
+    a model that silently acts wrongly (it ran the station-keeping to a return of -0.001)."""
+    from stable_baselines3 import PPO
+
+    from tether_gym.agents.sb3_policy import acts_on_the_env_alone
+
+    meta = json.loads(zip_path.with_suffix(".json").read_text())
+    stats = zip_path.parent / meta["vecnormalize"] if meta.get("vecnormalize") else None
+    assert not acts_on_the_env_alone(meta, stats)
+    with pytest.raises(RuntimeError, match=r"tether_gym\.agents\.make_policy"):
+        PPO.load(zip_path, device="cpu")

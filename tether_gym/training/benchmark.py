@@ -393,6 +393,7 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     import shutil
 
     from tether_gym.agents.evaluate import task_stem
+    from tether_gym.agents.sb3_policy import acts_on_the_env_alone, refuse_plain_loading
     from tether_gym.io import atomic_path, atomic_write_json
     from tether_gym.training.weights import require_weights
 
@@ -415,6 +416,13 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
                                                   if meta.get("vecnormalize") else []))
     with atomic_path(dest / f"{stem}.zip") as tmp:
         shutil.copyfile(run.path / f"{name}.zip", tmp)
+    stats = run.path / meta["vecnormalize"] if meta.get("vecnormalize") else None
+    if acts_on_the_env_alone(meta, stats):
+        # PPO.load(zip) on gym.make(id) is the agent: reward statistics are not needed to act
+        meta["vecnormalize"] = None
+    else:
+        # plain PPO.load would act wrongly: the zip says so, naming the loader to use
+        refuse_plain_loading(dest / f"{stem}.zip")
     if meta.get("vecnormalize"):
         with atomic_path(dest / f"{stem}.vecnormalize.pkl") as tmp:
             shutil.copyfile(run.path / meta["vecnormalize"], tmp)
