@@ -63,8 +63,8 @@ PLAIN_LOAD_MESSAGE = (
     "this tether-gym agent maps its observations or actions outside its network (the "
     "VecNormalize statistics, and any action map named in its .json sidecar), so PPO.load "
     "alone would act wrongly on gym.make(id).  Load it with "
-    "tether_gym.agents.make_policy('<path of the .zip>') (or SB3Policy.load), which applies "
-    "them; its .predict(obs) has SB3's signature.")
+    "tether_gym.agents.sb3_policy.SB3Policy.load('<path of the .zip>'), which applies them; "
+    "its .predict(obs) has SB3's signature.")
 
 
 class MappedAgentPolicy:

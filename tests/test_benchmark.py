@@ -106,7 +106,7 @@ def test_ship_names_the_agent_by_task_and_algorithm(tmp_path):
     assert (tmp_path / "pretrained" / meta["vecnormalize"]).read_bytes() == \
         (d / "model.vecnormalize.pkl").read_bytes()
     assert meta["held_out_success_rate"] == 0.93 and meta["run"].endswith(d.name)
-    with pytest.raises(RuntimeError, match=r"make_policy\('<path of the \.zip>'\)"):
+    with pytest.raises(RuntimeError, match=r"SB3Policy\.load\('<path of the \.zip>'\)"):
         PPO.load(out)
     obs = np.zeros((1, 30), np.float32)
     policy = SB3Policy.load(out)

@@ -124,5 +124,5 @@ def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
     meta = json.loads(zip_path.with_suffix(".json").read_text())
     stats = zip_path.parent / meta["vecnormalize"] if meta.get("vecnormalize") else None
     assert not acts_on_the_env_alone(meta, stats)
-    with pytest.raises(RuntimeError, match=r"tether_gym\.agents\.make_policy"):
+    with pytest.raises(RuntimeError, match=r"tether_gym\.agents\.sb3_policy\.SB3Policy\.load"):
         PPO.load(zip_path, device="cpu")
