@@ -334,11 +334,10 @@ def best_tenth(rows: list[dict]) -> float:
 #: the runs the README's table shows (``table --readme README.md`` rewrites it), relative to
 #: the repository
 README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
-               "results/benchmark/stock_ppo_v2_hold/retrieval",
-               "results/benchmark/stock_ppo_v2_hold/retrieval_shaped",
-               "results/benchmark/stock_ppo_v2_hold/static",
-               "results/benchmark/stock_ppo_v2_hold/static_shaped",
-               "results/benchmark/stock_ppo_v2_hold/deployment")
+               "results/benchmark/stock_ppo_v2_schedule/retrieval",
+               "results/benchmark/stock_ppo_v2_schedule/static_v1_reward",
+               "results/benchmark/stock_ppo_v2_schedule/static",
+               "results/benchmark/stock_ppo_v2_schedule/deployment")
 README_MARKERS = ("<!-- stock_ppo:table start -->", "<!-- stock_ppo:table end -->")
 
 
@@ -364,6 +363,9 @@ def table(run_dirs: list[Path], root: Path) -> str:
             label = r["env_id"]
             if res.get("env_overrides"):
                 label += " with " + ", ".join(f"`{k}={v}`" for k, v in res["env_overrides"].items())
+            note = d / "note.txt"  # what differed from the id's task as it is now
+            if note.is_file():
+                label += f" ({note.read_text(encoding='utf-8').strip()})"
             if res.get("stopped"):
                 label += f", stopped at {r['steps']:,} of {r['total_timesteps']:,}"
             page = d / ("summary.md" if (d / "summary.md").is_file() else Path(r["csv"]).name)

@@ -383,3 +383,22 @@ def test_the_stationkeeping_schedule_map_is_its_former_target_range():
             assert not term.any()
         lengths.append(info["tether_length_m"])
     np.testing.assert_allclose(lengths[0], lengths[1], rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_faster_static_servo_trades_drift_for_noise_tolerance():
+    """L2StaticReconfiguration: a servo of 10 days and span 1.3 admits a noisier policy than
+    v2's 15 days and 1.5 (the controller with action noise of std 0.3: 31 % against 0 % of 16
+    episodes, measured) but drifts more under zero-mean exploration (+7.1 % against +3.3 %
+    of the range at hold 1): docs/environments.md, "Actions that exploration cannot steer"."""
+    from tether_gym.agents.runner import evaluate
+
+    fast = dict(reel_target_time_days=10.0, reel_target_span=1.3)
+    noisy = "classical:noise=0.3"
+    v2 = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=16, seed=20_000)
+    quick = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=16, seed=20_000,
+                     **fast)
+    assert v2.policies[noisy].success_rate <= 0.1 < 0.2 <= quick.policies[noisy].success_rate
+    drift_v2, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1)
+    drift_fast, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1, **fast)
+    assert abs(drift_v2) <= 4.0 < 5.0 <= drift_fast, (drift_v2, drift_fast)
