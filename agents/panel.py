@@ -34,11 +34,17 @@ PAPER_LAW = {"HaloStationkeeping": "constant", "HaloDeployment": "exponential",
 PRETRAINED_DIR = pretrained_dir()
 
 
-def shipped_agents(task: str) -> list[str]:
+def shipped_agents(task: str, version: int = 1) -> list[str]:
     """Stems of the agents shipped for ``task`` in ``agents/pretrained/``: from scratch
     ``<task>_<algo>.zip`` first, then the residuals on the classical controller
-    ``<task>_<algo>_residual.zip`` (the PPO residuals trained on the v0 tasks)."""
-    stems = sorted(p.stem for p in PRETRAINED_DIR.glob(f"{task_stem(task)}_*.zip"))
+    ``<task>_<algo>_residual.zip`` (the PPO residuals trained on the v0 tasks).  With
+    ``version`` 2, the agents of the task's v2, ``<task>_v2_<algo>.zip``."""
+    import re
+
+    stem = task_stem(task) + ("" if version == 1 else f"_v{version}")
+    other = re.compile(rf"{re.escape(task_stem(task))}_v\d+_")
+    stems = sorted(p.stem for p in PRETRAINED_DIR.glob(f"{stem}_*.zip")
+                   if version != 1 or not other.match(p.stem))
     return sorted(stems, key=lambda s: (s.endswith("_residual"), s))
 
 #: The noise levels of the noisy classical controller in the panel (std, action units).

@@ -128,7 +128,11 @@ def test_ship_of_a_model_that_acts_on_the_env_alone_loads_the_standard_way(tmp_p
     (d / "model.json").write_text(json.dumps({
         "num_timesteps": 1000, "residual": None, "vecnormalize": "model.vecnormalize.pkl",
         "action_frame": "env", "reel_action": "rate", "reel_frame": "tether"}))
+    (d / "model.json").write_text(json.dumps({
+        **json.loads((d / "model.json").read_text()),
+        "scenario": "TetherGymPreview/HaloRetrieval-v2"}))
     out = benchmark.ship(d, tmp_path / "pretrained")
+    assert out.name == "halo_retrieval_v2_ppo.zip"  # beside the v1 agent, not over it
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["vecnormalize"] is None
     assert not list((tmp_path / "pretrained").glob("*.pkl"))

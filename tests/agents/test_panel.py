@@ -241,3 +241,15 @@ def test_every_registered_task_is_in_the_panel():
 
     tasks = {short_name(i) for i in SCENARIOS if short_name(i) != "Formation"}
     assert tasks == set(PANEL_TASKS)
+
+
+def test_a_task_s_v2_agents_are_apart_from_its_v1_agents(tmp_path, monkeypatch):
+    from tether_gym.agents import panel
+
+    for stem in ("halo_retrieval_ppo", "halo_retrieval_ppo_residual", "halo_retrieval_v2_ppo",
+                 "halo_deployment_ppo"):
+        (tmp_path / f"{stem}.zip").write_bytes(b"")
+    monkeypatch.setattr(panel, "PRETRAINED_DIR", tmp_path)
+    assert panel.shipped_agents("HaloRetrieval") == ["halo_retrieval_ppo",
+                                                     "halo_retrieval_ppo_residual"]
+    assert panel.shipped_agents("HaloRetrieval", version=2) == ["halo_retrieval_v2_ppo"]

@@ -407,7 +407,12 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     meta = json.loads((run.path / "model.json").read_text())
     if best:  # the run's sidecar (training config, times), with the best model's own fields
         meta.update(json.loads((run.path / "best_model.json").read_text()))
-    stem = f"{task_stem(run.task)}_{run.algo}" + ("_residual" if meta.get("residual") else "")
+    version = ""  # a preview id's agent is named with its version, beside the v1 agent
+    scenario = str(meta.get("scenario") or "")
+    if "/" in scenario and not scenario.startswith("TetherGym/"):
+        version = "_v" + scenario.rsplit("-v", 1)[1]
+    stem = f"{task_stem(run.task)}{version}_{run.algo}" + ("_residual" if meta.get("residual")
+                                                          else "")
     dest = Path(dest) if dest is not None else ship_dest()
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"--dest = {dest}: a file (allowed: a directory, created if missing; "
