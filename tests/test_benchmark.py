@@ -281,3 +281,29 @@ def test_benchmark_runs_as_ray_trials(tmp_path):
     assert sorted(r.seed for r in runs if r.finished) == [0, 1]
     assert "running on Ray" in (tmp_path / "HaloRetrieval__ppo__1.log").read_text()
     assert benchmark.study_jobs(["HaloRetrieval"], ["ppo"], [0, 1], tmp_path) == []
+
+
+def test_report_of_the_v2_runs_keeps_them_apart(tmp_path):
+    """``report --version 2`` tables the runs on the v2 tasks only, with curves and a README
+    section of their own; ``report`` (v1) leaves them out."""
+    v1 = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 0, 0.5, 5.0,
+                  [(0, 0.5, 0.0, 0.2), (1000, 60.0, 0.5, 5.0)])
+    v2 = fake_run(tmp_path / "runs", "HaloRetrieval", "ppo", 1, 1.0, 10.5,
+                  [(0, 0.5, 0.0, 0.2), (1000, 60.0, 1.0, 10.5)])
+    cfg = yaml.safe_load((v2 / "config.yaml").read_text())
+    cfg["train"]["scenario"] = "TetherGymPreview/HaloRetrieval-v2"
+    (v2 / "config.yaml").write_text(yaml.safe_dump(cfg))
+    assert [r.version for r in benchmark.read_runs(tmp_path / "runs")] == [1, 2]
+    assert benchmark.task_version("halo_retrieval_v2") == 2 == benchmark.task_version(
+        "TetherGymPreview/HaloRetrieval-v2") and benchmark.task_version("HaloRetrieval") == 1
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- benchmark_v2:table start -->\n<!-- benchmark_v2:table end -->\n")
+    text = benchmark.report(tmp_path / "runs", tmp_path / "out", tmp_path / "fig", readme,
+                            tasks=["HaloRetrieval"], baselines=False, version=2)
+    assert "| ppo (from scratch) | 1 | 100 % (1 seed) |" in text and "| 0 |" not in text
+    assert "100 % (1 seed)" in readme.read_text()
+    assert (tmp_path / "fig" / "benchmark_v2_HaloRetrieval.png").is_file()
+    v1_text = benchmark.report(tmp_path / "runs", tmp_path / "out1", tmp_path / "fig",
+                               None, tasks=["HaloRetrieval"], baselines=False)
+    assert "| ppo (from scratch) | 0 | 50 % (1 seed) |" in v1_text
+    assert v1.name in str(benchmark.read_runs(tmp_path / "runs")[0].path)

@@ -112,7 +112,8 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
     assert np.all(agent.values("final_length_error_m")[won] <= tol)
 
 
-@pytest.mark.parametrize("zip_path", sorted(PRETRAINED.glob("*.zip")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("zip_path", sorted(p for p in PRETRAINED.glob("*.zip")
+                                             if "_v2_" not in p.stem), ids=lambda p: p.stem)
 def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
     """Every agent shipped for v1 acts through observation statistics or action maps kept
     outside its network: plain ``PPO.load`` raises, naming the loader, instead of returning

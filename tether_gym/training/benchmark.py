@@ -91,6 +91,15 @@ class Run:
     eval_episodes: int = 0
     best_success: float = math.nan  # the same of the best validation model (save_best)
     best_ret: float = math.nan
+    version: int = 1  # the task's version (2: a TetherGymPreview/<Task>-v2 run)
+
+
+def task_version(scenario: str) -> int:
+    """The version of a run's task: its id's (``TetherGymPreview/HaloRetrieval-v2``: 2), 2
+    for a v2 scenario name (``halo_retrieval_v2``), else 1."""
+    if "/" in scenario:
+        return int(scenario.rsplit("-v", 1)[1])
+    return 2 if scenario.endswith("_v2") else 1
 
 
 def _short(scenario: str) -> str:
@@ -127,7 +136,8 @@ def read_run(path: Path) -> Run | None:
     run = Run(path=path, task=_short(cfg["scenario"]), algo=cfg["algo"], seed=int(cfg["seed"]),
               finished=bool(meta) and (path / "evaluation.csv").is_file(),
               num_timesteps=int(steps),
-              wall_seconds=float(curve[-1]["time_s"]) if curve else math.nan, curve=curve)
+              wall_seconds=float(curve[-1]["time_s"]) if curve else math.nan, curve=curve,
+              version=task_version(cfg["scenario"]))
     label = trained_label({"residual": "none", **cfg})
     found = _read_evaluation(path / "evaluation.csv", label)
     if found is not None:
@@ -156,13 +166,17 @@ def _mean_std(values: Sequence[float], scale: float = 1.0, digits: int = 2,
     return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}{unit}"
 
 
-def baseline_rows(task: str, n_episodes: int = 100, seed: int = 10_000) -> list[dict[str, Any]]:
-    """The panel's zero, random, paper-law and classical rows on ``task`` (held-out seeds)."""
+def baseline_rows(task: str, n_episodes: int = 100, seed: int = 10_000,
+                  version: int = 1) -> list[dict[str, Any]]:
+    """The panel's zero, random, paper-law and classical rows on ``task`` (held-out seeds),
+    on the task's ``version``."""
     from tether_gym.agents.evaluate import PAPER_LAW, evaluate
+    from tether_gym.registration import PREVIEW_NAMESPACE
 
     specs = {"zero": "zero", "random": "random", PAPER_LAW[task]: PAPER_LAW[task],
              "classical": "classical"}
-    result = evaluate(specs, task, n_episodes=n_episodes, seed=seed)
+    env = task if version == 1 else f"{PREVIEW_NAMESPACE}/{task}-v{version}"
+    result = evaluate(specs, env, n_episodes=n_episodes, seed=seed)
     rows = []
     for name, ev in result.policies.items():
         r = ev.values("episode_return")
@@ -291,19 +305,22 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
 
 def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
            figures_dir: Path = FIGURES, readme: Path | None = None,
-           tasks: Sequence[str] = TASKS, baselines: bool = True) -> str:
-    """Write the table (and the curves, and the README section); returns the markdown."""
+           tasks: Sequence[str] = TASKS, baselines: bool = True, version: int = 1) -> str:
+    """Write the table (and the curves, and the README section); returns the markdown.  With
+    ``version`` 2, of the runs on the v2 tasks: the baselines on them, the curves as
+    ``benchmark_v2_<task>.png`` and the README's ``benchmark_v2:table`` section."""
     from tether_gym.agents.evaluate import replace_between_markers
     from tether_gym.io import atomic_write_text
 
-    runs = read_runs(runs_dir)
+    runs = [r for r in read_runs(runs_dir) if r.version == version]
+    tag = "" if version == 1 else f"_v{version}"
     rows_by_task: dict[str, list[dict[str, Any]]] = {}
     for task in tasks:
-        rows = baseline_rows(task) if baselines else []
+        rows = baseline_rows(task, version=version) if baselines else []
         rows += agent_rows([r for r in runs if r.task == task])
         rows_by_task[task] = rows
         try:
-            plot_curves(runs, task, figures_dir / f"benchmark_{task}.png")
+            plot_curves(runs, task, figures_dir / f"benchmark{tag}_{task}.png")
         except ImportError as exc:
             print(f"no learning curves: {exc}")
     text = table_markdown(rows_by_task)
@@ -312,7 +329,7 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
     atomic_write_text(out_dir / "table.csv", table_csv(rows_by_task))
     if readme is not None:
         atomic_write_text(readme, replace_between_markers(readme.read_text(), [MARKER_KEY], text,
-                                                          prefix=MARKER_PREFIX))
+                                                          prefix=MARKER_PREFIX + tag))
     return text
 
 
@@ -453,6 +470,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     rep.add_argument("--figures", type=Path, default=FIGURES)
     rep.add_argument("--readme", type=Path, default=None)
     rep.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
+    rep.add_argument("--version", type=int, default=1, choices=(1, 2),
+                     help="the tasks' version whose runs to report (2: the TetherGymPreview "
+                          "v2 tasks; write it with --out and --figures of its own)")
     tr = sub.add_parser("train", help="rerun the training behind the table")
     tr.add_argument("--runs", type=Path, default=DEFAULT_RUNS)
     tr.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
@@ -513,7 +533,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.command == "report":
-        print(report(args.runs, args.out, args.figures, args.readme, args.tasks))
+        print(report(args.runs, args.out, args.figures, args.readme, args.tasks,
+                     version=args.version))
         return 0
     if args.jobs < 1:
         parser.error(f"--jobs = {args.jobs}: allowed an integer >= 1")
