@@ -127,3 +127,44 @@ def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
     assert not acts_on_the_env_alone(meta, stats)
     with pytest.raises(RuntimeError, match=r"tether_gym\.agents\.sb3_policy\.SB3Policy\.load"):
         PPO.load(zip_path, device="cpu")
+
+
+#: the agents trained on the v2 tasks by configs/train/ppo_v2.yaml (the v2 recipe): they act
+#: on the env alone, so plain ``PPO.load`` is the agent
+V2_AGENTS = {"HaloRetrieval": "halo_retrieval_v2_ppo"}
+
+
+def _plain_episodes(stem: str, env_id: str, seeds) -> list[bool]:
+    from stable_baselines3 import PPO
+
+    model = PPO.load(PRETRAINED / f"{stem}.zip", device="cpu")
+    env = gym.make(env_id)
+    out = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        out.append(bool(info["is_success"]))
+    return out
+
+
+@pytest.mark.parametrize("short, stem", V2_AGENTS.items())
+def test_a_v2_agent_loads_the_standard_way(short, stem):
+    """``PPO.load(zip)`` with no wrapper, no statistics file and nothing from this project
+    but the env: the shipped v2 agent's first held-out episodes succeed."""
+    meta = json.loads((PRETRAINED / f"{stem}.json").read_text())
+    assert meta["scenario"] == f"TetherGymPreview/{short}-v2" and meta["vecnormalize"] is None
+    assert not (PRETRAINED / f"{stem}.vecnormalize.pkl").exists()
+    assert all(_plain_episodes(stem, meta["scenario"], [10_000, 10_001]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("short, stem", V2_AGENTS.items())
+def test_a_v2_agent_succeeds_on_seeds_no_tuning_touched(short, stem):
+    """32 episodes on seeds 731000-731031, which no tuning of the env or of the recipe
+    used, through plain ``PPO.load``: at least 90 % succeed (the issue's goal)."""
+    wins = _plain_episodes(stem, f"TetherGymPreview/{short}-v2", range(731_000, 731_032))
+    assert np.mean(wins) >= 0.9, np.mean(wins)
