@@ -330,11 +330,13 @@ class TetherFormationEnv(gym.Env):
       (``actuators.thrust_command: hold``, the classical controller's gains) and ignores the
       thrust action (``thrust_residual_share: 0``); that thrust is fired along the tether
       line only (``actuators.thrust_frame: tether_line``); every governor paces its reel-ins
-      (``governor_reel_in_pace``: 0.5 on the halo, 1 at L2).  The reward, success criterion and
-      observation are v1's.  The classical controller wins the four tasks' v2 (and keeps its
-      96 % on the SRP variant), and the zero action wins HaloStationkeeping v2 (its only v1
-      difficulty was the halo); no agent is trained on v2 yet.  Every step's info, on every
-      version, carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
+      (``governor_reel_in_pace``: 0.5 on the halo, 1 at L2).  The success criterion and the
+      observation are v1's, and so is the reward but on L2StaticReconfiguration (v2 prices
+      the schedule and the turnaround: ``reward`` in its scenario file).  The classical
+      controller wins the four tasks' v2 (and keeps its 96 % on the SRP variant), and the
+      zero action wins HaloStationkeeping v2 (its only v1 difficulty was the halo);
+      ``configs/train/ppo_v2.yaml`` trains them.  Every step's info, on every version,
+      carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
       ``cost_halo``).
     - v1: a return that ranks by success (success bonus, bounded per-step quality,
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
