@@ -131,7 +131,9 @@ def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
 
 #: the agents trained on the v2 tasks by configs/train/ppo_v2.yaml (the v2 recipe): they act
 #: on the env alone, so plain ``PPO.load`` is the agent
-V2_AGENTS = {"HaloRetrieval": "halo_retrieval_v2_ppo"}
+V2_AGENTS = {"HaloRetrieval": "halo_retrieval_v2_ppo",
+             "HaloStationkeeping": "halo_stationkeeping_v2_ppo",
+             "L2StaticReconfiguration": "l2_static_reconfiguration_v2_ppo"}
 
 
 def _plain_episodes(stem: str, env_id: str, seeds) -> list[bool]:
