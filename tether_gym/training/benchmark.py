@@ -256,7 +256,7 @@ def table_csv(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
     return buf.getvalue()
 
 
-def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
+def plot_curves(runs: Sequence[Run], task: str, path: Path, version: int = 1) -> Path | None:
     """Success rate and mean return on the validation seeds against env steps."""
     from tether_gym.figures import _pyplot
 
@@ -292,7 +292,7 @@ def plot_curves(runs: Sequence[Run], task: str, path: Path) -> Path | None:
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", frameon=False)
-    fig.suptitle(f"{task}-v1: from-scratch agents\n(line: mean over training seeds; band: "
+    fig.suptitle(f"{task}-v{version}: from-scratch agents\n(line: mean over training seeds; band: "
                  "min-max)", fontsize=10)
     from tether_gym.io import atomic_path
 
@@ -320,10 +320,11 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
         rows += agent_rows([r for r in runs if r.task == task])
         rows_by_task[task] = rows
         try:
-            plot_curves(runs, task, figures_dir / f"benchmark{tag}_{task}.png")
+            plot_curves(runs, task, figures_dir / f"benchmark{tag}_{task}.png", version)
         except ImportError as exc:
             print(f"no learning curves: {exc}")
-    text = table_markdown(rows_by_task)
+    text = table_markdown(rows_by_task).replace("benchmark_<task>.png",
+                                                  f"benchmark{tag}_<task>.png")
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "table.md", text)
     atomic_write_text(out_dir / "table.csv", table_csv(rows_by_task))
