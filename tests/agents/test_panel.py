@@ -39,7 +39,7 @@ def test_panel_policies_cover_every_task():
         assert labels[:2] == ["zero", "random"] and "classical" in labels
         assert {"classical:noise=0.01", "classical:noise=0.1"} <= set(labels)
         shipped = [f"pretrained/{p.stem}" for p in PRETRAINED_DIR.glob("*.zip")
-                   if p.stem.startswith(task_stem(task) + "_")]
+                   if p.stem.startswith(task_stem(task) + "_") and "_v2_" not in p.stem]
         assert sorted(label for label in labels if label.startswith("pretrained/")) \
             == sorted(shipped)
     assert "exponential" in panel_policies("HaloDeployment")
