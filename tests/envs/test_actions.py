@@ -82,6 +82,21 @@ def _drift_percent(scenario, days, hold, draw="uniform", **ov) -> tuple[float, i
     return 100.0 * (mean - base) / _length_range_m(cfg), ended
 
 
+def _held_lengths(scenario: str, action: float, steps: int, seed: int = 3, **ov) -> np.ndarray:
+    """Tether lengths [m] (steps, B, N) under one reel action held on every tether, zero
+    thrust; no episode may terminate."""
+    env = _venv(scenario, **ov)
+    env.reset(seed=seed)
+    a = np.zeros((B, env.config.n_tethers + 3), np.float32)
+    a[:, :env.config.n_tethers] = action
+    lengths = []
+    for _ in range(steps):
+        _, _, term, _, info = env.step(a)
+        assert not term.any()
+        lengths.append(info["tether_length_m"])
+    return np.array(lengths)
+
+
 def test_defaults_are_the_v1_commands():
     a = load_scenario("halo_retrieval").actuators
     assert (a.reel_command, a.thrust_frame, a.reel_target_range_m) == ("rate", "rotating", None)
@@ -102,16 +117,7 @@ def test_bad_settings_name_the_field_and_the_range():
 def test_a_target_is_approached_and_is_a_stop(action, expected_m):
     """HaloStationkeeping (range 150-250 m): a held action a asks for 150 + (a + 1)/2 x 100 m;
     the reel closes the gap with the 15-day time constant and never passes the target."""
-    env = _venv("halo_stationkeeping", reel_command="target")
-    env.reset(seed=3)
-    a = np.zeros((B, 5), np.float32)
-    a[:, :2] = action
-    lengths = []
-    for _ in range(150):
-        _, _, term, _, info = env.step(a)
-        assert not term.any()
-        lengths.append(info["tether_length_m"])
-    lengths = np.array(lengths)  # (steps, B, N)
+    lengths = _held_lengths("halo_stationkeeping", action, 150, reel_command="target")
     np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
     start = 200.0
     assert np.all((lengths - expected_m) * np.sign(start - expected_m) >= -1e-3)  # no overshoot
@@ -128,16 +134,7 @@ def test_a_schedule_target_is_relative_to_the_schedule(action):
     cfg = load_scenario("halo_stationkeeping_v2")
     expected_m = 200.0 * (1.0 + 0.25 * action)
     assert cfg.actuators.target_of_action(action, 200.0) == pytest.approx(expected_m)
-    env = _venv("halo_stationkeeping_v2")
-    env.reset(seed=3)
-    a = np.zeros((B, 5), np.float32)
-    a[:, :2] = action
-    lengths = []
-    for _ in range(150):
-        _, _, term, _, info = env.step(a)
-        assert not term.any()
-        lengths.append(info["tether_length_m"])
-    lengths = np.array(lengths)
+    lengths = _held_lengths("halo_stationkeeping_v2", action, 150)
     np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
     assert np.all((lengths - expected_m) * np.sign(200.0 - expected_m) >= -1e-3)
 
@@ -153,14 +150,8 @@ def test_a_log_schedule_target_follows_the_schedule():
     ov = dict(reel_target_scale="log", reel_target_span=1.5)
     for action in (0.5, -0.5):
         expected_m = 200.0 * 1.5 ** action
-        env = _venv("halo_stationkeeping_v2", **ov)
-        env.reset(seed=5)
-        a = np.zeros((B, 5), np.float32)
-        a[:, :2] = action
-        for _ in range(200):
-            _, _, term, _, info = env.step(a)
-            assert not term.any()
-        np.testing.assert_allclose(info["tether_length_m"], expected_m, atol=0.05)
+        lengths = _held_lengths("halo_stationkeeping_v2", action, 200, seed=5, **ov)
+        np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
 
 
 def test_the_rate_to_action_map_inverts_the_target_maps():
