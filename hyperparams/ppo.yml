@@ -31,6 +31,7 @@ default: &default
 
 TetherGymPreview/HaloStationkeeping-v2:
   <<: *default
+  n_timesteps: !!float 1e6   # here: the shortest task; configs/train/ppo_v2.yaml's budget
 TetherGymPreview/HaloRetrieval-v2:
   <<: *default
 TetherGymPreview/L2StaticReconfiguration-v2:

@@ -184,9 +184,12 @@ def assert_panel_rows_agree(expected: str, fresh: str, scratch: dict[str, int]) 
 
 
 def _scratch_rows() -> dict[str, int]:
-    """The panel's from-scratch agents (every shipped agent but the residuals) and their
-    spreads; a new one needs its spread measured first."""
-    stems = [p.stem for p in PRETRAINED_DIR.glob("*.zip") if not p.stem.endswith("_residual")]
+    """The panel's from-scratch agents (every shipped v1 agent but the residuals; the panel
+    runs the v1 tasks) and their spreads; a new one needs its spread measured first."""
+    from tether_gym.agents import panel
+
+    stems = {stem for task in PANEL_TASKS for stem in panel.shipped_agents(task)
+             if not stem.endswith("_residual")}
     assert set(stems) == set(SCRATCH_SPREAD_EPISODES), stems
     return {f"pretrained/{stem}": SCRATCH_SPREAD_EPISODES[stem] for stem in stems}
 
