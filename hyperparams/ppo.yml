@@ -12,6 +12,8 @@ default: &default
   n_envs: 16                # zoo (pybullet: 16)
   n_timesteps: !!float 2e6
   policy: MlpPolicy
+  # here: the monitor files record each training episode's success (the zoo's own key)
+  monitor_kwargs: "dict(info_keywords=('is_success',))"
   # here: the env scales its observation itself, so only the reward is normalised; a model
   # then acts on gym.make(id) as PPO.load returns it, with no VecNormalize file
   normalize: "dict(norm_obs=False, norm_reward=True)"

@@ -214,3 +214,35 @@ def test_bench_stock_ppo_quick_runs(tmp_path):
     assert {"summary.md", "summary.json", "cleanrl_HaloRetrieval.log"} <= {
         p.name for p in out.iterdir()}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # CleanRL wrote inside --out
+
+
+def _zoo_bench():
+    spec = importlib.util.spec_from_file_location("bench_rl_zoo",
+                                                  _PATH.with_name("bench_rl_zoo.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench
+
+
+def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
+    """The zoo's monitor files (a JSON header line, then r, l, t and the recorded
+    ``is_success``) merge in time order; the last tenth rounds up (11 episodes: the last 2);
+    the steps are the last ``total_timesteps`` the zoo's logger printed."""
+    bench = _zoo_bench()
+    for env, rows in ((0, [(1.0, 360, 5.0, "True"), (2.0, 360, 1.0, "False")]),
+                      (1, [(float(k), 360, 10.0 + k, "False") for k in range(8)]
+                       + [(9.0, 360, 30.0, "True")])):
+        text = '#{"t_start": 0, "env_id": "x"}\nr,l,t,is_success\n'
+        text += "".join(f"{r},{n},{t},{s}\n" for r, n, t, s in rows)
+        (tmp_path / f"{env}.monitor.csv").write_text(text)
+    rows = bench.merged_episodes(tmp_path)
+    assert [r["t"] for r in rows] == sorted(r["t"] for r in rows) and len(rows) == 11
+    assert rows[-1]["t"] == 30.0 and rows[-2]["t"] == 17.0
+    assert bench.last_tenth_success(rows) == 0.5
+    assert bench.last_tenth_success([]) is None
+    log = "| total_timesteps | 8192 |\n...\n|    total_timesteps      | 16384       |\n"
+    assert bench.trained_steps(log) == 16384
+    with pytest.raises(ValueError, match="total_timesteps"):
+        bench.trained_steps("nothing")
+    with pytest.raises(ValueError, match="not a registered id"):
+        bench.run("TetherGymPreview/NoSuchTask-v2", 0, tmp_path, tmp_path, 1)

@@ -7,6 +7,7 @@ This module imports nothing of the package.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -25,7 +26,13 @@ def parse_assignment(text: str, flag: str = "--set") -> tuple[str, Any]:
         value = yaml.safe_load(raw) if raw.strip() else None
     except yaml.YAMLError as exc:
         raise ValueError(f"{flag} {text!r}: the value is not valid YAML: {exc}") from exc
+    if isinstance(value, str) and _NUMBER.fullmatch(value):
+        value = float(value)  # YAML 1.1 reads 2e-10 (no dot) as a string
     return key, value
+
+
+#: a decimal number with an exponent and no dot, which YAML 1.1 leaves a string
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
 def parse_assignments(items: Iterable[str], flag: str = "--set") -> dict[str, Any]:
