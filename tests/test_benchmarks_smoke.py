@@ -246,3 +246,27 @@ def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
         bench.trained_steps("nothing")
     with pytest.raises(ValueError, match="not a registered id"):
         bench.run("TetherGymPreview/NoSuchTask-v2", 0, tmp_path, tmp_path, 1)
+
+
+def test_readme_rl_zoo_table_is_the_runs_summaries():
+    """The README's RL Zoo table is what ``bench_rl_zoo.py table --readme`` writes from the
+    committed runs' summaries, and each summary's training success is its episodes CSV's
+    last tenth, recomputed."""
+    import csv
+    import json
+
+    bench = _zoo_bench()
+    repo = _PATH.parents[1]
+    out = repo / "results" / "benchmark" / "rl_zoo_v2"
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    start, end = bench.README_MARKERS
+    block = readme.split(start, 1)[1].split(end, 1)[0].strip("\n") + "\n"
+    assert block == bench.table(out, repo)
+    summaries = sorted(out.glob("*/summary.json"))
+    assert summaries
+    for path in summaries:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+        with open(path.with_name("episodes.csv"), encoding="utf-8", newline="") as f:
+            rows = list(csv.DictReader(f))
+        assert len(rows) == summary["episodes"]
+        assert bench.last_tenth_success(rows) == pytest.approx(summary["success_last_tenth"])
