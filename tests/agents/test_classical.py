@@ -162,3 +162,23 @@ def test_the_v2_tolerances_admit_an_exploring_policy():
             assert rate == 0.0, (task, rate)
         else:
             assert rate >= 0.9, (task, rate)
+
+
+def test_the_deployments_noise_fragility_is_the_pumping_not_the_reels_asymmetry():
+    """Why the deployment v2 admits no exploring policy (docs/environments.md, "How precise a
+    policy must be"): not the reel's fast inward ramp (a reel-in speeds up at the hardware's
+    1e-6 m/s^2, a payout at 2e-10, a ratchet under noise), since with a symmetric reel
+    (``max_reel_inward_accel_m_s2`` = the outward 2e-10) the controller with action noise of
+    std 0.03 still wins at most 1 of 16 held-out episodes (measured on seeds 10000-10031: 0
+    of 32 with the task's reel, 1 of 32 with the symmetric one), but the spin the pumping
+    builds: the noisy controller ends below the criterion's 1 n (0.57 and 0.66 n mean), the
+    controller itself at 1.9 n."""
+    specs = ["classical", "classical:noise=0.03"]
+    res = evaluate(specs, "halo_deployment_v2", n_episodes=16, seed=10_000,
+                   max_reel_inward_accel_m_s2=2.0e-10).policies
+    clean, noisy = res[specs[0]], res[specs[1]]
+    assert clean.success_rate == 1.0
+    assert noisy.success_rate <= 1 / 16
+    spin = [e.final_spin_nmean for e in noisy.episodes]
+    assert np.mean(spin) < 1.0 and np.mean([e.final_spin_nmean for e in clean.episodes]) > 1.5
+    assert noisy.failure_counts["spin"] >= 8
