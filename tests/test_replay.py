@@ -130,8 +130,8 @@ def test_series_equal_the_episode(recording):
     days = np.array(series["/series/tether_spin_nmean/mean"]["mission_time"],
                     dtype="timedelta64[ns]")
     np.testing.assert_allclose(days / np.timedelta64(86_400, "s"), np.arange(6.0))
-    text = series["/events/termination"]["TextLog:text"]
-    assert len(text) == 1 and "truncated" in str(text[0])
+    text = [str(t[0]) for t in series["/events/termination"]["TextLog:text"]]
+    assert text == ["reached the horizon at day 5 (step 5)", "failed: final length"]
 
 
 def test_orbit(recording):
@@ -203,13 +203,15 @@ def _blueprint_columns(path) -> dict[str, dict]:
     return out
 
 
-def test_blueprint_opens_on_mission_time_over_the_whole_episode(recording):
-    """Issue 13: the default timeline is mission time, and every time-series view's x range
-    is the whole episode (both boundaries the ``Infinite`` variant), not a sliver at the
-    cursor."""
+def test_blueprint_opens_on_the_step_timeline_over_the_whole_episode(recording):
+    """The default timeline is the control step (a person reads steps, not seconds), Play runs
+    the episode in about 20 s (here 5 steps: the 1 frame/s floor), and every time-series
+    view's x range is the whole episode (both boundaries the ``Infinite`` variant), not a
+    sliver at the cursor."""
     path, _ = recording
     bp = _blueprint_columns(path)
-    assert bp["/time_panel"]["TimePanelBlueprint:timeline"].to_pylist() == [["mission_time"]]
+    assert bp["/time_panel"]["TimePanelBlueprint:timeline"].to_pylist() == [["step"]]
+    assert bp["/time_panel"]["TimePanelBlueprint:fps"].to_pylist() == [[1.0]]
     views = [e for e, cols in bp.items() if "ViewBlueprint:class_identifier" in cols
              and cols["ViewBlueprint:class_identifier"].to_pylist() == [["TimeSeries"]]]
     assert len(views) >= 10  # one quantity per plot
@@ -236,8 +238,8 @@ def test_series_carry_units_and_tethers_one_name_and_colour(recording):
         if not entity.startswith("/series/"):
             continue
         parts = entity.split("/")
-        if parts[2] in ("reward", "return"):
-            continue
+        if parts[2] in ("reward", "return", "cost", "governor_engaged"):
+            continue  # unitless: reward terms, a count of violations, a 0/1 flag
         assert parts[2].endswith(units), entity
         static = cols["static"]
         names = static["SeriesLines:names"][0]
@@ -330,3 +332,96 @@ def test_bench_replay_quick_runs(capsys):
     bench.main(["--quick", "--repeats", "1"])
     out = capsys.readouterr().out
     assert "recording on / bare env" in out and ("PASS" in out or "MISS" in out)
+
+
+def _end_lines(path) -> list[tuple[str, str]]:
+    cols = read_series(path)["/events/termination"]
+    return [(str(lv[0]), str(t[0])) for lv, t in zip(cols["TextLog:level"],
+                                                     cols["TextLog:text"], strict=True)]
+
+
+@pytest.mark.parametrize("policy, task, horizon", [
+    ("classical", "HaloRetrieval", None),
+    ("zero", "L2StaticReconfiguration", None),
+    ("random", "HaloDeployment", 120.0),
+])
+def test_the_events_carry_the_envs_verdict(tmp_path, policy, task, horizon):
+    """The end of the story is the env's own: success, or one line per failed criterion of
+    ``info["success_failures"]``, and an early end names ``info["termination_reason"]``;
+    waypoints reached or missed agree with the env's waypoint criterion."""
+    from tether_gym.agents.evaluate import make_policy
+
+    overrides = {} if horizon is None else {"horizon_days": horizon}
+    env = gym.make(resolve_env_id(task), **overrides)
+    pol = make_policy(policy, env.unwrapped.config)
+    if hasattr(pol, "seed"):
+        pol.seed(10_000)
+    summary = record_episode(pol, task, tmp_path / "e.rrd", seed=10_000, **overrides)
+    # the same episode, to read the env's verdict
+    obs, info = env.reset(seed=10_000)
+    pol = make_policy(policy, env.unwrapped.config)
+    if hasattr(pol, "seed"):
+        pol.seed(10_000)
+    done = False
+    while not done:
+        action, _ = pol.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    lines = _end_lines(tmp_path / "e.rrd")
+    texts = [t for _, t in lines]
+    if terminated:
+        assert texts[0].startswith(f"ended early: {info['termination_reason']}"), texts
+        assert lines[0][0] == "ERROR" and summary["termination_reason"] != "truncated"
+    else:
+        assert texts[0].startswith("reached the horizon")
+    failures = [f.strip() for f in info["success_failures"].split(",") if f.strip()]
+    if info["is_success"]:
+        assert texts[1:] == ["success: every criterion of the task met"]
+    else:
+        assert texts[1:] == [f"failed: {f}" for f in failures] and failures
+        assert all(level == "WARN" for level, _ in lines[1:])
+    cfg = env.unwrapped.config
+    if len(cfg.task.length_schedule) > 2:
+        story = [str(t[0]) for t in read_series(tmp_path / "e.rrd")["/events/story"]
+                 ["TextLog:text"]]
+        waypoint = [t for t in story if t.startswith("waypoint")]
+        assert waypoint, story
+        assert any("missed" in t for t in waypoint) == ("waypoint" in failures), (waypoint,
+                                                                                 failures)
+
+
+def test_the_l2_recording_frames_its_orbit_and_keeps_the_panels_that_apply(tmp_path):
+    """At the L2 point the reference is a point and the parent stays within metres of it: the
+    camera, the arrow and the scale bar are sized from the parent's path with a 1 km floor
+    (not from the degenerate track), the distance panel is from the equilibrium, and a static
+    formation has no spin panel; the length plot has the schedule beside it."""
+    path = tmp_path / "l2.rrd"
+    record_episode(ZeroPolicy(), "L2StaticReconfiguration", path, seed=10_000,
+                   horizon_days=20.0)
+    series = read_series(path)
+    arrow = np.asarray(series["/orbit/earth_direction"]["Arrows3D:vectors"][-1][0])
+    parent = np.array([p[0] for p in series["/orbit/parent"]["Points3D:positions"]])
+    extent = max(float(np.max(np.abs(parent))), 1e-3)
+    assert arrow[0] == pytest.approx(-0.5 * extent, rel=1e-6)
+    bar = np.asarray(series["/orbit/scale"]["LineStrips3D:strips"][-1][0], dtype=float)
+    assert 0.1 * extent < bar[1, 0] - bar[0, 0] < extent
+    label = str(series["/orbit/scale/label"]["Points3D:labels"][-1][0])
+    assert label.endswith(" m") and not label.startswith("0 ")
+    bp = _blueprint_columns(path)
+    names = [str(cols["ViewBlueprint:display_name"].to_pylist()[0][0])
+             for cols in bp.values() if "ViewBlueprint:display_name" in cols]
+    assert "distance from the equilibrium x_e [km]" in names
+    assert not any("halo" in n for n in names) and not any("spin" in n for n in names)
+    schedule = [v[0] for v in series["/series/tether_length_m/schedule"]["Scalars:scalars"]]
+    assert schedule[0] == pytest.approx(10_000.0) and schedule[-1] > schedule[0]
+
+
+def test_a_halo_recording_keeps_every_panel(recording):
+    path, _ = recording
+    bp = _blueprint_columns(path)
+    names = [str(cols["ViewBlueprint:display_name"].to_pylist()[0][0])
+             for cols in bp.values() if "ViewBlueprint:display_name" in cols]
+    assert "distance from the halo [km]" in names and any("spin" in n for n in names)
+    series = read_series(path)
+    limit = series["/series/phi_deviation_deg/success_limit_upper"]["Scalars:scalars"]
+    assert [v[0] for v in limit] == [20.0] * 6  # the task's max |phi - 90 deg|

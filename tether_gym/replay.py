@@ -16,9 +16,14 @@ written to a temporary name beside the target and renamed over it only when comp
 (:func:`tether_gym.io.atomic_path`), and carries a blueprint, so ``rerun episode.rrd`` opens
 with the orbit, the formation, the events and a grid of the time series laid out.
 
-Timelines: ``mission_time`` (the default in the viewer: a rerun *duration* timeline, stored in
-seconds from ``info["time_days"]``, shown in days) and ``step`` (a sequence: 0 for the state
-after ``reset``, k after the k-th action).  Every time series spans the whole episode; each
+Timelines: ``step`` (the default in the viewer: a sequence, 0 for the state after ``reset``,
+k after the k-th action; Play runs an episode in about :data:`PLAY_SECONDS`) and
+``mission_time`` (a rerun *duration* timeline, stored in seconds from ``info["time_days"]``,
+rounded to whole microseconds).  The event texts give the time in days.  Only the panels
+that apply to the task are laid out (:func:`task_panels`: no spin panel for a static
+formation; at the L2 point the reference distance is titled as one from the equilibrium), and
+the orbit camera frames the reference and the parent's path together, at least 1 km across
+(:data:`ORBIT_FLOOR`).  Every time series spans the whole episode; each
 tether is named "tether k" (1-based) and has one colour (:data:`TETHER_COLORS`) in every plot
 and both 3D views.  Series are in units that read as plain numbers; the unit is in the entity
 name and the plot title:
@@ -37,6 +42,10 @@ entity path                                  what
 ``/formation/spin_plane``                    circle of the longest length, x-y plane, labelled
 ``/formation/scale``, ``/formation/axes``    a labelled scale bar [m]; the x, y, z axes
 ``/series/tether_length_m/tether_k``         length of tether k [m]
+``/series/tether_length_m/schedule``         the task's scheduled length [m] (per tether,
+                                             ``schedule_k``, if they differ)
+``/series/<quantity>/success_limit*``        the success criterion's limits as lines (plane,
+                                             spacing, reference distance, spin at the end)
 ``/series/reel_rate_m_per_day/tether_k``     reel rate of tether k [m/day]
 ``/series/tension_nanonewton/tether_k``      tension of tether k [nN]
 ``/series/tether_spin_nmean/tether_k``       in-plane spin theta'_k [n]; ``.../mean``
@@ -48,7 +57,12 @@ entity path                                  what
 ``/series/reward/shaping/<term>``            the per-step shaping terms (steps 1...T)
 ``/series/reward/events/<term>``             alive, success and termination (steps 1...T)
 ``/series/return``                           the return so far (steps 1...T)
-``/events/termination``                      a text log: why and when the episode ended
+``/series/governor_engaged``                  1 on a step the tension governor limited a reel
+``/series/cost``                             the step's constraint cost (``info["cost"]``)
+``/events/story``                            the start, waypoints reached or missed, slack,
+                                             the governor's spells (:func:`episode_story`)
+``/events/termination``                      the end and the env's verdict: success, or each
+                                             failed criterion (``success_failures``)
 ===========================================  ===============================================
 
 Series are float64: the ``info`` values times the display factor (:data:`TETHER_SERIES`,
@@ -113,6 +127,14 @@ SCALAR_SERIES = {
 }
 #: reward terms plotted apart from the shaping terms (they are 10-1000 times larger)
 REWARD_EVENTS = ("alive", "termination", "success")
+#: the orbit camera's smallest extent [1000 km], 1 km: a formation at the L2 point stays
+#: within metres of it, and a camera sized from that track alone shows nothing
+ORBIT_FLOOR = 1e-3
+#: wall-clock seconds an episode takes when Play is pressed (the time panel's frame rate)
+PLAY_SECONDS = 20.0
+#: the threshold lines' colour (success limits, the schedule)
+LIMIT_COLOR = (200, 40, 40)
+SCHEDULE_COLOR = (120, 120, 120)
 
 
 def tether_name(i: int) -> str:
@@ -143,13 +165,133 @@ def _termination_text(status: str, reason: str, steps: int, time_days: float) ->
     return status, f"recording stopped ({status}) before the episode ended: {when}"
 
 
-def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0):
+def _km_label(km: float) -> str:
+    """A scale bar's label: ``"1,000 km"``, ``"500 m"``."""
+    return f"{km:,.0f} km" if km >= 1.0 else f"{km * 1000.0:,.0f} m"
+
+
+def task_panels(cfg) -> dict[str, bool]:
+    """Which of the optional panels apply to the scenario ``cfg``: ``spin`` (a spinning
+    formation or a task that asks for spin), ``spacing`` (more than one tether), ``halo``
+    (always; titled as a distance from the equilibrium when the reference is the L2 point)."""
+    spinning = (cfg.task.target_spin_nmean > 0.0 or cfg.formation.spin_nmean != 0.0
+                or max(abs(x) for x in cfg.randomization.spin_range_nmean or (0.0,)) > 0.0)
+    return {"spin": bool(spinning), "spacing": cfg.n_tethers > 1, "halo": True}
+
+
+def halo_title(cfg) -> str:
+    """The reference-distance panel's title: a halo, or the L2 point's equilibrium."""
+    if cfg.orbit.reference == "l2_point":
+        return "distance from the equilibrium x_e [km]"
+    return "distance from the halo [km]"
+
+
+def _day(t: float) -> str:
+    return f"day {t:,.1f}" if abs(t - round(t)) > 1e-9 else f"day {t:,.0f}"
+
+
+def episode_story(cfg, infos: list[dict], status: str) -> list[tuple[int, str, str]]:
+    """The events of a recorded episode, ``[(step, level, text)]`` in step order, ``level``
+    one of ``"INFO"``, ``"WARN"``, ``"ERROR"``: the start; each intermediate waypoint of the
+    schedule reached or missed at the first control step at or after it (the env's rule:
+    every length within max(``length_tolerance_m``, ``length_tolerance_fraction`` x target)),
+    or not reached before the episode ended; each tether's first slack step; each spell of the
+    tension governor (its first and its last step); the end (``infos[-1]["termination_reason"]``)
+    and, for an episode that ended, the verdict: success, or each failed criterion of
+    ``infos[-1]["success_failures"]``, one line each."""
+    events: list[tuple[int, str, str]] = []
+    n = cfg.n_tethers
+    t = np.array([float(i["time_days"]) for i in infos])
+    lengths = np.array([np.asarray(i["tether_length_m"], dtype=float) for i in infos])
+    steps = len(infos) - 1
+    first = cfg.task.length_schedule[0][1]
+    events.append((0, "INFO", f"start: {cfg.description or cfg.name}; "
+                              f"{n} tether(s) at {', '.join(f'{x:,.0f}' for x in first)} m"))
+    tol_m = cfg.success.length_tolerance_m
+    frac = cfg.success.length_tolerance_fraction
+    schedule = cfg.task.length_schedule
+    for k, (tk, target) in enumerate(schedule[1:-1], start=1):
+        at = np.nonzero(t >= float(tk) - 1e-9)[0]
+        target = np.asarray(target, dtype=float)
+        tol = np.maximum(tol_m, frac * target)
+        what = (f"waypoint {k} ({_day(float(tk))}: "
+                f"{', '.join(f'{x:,.0f}' for x in target)} m within {tol.max():,.0f} m)")
+        if not at.size:
+            if status in ("terminated", "truncated"):
+                events.append((steps, "WARN", f"{what} missed: the episode ended first"))
+            continue
+        j = int(at[0])
+        err = np.abs(lengths[j] - target)
+        got = ", ".join(f"{x:,.0f}" for x in lengths[j])
+        if np.all(err <= tol):
+            events.append((j, "INFO", f"{what} reached at {_day(t[j])}: {got} m"))
+        else:
+            events.append((j, "WARN", f"{what} missed at {_day(t[j])}: {got} m, "
+                                      f"{err.max():,.1f} m off"))
+    slack = cfg.termination.slack_tension_newton
+    tension = np.array([np.asarray(i["tension_newton"], dtype=float) for i in infos])
+    for i in range(n):
+        low = np.nonzero(tension[1:, i] <= slack)[0]
+        if low.size:
+            j = int(low[0]) + 1
+            events.append((j, "ERROR", f"{tether_name(i)} slack at {_day(t[j])} "
+                                       f"(tension {tension[j, i]:.3g} N)"))
+    governed = np.array([float(i.get("governor_engaged", 0.0)) > 0.0 for i in infos])
+    j = 1
+    while j <= steps:
+        if governed[j]:
+            end = j
+            while end + 1 <= steps and governed[end + 1]:
+                end += 1
+            events.append((j, "INFO", f"tension governor engaged at {_day(t[j])}"))
+            if end < steps or not governed[steps]:
+                events.append((end, "INFO", f"tension governor released at {_day(t[end])} "
+                                            f"({end - j + 1} step(s) engaged)"))
+            j = end + 1
+        else:
+            j += 1
+    last = infos[-1]
+    when = f"{_day(t[-1])} (step {steps})"
+    if status == "terminated":
+        events.append((steps, "ERROR", f"ended early: {last['termination_reason']} at {when}"))
+    elif status == "truncated":
+        events.append((steps, "INFO", f"reached the horizon at {when}"))
+    else:
+        events.append((steps, "INFO", f"recording stopped ({status}) at {when}, before the "
+                                      f"episode ended"))
+    if status in ("terminated", "truncated"):
+        if bool(last.get("is_success", False)):
+            events.append((steps, "INFO", "success: every criterion of the task met"))
+        else:
+            failures = [f.strip() for f in str(last.get("success_failures", "")).split(",")
+                        if f.strip()]
+            for failure in failures or ["(no criterion named)"]:
+                events.append((steps, "WARN", f"failed: {failure}"))
+    events.sort(key=lambda e: e[0])
+    return events
+
+
+def _is_end(text: str) -> bool:
+    """Whether a story line is the end or the verdict (logged to ``/events/termination``)."""
+    return text.startswith(("ended early", "reached the horizon", "recording stopped",
+                            "success:", "failed:"))
+
+
+def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0,
+              *, panels: dict[str, bool] | None = None, halo: str = "distance from the halo [km]",
+              steps: int = 0):
     """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
-    formation (3D, with scale bars) on the left, a 3 x 3 grid of time series on the right (one
-    quantity per plot, over the whole episode), the time panel on mission time.  The 3D
-    cameras look at L2 and at the parent from above the x-z plane, at ``orbit_extent`` [1000
-    km] and ``formation_radius`` [m] (the halo's and the formation's sizes)."""
+    formation (3D, with scale bars) on the left, a grid of time series on the right (one
+    quantity per plot, over the whole episode; only the ``panels`` of :func:`task_panels`
+    that apply, the reference distance titled ``halo``), the time panel on the ``step``
+    timeline at ``steps``/:data:`PLAY_SECONDS` frames a second, so that Play runs the episode
+    in about 20 s.  The 3D cameras look at L2 and at the parent from above the x-z plane, at
+    ``orbit_extent`` [1000 km] and ``formation_radius`` [m] (the orbit's and the
+    formation's sizes)."""
     import rerun.blueprint as rrb
+
+    panels = {"spin": True, "spacing": n_tethers > 1, "halo": True} if panels is None \
+        else panels
 
     whole_episode = rrb.TimeAxis(view_range=rrb.TimeRange(
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
@@ -166,13 +308,16 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
         plot(titles["tether_length_m"], t["tether_length_m"], corner="RightTop"),
         plot(titles["tether_rate_m_s"], t["tether_rate_m_s"]),
         plot(titles["tension_newton"], t["tension_newton"], corner="RightTop"),
-        plot(titles["tether_spin_nmean"], t["tether_spin_nmean"], corner="LeftTop"),
-        plot(titles["phi_deviation_deg"], t["phi_deviation_deg"]),
     ]
-    if n_tethers > 1:
+    if panels.get("spin", True):
+        plots.append(plot(titles["tether_spin_nmean"], t["tether_spin_nmean"],
+                          corner="LeftTop"))
+    plots.append(plot(titles["phi_deviation_deg"], t["phi_deviation_deg"]))
+    if panels.get("spacing", n_tethers > 1):
         plots.append(plot(titles["spacing_error_deg"], t["spacing_error_deg"]))
+    if panels.get("halo", True):
+        plots.append(plot(halo, g["halo_deviation_km"][1], corner="LeftTop"))
     plots += [
-        plot(*g["halo_deviation_km"], corner="LeftTop"),
         plot(*g["thrust_newton"]),
         plot(*g["delta_v_m_s"], corner="LeftTop"),
         plot("reward: shaping terms per step", "/series/reward/shaping", corner="LeftBottom"),
@@ -198,7 +343,8 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
                          rrb.TextLogView(name="events", origin="/events"),
                          row_shares=[5, 5, 1.5]),
             series, column_shares=[2, 3]),
-        rrb.TimePanel(timeline="mission_time", state="collapsed"),
+        rrb.TimePanel(timeline="step", fps=max(1.0, steps / PLAY_SECONDS),
+                      state="collapsed"),
         rrb.BlueprintPanel(state="hidden"), rrb.SelectionPanel(state="hidden"))
 
 
@@ -265,10 +411,10 @@ class EpisodeRecorder:
         infos, steps = self.infos, self.steps
         n = self.base.config.n_tethers
         time_days = np.array([i["time_days"] for i in infos], dtype=float)
-        reason, text = _termination_text(status, infos[-1]["termination_reason"], steps,
+        reason, _ = _termination_text(status, infos[-1]["termination_reason"], steps,
                                          float(time_days[-1]))
         step_index = np.arange(steps + 1)
-        seconds = time_days * _SECONDS_PER_DAY
+        seconds = np.round(time_days * _SECONDS_PER_DAY, 6)  # whole microseconds
         index_all = [rr.TimeColumn("step", sequence=step_index),
                      rr.TimeColumn("mission_time", duration=seconds)]
         index_steps = [rr.TimeColumn("step", sequence=step_index[1:]),
@@ -289,13 +435,22 @@ class EpisodeRecorder:
             rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(
                 scalars=np.asarray(values, dtype=float)))
 
+        cfg = self.base.config
         track = track_km / ORBIT_UNIT_KM
-        extent = float(np.max(np.abs(track))) if track.size else 1.0
+        parent = parent_km / ORBIT_UNIT_KM
+        # the camera frames the reference and the parent's path together (at the L2 point the
+        # reference is a point and the parent stays within metres of it), at least 1 km
+        extent = max(float(np.max(np.abs(track))) if track.size else 0.0,
+                     float(np.max(np.abs(parent))), ORBIT_FLOOR)
         radius = float(np.max(lengths)) if lengths.size else 1.0
+        story = episode_story(cfg, infos, status)
+        levels = {"INFO": rr.TextLogLevel.INFO, "WARN": rr.TextLogLevel.WARN,
+                  "ERROR": rr.TextLogLevel.ERROR}
         target = Path(path)
         with atomic_path(target) as tmp:
             rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
-            rec.save(tmp, default_blueprint=blueprint(n, extent, radius))
+            rec.save(tmp, default_blueprint=blueprint(
+                n, extent, radius, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps))
             # --- time series: /series/<quantity_unit>/tether_<k>, in display units
             for key, (name, factor, _) in TETHER_SERIES.items():
                 values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
@@ -304,6 +459,40 @@ class EpisodeRecorder:
                             names[k], colors[k])
             scalars("/series/tether_spin_nmean/mean", [i["spin_nmean"] for i in infos],
                     index_all, "mean", MEAN_COLOR)
+            # the schedule beside the lengths, and the success limits as lines
+            sched = np.stack([np.asarray(i["scheduled_length_m"], dtype=float) for i in infos])
+            if np.allclose(sched, sched[:, :1]):
+                scalars("/series/tether_length_m/schedule", sched[:, 0], index_all,
+                        "schedule", SCHEDULE_COLOR)
+            else:
+                for k in range(n):
+                    scalars(f"/series/tether_length_m/schedule_{k + 1}", sched[:, k],
+                            index_all, f"schedule, {names[k]}", SCHEDULE_COLOR)
+            ok = cfg.success
+            limits = [("phi_deviation_deg", "success_limit_upper", ok.max_phi_deviation_deg,
+                       "success limit"),
+                      ("phi_deviation_deg", "success_limit_lower", -ok.max_phi_deviation_deg,
+                       "success limit"),
+                      ("halo_deviation_km", "success_limit", ok.halo_tolerance_km,
+                       "success limit")]
+            if n > 1:
+                limits.append(("spacing_error_deg", "success_limit_upper",
+                               ok.max_spacing_error_deg, "success limit"))
+                limits.append(("spacing_error_deg", "success_limit_lower",
+                               -ok.max_spacing_error_deg, "success limit"))
+            if cfg.task.target_spin_nmean > 0.0:
+                limits.append(("tether_spin_nmean", "success_limit_at_end",
+                               ok.min_final_spin_nmean, "success: mean spin at the end"))
+            for name, leaf, value, label in limits:
+                scalars(f"/series/{name}/{leaf}", np.full(steps + 1, float(value)),
+                        index_all, label, LIMIT_COLOR)
+            # the tension governor's interventions and the constraint cost, per step
+            if steps:
+                scalars("/series/governor_engaged",
+                        [float(i.get("governor_engaged", 0.0)) for i in infos[1:]],
+                        index_steps, "governor engaged", MEAN_COLOR)
+                scalars("/series/cost", [float(i.get("cost", 0.0)) for i in infos[1:]],
+                        index_steps, "cost", LIMIT_COLOR)
             for key, (name, factor, _, label) in SCALAR_SERIES.items():
                 scalars(f"/series/{name}", np.array([i[key] for i in infos], float) * factor,
                         index_all, label, MEAN_COLOR)
@@ -323,7 +512,6 @@ class EpisodeRecorder:
                 scalars("/series/return", np.cumsum(self.rewards), index_steps,
                         "return so far", PARENT_COLOR)
             # --- orbit view [1000 km]
-            parent = parent_km / ORBIT_UNIT_KM
             rec.log("/orbit/reference", rr.LineStrips3D([track], colors=[[150, 170, 210]],
                                                         radii=rr.Radius.ui_points(1.0)),
                     static=True)
@@ -345,14 +533,14 @@ class EpisodeRecorder:
             rec.log("/orbit/L2", rr.Points3D([[0.0, 0.0, 0.0]], labels=["L2"],
                                              colors=[[30, 30, 30]],
                                              radii=rr.Radius.ui_points(4.0)), static=True)
-            arrow = max(0.5 * extent, 1.0)
+            arrow = 0.5 * extent
             rec.log("/orbit/earth_direction",
                     rr.Arrows3D(vectors=[[-arrow, 0.0, 0.0]], colors=[[40, 150, 80]],
                                 labels=[f"to the Earth ({EARTH_DISTANCE_KM:,.0f} km)"],
                                 radii=rr.Radius.ui_points(1.5)), static=True)
-            bar = _nice_bar(0.4 * max(extent, 1e-3))
+            bar = _nice_bar(0.4 * extent * ORBIT_UNIT_KM) / ORBIT_UNIT_KM
             _scale_bar(rec, "/orbit/scale", [-extent, -1.15 * extent, 0.0], bar,
-                       f"{bar * ORBIT_UNIT_KM:,.0f} km")
+                       _km_label(bar * ORBIT_UNIT_KM))
             # --- formation view [m], parent frame (S_L axes, origin at the parent)
             rec.log("/formation/parent", rr.Points3D([[0.0, 0.0, 0.0]], labels=["parent"],
                                                      colors=[PARENT_COLOR],
@@ -389,12 +577,19 @@ class EpisodeRecorder:
                 vectors=[[axis, 0, 0], [0, axis, 0], [0, 0, axis]],
                 labels=["+x", "+y", "+z"], colors=[[120, 120, 120]] * 3,
                 radii=rr.Radius.ui_points(1.0)), static=True)
-            # --- events
-            level = rr.TextLogLevel.WARN if status == "terminated" else rr.TextLogLevel.INFO
-            rec.send_columns("/events/termination",
-                             indexes=[rr.TimeColumn("step", sequence=[steps]),
-                                      rr.TimeColumn("mission_time", duration=[seconds[-1]])],
-                             columns=rr.TextLog.columns(text=[text], level=[level]))
+            # --- events: the story (start, waypoints, slack, governor) and the end
+            for entity, part in (("/events/story", [e for e in story if e[0] < steps
+                                                    or not _is_end(e[2])]),
+                                 ("/events/termination", [e for e in story if e[0] == steps
+                                                          and _is_end(e[2])])):
+                if not part:
+                    continue
+                at = np.array([e[0] for e in part])
+                rec.send_columns(entity,
+                                 indexes=[rr.TimeColumn("step", sequence=at),
+                                          rr.TimeColumn("mission_time", duration=seconds[at])],
+                                 columns=rr.TextLog.columns(text=[e[2] for e in part],
+                                                            level=[levels[e[1]] for e in part]))
             rec.flush()
             rec.disconnect()
         return {"steps": steps, "return": float(np.sum(self.rewards)),
