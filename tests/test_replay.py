@@ -23,24 +23,52 @@ class ZeroPolicy:
         return np.zeros(N_TETHERS + 3, dtype=np.float32), state
 
 
+INDEX_COLUMNS = ("step", "mission_time")
+
+
 def read_series(path) -> dict[str, dict[str, list]]:
-    """{entity path: {column name: values ordered by step}} of every temporal chunk; an
-    entity's static components (colours, names, labels) under ``"static"``, and an entity
-    with static data only as its static columns."""
+    """{entity path: {column name: values ordered by step}} of every temporal chunk.  An
+    entity may have several chunks (its data, its transform): each column is ordered by the
+    steps of the chunk that holds it, rows of one step in their order, and the index columns
+    (``step``, ``mission_time``) list each step as often as its fullest chunk has it.  An
+    entity's static components (colours, names, labels) are under ``"static"``, and an
+    entity with static data only is its static columns."""
+    import collections
+
     temporal: dict[str, dict[str, list]] = {}
+    index: dict[str, dict[str, dict]] = {}
     static: dict[str, dict[str, list]] = {}
     for chunk in RrdReader(path).stream():
         table = chunk.to_record_batch().to_pydict()
-        cols = (temporal if "step" in table else static).setdefault(chunk.entity_path, {})
-        for name, values in table.items():
-            cols.setdefault(name, []).extend(values)
+        if "step" in table:
+            cols = temporal.setdefault(chunk.entity_path, {})
+            steps = table["step"]
+            for name, values in table.items():
+                if name in INDEX_COLUMNS:
+                    rows = collections.defaultdict(list)
+                    for step, value in zip(steps, values, strict=True):
+                        rows[step].append(value)
+                    best = index.setdefault(chunk.entity_path, {}).setdefault(name, {})
+                    for step, vals in rows.items():
+                        if len(vals) > len(best.get(step, [])):
+                            best[step] = vals
+                else:
+                    cols.setdefault(name, []).extend(
+                        (step, k, value) for k, (step, value) in enumerate(
+                            zip(steps, values, strict=True)))
+        else:
+            cols = static.setdefault(chunk.entity_path, {})
+            for name, values in table.items():
+                cols.setdefault(name, []).extend(values)
     series: dict[str, dict] = {}
     for entity in set(temporal) | set(static):
         if entity in temporal:
-            cols = temporal[entity]
-            order = np.argsort(cols["step"])
-            series[entity] = {k: [v[i] for i in order] for k, v in cols.items()}
-            series[entity]["static"] = static.get(entity, {})
+            out = {name: [v for _, _, v in sorted(rows, key=lambda r: (r[0], r[1]))]
+                   for name, rows in temporal[entity].items()}
+            for name, by_step in index.get(entity, {}).items():
+                out[name] = [v for step in sorted(by_step) for v in by_step[step]]
+            out["static"] = static.get(entity, {})
+            series[entity] = out
         else:
             series[entity] = static[entity]
     return series
@@ -176,10 +204,20 @@ def test_formation(recording):
     last = np.array([np.asarray(s, dtype=float) for s in strips[-1]])  # (N, 2, 3)
     np.testing.assert_allclose(last[:, 0], 0.0)
     np.testing.assert_allclose(last[:, 1], expected[-1], rtol=1e-6, atol=1e-6)
-    circle = np.asarray(series["/formation/spin_plane"]["LineStrips3D:strips"][-1][0])
-    np.testing.assert_allclose(circle[:, 2], 0.0)  # the x-y plane
-    assert np.max(np.linalg.norm(circle, axis=1)) == pytest.approx(
-        max(np.linalg.norm(e, axis=1).max() for e in expected), rel=1e-5)
+    # the view follows the current size: at each step the circle's radius is the longest
+    # length now, and every formation entity's transform scales metres by its inverse
+    circles = series["/formation/spin_plane"]["LineStrips3D:strips"]
+    scales = series["/formation/subsatellites"]["Transform3D:scale"]
+    assert len(circles) == len(scales) == 6
+    for k in range(6):
+        circle = np.asarray(circles[k][0], dtype=float)
+        np.testing.assert_allclose(circle[:, 2], 0.0)  # the x-y plane
+        longest = np.linalg.norm(expected[k], axis=1).max()
+        assert np.max(np.linalg.norm(circle, axis=1)) == pytest.approx(longest, rel=1e-5)
+        np.testing.assert_allclose(np.asarray(scales[k][0], dtype=float), 1.0 / longest,
+                                   rtol=1e-5)
+    label = series["/formation/scale/label"]["Points3D:labels"]
+    assert len(label) == 6 and str(label[0][0]).endswith(" m")
 
 
 def test_blueprint(recording):
@@ -392,16 +430,21 @@ def test_the_events_carry_the_envs_verdict(tmp_path, policy, task, horizon):
 
 def test_the_l2_recording_frames_its_orbit_and_keeps_the_panels_that_apply(tmp_path):
     """At the L2 point the reference is a point and the parent stays within metres of it: the
-    camera, the arrow and the scale bar are sized from the parent's path with a 1 km floor
-    (not from the degenerate track), the distance panel is from the equilibrium, and a static
-    formation has no spin panel; the length plot has the schedule beside it."""
+    orbit is drawn in km, and the camera, the arrow and the scale bar are sized from the
+    parent's path with a 1 km floor (not from the degenerate track); the distance panel is
+    from the equilibrium, with its success limit in the title and no line 10,000 times above
+    the data; a static formation has no spin panel; the length plot has the schedule."""
     path = tmp_path / "l2.rrd"
     record_episode(ZeroPolicy(), "L2StaticReconfiguration", path, seed=10_000,
                    horizon_days=20.0)
     series = read_series(path)
-    arrow = np.asarray(series["/orbit/earth_direction"]["Arrows3D:vectors"][-1][0])
+    env = gym.make(resolve_env_id("L2StaticReconfiguration"), horizon_days=20.0)
+    env.reset(seed=10_000)
+    start_km = env.unwrapped.parent_position_km.copy()
     parent = np.array([p[0] for p in series["/orbit/parent"]["Points3D:positions"]])
-    extent = max(float(np.max(np.abs(parent))), 1e-3)
+    np.testing.assert_allclose(parent[0], start_km, rtol=1e-6)  # in km here
+    extent = max(float(np.max(np.abs(parent))), 1.0)
+    arrow = np.asarray(series["/orbit/earth_direction"]["Arrows3D:vectors"][-1][0])
     assert arrow[0] == pytest.approx(-0.5 * extent, rel=1e-6)
     bar = np.asarray(series["/orbit/scale"]["LineStrips3D:strips"][-1][0], dtype=float)
     assert 0.1 * extent < bar[1, 0] - bar[0, 0] < extent
@@ -410,8 +453,10 @@ def test_the_l2_recording_frames_its_orbit_and_keeps_the_panels_that_apply(tmp_p
     bp = _blueprint_columns(path)
     names = [str(cols["ViewBlueprint:display_name"].to_pylist()[0][0])
              for cols in bp.values() if "ViewBlueprint:display_name" in cols]
-    assert "distance from the equilibrium x_e [km]" in names
+    assert "distance from the equilibrium x_e [km]; success: ≤ 1,000 km" in names
+    assert any(n.startswith("orbit [1 km]") for n in names)
     assert not any("halo" in n for n in names) and not any("spin" in n for n in names)
+    assert "/series/halo_deviation_km/success_limit" not in series
     schedule = [v[0] for v in series["/series/tether_length_m/schedule"]["Scalars:scalars"]]
     assert schedule[0] == pytest.approx(10_000.0) and schedule[-1] > schedule[0]
 
@@ -421,7 +466,9 @@ def test_a_halo_recording_keeps_every_panel(recording):
     bp = _blueprint_columns(path)
     names = [str(cols["ViewBlueprint:display_name"].to_pylist()[0][0])
              for cols in bp.values() if "ViewBlueprint:display_name" in cols]
-    assert "distance from the halo [km]" in names and any("spin" in n for n in names)
+    assert "distance from the halo [km]; success: ≤ 1,000 km" in names
+    assert "in-plane spin θ' [n]; success: mean ≥ 1 n at the end" in names
+    assert any(n.startswith("orbit [1,000 km]") for n in names)
     series = read_series(path)
     limit = series["/series/phi_deviation_deg/success_limit_upper"]["Scalars:scalars"]
     assert [v[0] for v in limit] == [20.0] * 6  # the task's max |phi - 90 deg|

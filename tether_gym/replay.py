@@ -23,17 +23,17 @@ rounded to whole microseconds).  The event texts give the time in days.  Only th
 that apply to the task are laid out (:func:`task_panels`: no spin panel for a static
 formation; at the L2 point the reference distance is titled as one from the equilibrium), and
 the orbit camera frames the reference and the parent's path together, at least 1 km across
-(:data:`ORBIT_FLOOR`).  Every time series spans the whole episode; each
-tether is named "tether k" (1-based) and has one colour (:data:`TETHER_COLORS`) in every plot
-and both 3D views.  Series are in units that read as plain numbers; the unit is in the entity
-name and the plot title:
+(:data:`ORBIT_FLOOR_KM`), in 1000 km on a halo and in km at the L2 point.  Every time series
+spans the whole episode; each tether is named "tether k" (1-based) and has one colour
+(:data:`TETHER_COLORS`) in every plot and both 3D views.  Series are in units that read as
+plain numbers; the unit is in the entity name and the plot title:
 
 ===========================================  ===============================================
 entity path                                  what
 ===========================================  ===============================================
-``/orbit/reference``                         the reference halo [1000 km] (static, dim)
+``/orbit/reference``                         the reference orbit [1000 km or km] (static)
 ``/orbit/parent_trail``                      the parent's path up to the time cursor
-``/orbit/parent``                            the parent's position at each step [1000 km]
+``/orbit/parent``                            the parent's position at each step
 ``/orbit/L2``, ``/orbit/earth_direction``    L2 (dark point) and an arrow along -x, to Earth
 ``/orbit/scale``                             a labelled scale bar [km]
 ``/formation/parent``                        the parent, the origin of the frame [m] (static)
@@ -95,8 +95,11 @@ __all__ = ["APP_ID", "EpisodeRecorder", "Predictor", "RecordEpisodes", "blueprin
 
 #: rerun application id of every recording written here
 APP_ID = "tether_gym"
-#: position unit of the ``/orbit`` entities [km]
+#: position unit of the ``/orbit`` entities [km] on a halo; an orbit that spans less than
+#: :data:`ORBIT_SMALL_KM` (a formation at the L2 point) is drawn in km (a 3D view cannot
+#: frame a scene of a few thousandths of a unit)
 ORBIT_UNIT_KM = 1000.0
+ORBIT_SMALL_KM = 100.0
 #: distance from L2 to the Earth [km] (x = -1 in units of eps * ell)
 EARTH_DISTANCE_KM = units.LENGTH_UNIT_M / 1000.0
 _SECONDS_PER_DAY = 86_400.0
@@ -127,11 +130,17 @@ SCALAR_SERIES = {
 }
 #: reward terms plotted apart from the shaping terms (they are 10-1000 times larger)
 REWARD_EVENTS = ("alive", "termination", "success")
-#: the orbit camera's smallest extent [1000 km], 1 km: a formation at the L2 point stays
-#: within metres of it, and a camera sized from that track alone shows nothing
-ORBIT_FLOOR = 1e-3
+#: the orbit camera's smallest extent [km]: a formation at the L2 point stays within
+#: metres of it, and a camera sized from that track alone shows nothing
+ORBIT_FLOOR_KM = 1.0
 #: wall-clock seconds an episode takes when Play is pressed (the time panel's frame rate)
 PLAY_SECONDS = 20.0
+#: a success limit is drawn as a line when the data reaches this share of it (a line far
+#: above the data would flatten it); the panel's title always names it
+LIMIT_SHOWN_FROM = 0.1
+#: the info key of each series name that has a limit line
+_INFO_OF = {"phi_deviation_deg": "phi_deviation_deg", "spacing_error_deg": "spacing_error_deg",
+            "halo_deviation_km": "halo_deviation_km", "tether_spin_nmean": "tether_spin_nmean"}
 #: the threshold lines' colour (success limits, the schedule)
 LIMIT_COLOR = (200, 40, 40)
 SCHEDULE_COLOR = (120, 120, 120)
@@ -184,6 +193,19 @@ def halo_title(cfg) -> str:
     if cfg.orbit.reference == "l2_point":
         return "distance from the equilibrium x_e [km]"
     return "distance from the halo [km]"
+
+
+def limit_notes(cfg) -> dict[str, str]:
+    """The success criterion's limit of each plotted quantity (its info key), as a panel
+    title names it."""
+    ok = cfg.success
+    notes = {"phi_deviation_deg": f"success: ≤ {ok.max_phi_deviation_deg:g}° from the plane",
+             "halo_deviation_km": f"success: ≤ {ok.halo_tolerance_km:,.0f} km"}
+    if cfg.n_tethers > 1:
+        notes["spacing_error_deg"] = f"success: ≤ {ok.max_spacing_error_deg:g}°"
+    if cfg.task.target_spin_nmean > 0.0:
+        notes["tether_spin_nmean"] = f"success: mean ≥ {ok.min_final_spin_nmean:g} n at the end"
+    return notes
 
 
 def _day(t: float) -> str:
@@ -279,19 +301,22 @@ def _is_end(text: str) -> bool:
 
 def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0,
               *, panels: dict[str, bool] | None = None, halo: str = "distance from the halo [km]",
-              steps: int = 0):
+              steps: int = 0, orbit_unit_km: float = ORBIT_UNIT_KM,
+              limits: dict[str, str] | None = None):
     """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
     formation (3D, with scale bars) on the left, a grid of time series on the right (one
     quantity per plot, over the whole episode; only the ``panels`` of :func:`task_panels`
     that apply, the reference distance titled ``halo``), the time panel on the ``step``
     timeline at ``steps``/:data:`PLAY_SECONDS` frames a second, so that Play runs the episode
     in about 20 s.  The 3D cameras look at L2 and at the parent from above the x-z plane, at
-    ``orbit_extent`` [1000 km] and ``formation_radius`` [m] (the orbit's and the
-    formation's sizes)."""
+    ``orbit_extent`` [``orbit_unit_km``] and ``formation_radius`` (the orbit's and the
+    formation's sizes; the formation's entities are scaled to a unit radius).  ``limits``
+    adds the success criterion's limit of a quantity (its info key) to its panel's title."""
     import rerun.blueprint as rrb
 
     panels = {"spin": True, "spacing": n_tethers > 1, "halo": True} if panels is None \
         else panels
+    limits = limits or {}
 
     whole_episode = rrb.TimeAxis(view_range=rrb.TimeRange(
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
@@ -302,7 +327,10 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
                                   plot_legend=rrb.PlotLegend(corner=corner))
 
     t = {key: f"/series/{name}" for key, (name, _, _) in TETHER_SERIES.items()}
-    titles = {key: title for key, (_, _, title) in TETHER_SERIES.items()}
+    titles = {key: title + (f"; {limits[key]}" if key in limits else "")
+              for key, (_, _, title) in TETHER_SERIES.items()}
+    if "halo_deviation_km" in limits:
+        halo = f"{halo}; {limits['halo_deviation_km']}"
     g = {key: (title, f"/series/{name}") for key, (name, _, title, _) in SCALAR_SERIES.items()}
     plots = [
         plot(titles["tether_length_m"], t["tether_length_m"], corner="RightTop"),
@@ -328,7 +356,8 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(rrb.Spatial3DView(
-                name="orbit [1000 km], rotating frame about L2 (x away from the Sun)",
+                name=f"orbit [{_km_label(orbit_unit_km)}], rotating frame about L2 "
+                     "(x away from the Sun)",
                 origin="/orbit", background=[250, 250, 250],
                 eye_controls=rrb.EyeControls3D(
                     position=[-2.2 * orbit_extent, -1.1 * orbit_extent, 0.9 * orbit_extent],
@@ -436,13 +465,14 @@ class EpisodeRecorder:
                 scalars=np.asarray(values, dtype=float)))
 
         cfg = self.base.config
-        track = track_km / ORBIT_UNIT_KM
-        parent = parent_km / ORBIT_UNIT_KM
         # the camera frames the reference and the parent's path together (at the L2 point the
         # reference is a point and the parent stays within metres of it), at least 1 km
-        extent = max(float(np.max(np.abs(track))) if track.size else 0.0,
-                     float(np.max(np.abs(parent))), ORBIT_FLOOR)
-        radius = float(np.max(lengths)) if lengths.size else 1.0
+        extent_km = max(float(np.max(np.abs(track_km))) if track_km.size else 0.0,
+                        float(np.max(np.abs(parent_km))), ORBIT_FLOOR_KM)
+        unit_km = ORBIT_UNIT_KM if extent_km >= ORBIT_SMALL_KM else 1.0
+        track = track_km / unit_km
+        parent = parent_km / unit_km
+        extent = extent_km / unit_km
         story = episode_story(cfg, infos, status)
         levels = {"INFO": rr.TextLogLevel.INFO, "WARN": rr.TextLogLevel.WARN,
                   "ERROR": rr.TextLogLevel.ERROR}
@@ -450,7 +480,8 @@ class EpisodeRecorder:
         with atomic_path(target) as tmp:
             rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
             rec.save(tmp, default_blueprint=blueprint(
-                n, extent, radius, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps))
+                n, extent, 1.0, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps,
+                orbit_unit_km=unit_km, limits=limit_notes(cfg)))
             # --- time series: /series/<quantity_unit>/tether_<k>, in display units
             for key, (name, factor, _) in TETHER_SERIES.items():
                 values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
@@ -484,8 +515,12 @@ class EpisodeRecorder:
                 limits.append(("tether_spin_nmean", "success_limit_at_end",
                                ok.min_final_spin_nmean, "success: mean spin at the end"))
             for name, leaf, value, label in limits:
-                scalars(f"/series/{name}/{leaf}", np.full(steps + 1, float(value)),
-                        index_all, label, LIMIT_COLOR)
+                data = np.abs(np.stack([np.asarray(i[_INFO_OF[name]], dtype=float).ravel()
+                                        for i in infos]))
+                if np.max(data) >= LIMIT_SHOWN_FROM * abs(value):
+                    # a limit far above the data would flatten it: then it is in the title
+                    scalars(f"/series/{name}/{leaf}", np.full(steps + 1, float(value)),
+                            index_all, label, LIMIT_COLOR)
             # the tension governor's interventions and the constraint cost, per step
             if steps:
                 scalars("/series/governor_engaged",
@@ -515,10 +550,12 @@ class EpisodeRecorder:
             rec.log("/orbit/reference", rr.LineStrips3D([track], colors=[[150, 170, 210]],
                                                         radii=rr.Radius.ui_points(1.0)),
                     static=True)
-            top = int(np.argmax(track[:, 2])) if len(track) > 1 else 0
-            rec.log("/orbit/reference/label", rr.Points3D(
-                [track[top]], labels=["reference halo"], colors=[[110, 130, 180]],
-                radii=rr.Radius.ui_points(2.0)), static=True)
+            at_point = cfg.orbit.reference == "l2_point"
+            if not at_point:  # at the L2 point the reference is L2's own label's place
+                top = int(np.argmax(track[:, 2])) if len(track) > 1 else 0
+                rec.log("/orbit/reference/label", rr.Points3D(
+                    [track[top]], labels=["reference halo"], colors=[[110, 130, 180]],
+                    radii=rr.Radius.ui_points(2.0)), static=True)
             # the trail grows with the cursor: row k holds the path up to step k
             rec.send_columns("/orbit/parent_trail", indexes=index_all,
                              columns=rr.LineStrips3D.columns(
@@ -530,7 +567,8 @@ class EpisodeRecorder:
                 show_labels=True), static=True)
             rec.send_columns("/orbit/parent", indexes=index_all,
                              columns=rr.Points3D.columns(positions=parent))
-            rec.log("/orbit/L2", rr.Points3D([[0.0, 0.0, 0.0]], labels=["L2"],
+            rec.log("/orbit/L2", rr.Points3D([[0.0, 0.0, 0.0]],
+                                             labels=["L2, the reference" if at_point else "L2"],
                                              colors=[[30, 30, 30]],
                                              radii=rr.Radius.ui_points(4.0)), static=True)
             arrow = 0.5 * extent
@@ -538,9 +576,9 @@ class EpisodeRecorder:
                     rr.Arrows3D(vectors=[[-arrow, 0.0, 0.0]], colors=[[40, 150, 80]],
                                 labels=[f"to the Earth ({EARTH_DISTANCE_KM:,.0f} km)"],
                                 radii=rr.Radius.ui_points(1.5)), static=True)
-            bar = _nice_bar(0.4 * extent * ORBIT_UNIT_KM) / ORBIT_UNIT_KM
+            bar = _nice_bar(0.4 * extent_km) / unit_km
             _scale_bar(rec, "/orbit/scale", [-extent, -1.15 * extent, 0.0], bar,
-                       _km_label(bar * ORBIT_UNIT_KM))
+                       _km_label(bar * unit_km))
             # --- formation view [m], parent frame (S_L axes, origin at the parent)
             rec.log("/formation/parent", rr.Points3D([[0.0, 0.0, 0.0]], labels=["parent"],
                                                      colors=[PARENT_COLOR],
@@ -559,24 +597,58 @@ class EpisodeRecorder:
             rec.send_columns("/formation/tethers", indexes=index_all,
                              columns=rr.LineStrips3D.columns(
                                  strips=segments.reshape(-1, 2, 3)).partition(partition))
+            # the view follows the formation's current size: each entity's transform scales
+            # metres by 1 / (the longest length now), so the formation keeps its size on the
+            # screen while the circle, the scale bar and the axes, in metres, follow it
+            current = np.maximum(lengths.max(axis=1), 1e-9)                # (T+1,)
+            zoom = np.repeat((1.0 / current)[:, None], 3, axis=1)
             angle = np.linspace(0.0, 2 * np.pi, 97)
-            circle = np.stack([radius * np.cos(angle), radius * np.sin(angle),
-                               np.zeros_like(angle)], axis=1)
-            rec.log("/formation/spin_plane", rr.LineStrips3D(
-                [circle], colors=[[150, 150, 150]], radii=rr.Radius.ui_points(1.0)),
+            ring = np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+            rec.log("/formation/spin_plane", rr.LineStrips3D.from_fields(
+                colors=[[150, 150, 150]], radii=rr.Radius.ui_points(1.0)), static=True)
+            rec.send_columns("/formation/spin_plane", indexes=index_all,
+                             columns=rr.LineStrips3D.columns(
+                                 strips=[r * ring for r in current]))
+            rec.log("/formation/spin_plane/label", rr.Points3D.from_fields(
+                colors=[[120, 120, 120]], radii=rr.Radius.ui_points(2.0), show_labels=True),
                 static=True)
-            rec.log("/formation/spin_plane/label", rr.Points3D(
-                [[radius * np.cos(-0.5), radius * np.sin(-0.5), 0.0]],
-                labels=[f"x-y plane, r = {radius:,.0f} m (longest length)"],
-                colors=[[120, 120, 120]], radii=rr.Radius.ui_points(2.0)), static=True)
-            bar = _nice_bar(0.5 * radius)
-            _scale_bar(rec, "/formation/scale", [-radius, -1.2 * radius, 0.0], bar,
-                       f"{bar:,.0f} m")
-            axis = 0.45 * radius
-            rec.log("/formation/axes", rr.Arrows3D(
-                vectors=[[axis, 0, 0], [0, axis, 0], [0, 0, axis]],
+            rec.send_columns("/formation/spin_plane/label", indexes=index_all,
+                             columns=rr.Points3D.columns(
+                                 positions=[[r * np.cos(-0.5), r * np.sin(-0.5), 0.0]
+                                            for r in current],
+                                 labels=[f"x-y plane, r = {r:,.0f} m (longest length now)"
+                                         for r in current]))
+            bars = np.array([_nice_bar(0.5 * r) for r in current])
+            strips, label_at, label_text = [], [], []
+            for r, bar in zip(current, bars, strict=True):
+                o = np.array([-r, -1.2 * r, 0.0])
+                tick = 0.08 * bar
+                strips += [[o, o + [bar, 0.0, 0.0]],
+                           [o + [0.0, -tick, 0.0], o + [0.0, tick, 0.0]],
+                           [o + [bar, -tick, 0.0], o + [bar, tick, 0.0]]]
+                label_at.append(o + [0.5 * bar, 2.5 * tick, 0.0])
+                label_text.append(f"{bar:,.0f} m" if bar >= 1.0 else f"{bar:g} m")
+            rec.log("/formation/scale", rr.LineStrips3D.from_fields(
+                colors=[PARENT_COLOR], radii=rr.Radius.ui_points(1.5)), static=True)
+            rec.send_columns("/formation/scale", indexes=index_all,
+                             columns=rr.LineStrips3D.columns(strips=strips).partition(
+                                 np.full(steps + 1, 3)))
+            rec.log("/formation/scale/label", rr.Points3D.from_fields(
+                colors=[PARENT_COLOR], radii=rr.Radius.ui_points(0.1), show_labels=True),
+                static=True)
+            rec.send_columns("/formation/scale/label", indexes=index_all,
+                             columns=rr.Points3D.columns(positions=label_at, labels=label_text))
+            rec.log("/formation/axes", rr.Arrows3D.from_fields(
                 labels=["+x", "+y", "+z"], colors=[[120, 120, 120]] * 3,
                 radii=rr.Radius.ui_points(1.0)), static=True)
+            rec.send_columns("/formation/axes", indexes=index_all,
+                             columns=rr.Arrows3D.columns(
+                                 vectors=np.concatenate([0.45 * r * np.eye(3) for r in current])
+                             ).partition(np.full(steps + 1, 3)))
+            for entity in ("/formation/subsatellites", "/formation/tethers",
+                           "/formation/spin_plane", "/formation/scale", "/formation/axes"):
+                rec.send_columns(entity, indexes=index_all,
+                                 columns=rr.Transform3D.columns(scale=zoom))
             # --- events: the story (start, waypoints, slack, governor) and the end
             for entity, part in (("/events/story", [e for e in story if e[0] < steps
                                                     or not _is_end(e[2])]),
