@@ -40,7 +40,8 @@ entity path                                  what
 ``/formation/subsatellites``                 l_i u_i of every subsatellite ("sub k") [m]
 ``/formation/tethers``                       parent -> subsatellite segments [m]
 ``/formation/spin_plane``                    circle of the longest length, x-y plane, labelled
-``/formation/scale``, ``/formation/axes``    a labelled scale bar [m]; the x, y, z axes
+``/formation/scale``, ``/formation/axes``    a labelled scale bar [m]; the x, y, z axes (in
+                                             the view's units: the longest length now is 1)
 ``/series/tether_length_m/tether_k``         length of tether k [m]
 ``/series/tether_length_m/schedule``         the task's scheduled length [m] (per tether,
                                              ``schedule_k``, if they differ)
@@ -638,15 +639,13 @@ class EpisodeRecorder:
                 static=True)
             rec.send_columns("/formation/scale/label", indexes=index_all,
                              columns=rr.Points3D.columns(positions=label_at, labels=label_text))
-            rec.log("/formation/axes", rr.Arrows3D.from_fields(
-                labels=["+x", "+y", "+z"], colors=[[120, 120, 120]] * 3,
-                radii=rr.Radius.ui_points(1.0)), static=True)
-            rec.send_columns("/formation/axes", indexes=index_all,
-                             columns=rr.Arrows3D.columns(
-                                 vectors=np.concatenate([0.45 * r * np.eye(3) for r in current])
-                             ).partition(np.full(steps + 1, 3)))
+            # the axes show directions only: drawn in the view's units (the longest length
+            # now is 1), unscaled
+            rec.log("/formation/axes", rr.Arrows3D(
+                vectors=0.45 * np.eye(3), labels=["+x", "+y", "+z"],
+                colors=[[120, 120, 120]] * 3, radii=rr.Radius.ui_points(1.0)), static=True)
             for entity in ("/formation/subsatellites", "/formation/tethers",
-                           "/formation/spin_plane", "/formation/scale", "/formation/axes"):
+                           "/formation/spin_plane", "/formation/scale"):
                 rec.send_columns(entity, indexes=index_all,
                                  columns=rr.Transform3D.columns(scale=zoom))
             # --- events: the story (start, waypoints, slack, governor) and the end
