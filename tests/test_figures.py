@@ -23,6 +23,47 @@ def test_quick_figures_written_as_png(tmp_path):
     assert paths == [out / "fig04.png", out / "fig08.png", out / "fig08_d.png"]
     for path in paths:
         _check_png(path)
+        pdf = path.with_suffix(".pdf").read_bytes()  # a vector copy beside each PNG
+        assert pdf[:5] == b"%PDF-" and len(pdf) > 5_000
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [p.name for p in paths] + [p.with_suffix(".pdf").name for p in paths])
+
+
+@pytest.mark.slow  # the whole spans (~15 s): the quick ones end before the marks
+def test_every_mark_is_named_and_angles_have_no_offset():
+    """Each panel that draws the end of the law, the first slack and the shade after it names
+    them in its own legend (a panel shown alone explains its marks), and no degree axis
+    carries an offset or an exponent (fig11 and fig12; fig11 has all three marks in four
+    panels, fig12 the law's end in four)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = figures._Runs("corrected", False)
+    for name, slack in (("fig11", True), ("fig12", False)):
+        fig = figures.FIGURES[name](plt, runs)
+        try:
+            fig.canvas.draw()
+            marked = [ax for ax in fig.axes
+                      if "end of the length law" in ax.get_legend_handles_labels()[1]]
+            assert len(marked) == 4, name
+            assert all(("first slack" in ax.get_legend_handles_labels()[1]) == slack
+                       for ax in marked), name
+            for ax in fig.axes:
+                labels = ax.get_legend_handles_labels()[1]
+                lines = [ln for ln in ax.get_lines() if ln.get_linestyle() in ("--", ":")
+                         and ln.get_xdata()[0] == ln.get_xdata()[-1]]  # vertical marks
+                if any(ln.get_linestyle() == "--" for ln in lines):
+                    assert "end of the length law" in labels, (name, ax.get_title())
+                if any(ln.get_linestyle() == ":" for ln in lines):
+                    assert {"first slack", "after it: the taut model does not hold"} \
+                        <= set(labels), (name, ax.get_title())
+                for axis, label in ((ax.xaxis, ax.get_xlabel()), (ax.yaxis, ax.get_ylabel())):
+                    if "[deg]" in label:
+                        assert axis.get_major_formatter().get_offset() == "", (name, label)
+        finally:
+            plt.close(fig)
 
 
 @pytest.mark.slow  # default suite: about 2 minutes

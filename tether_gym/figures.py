@@ -226,13 +226,21 @@ def _legend(ax, ncol: int = 2, **kw) -> None:
 
 
 def _mark_law(ax, s: _Series) -> None:
-    """Dashed line at the end of the length law, dotted red at the first sampled slack."""
+    """Dashed line at the end of the length law, dotted red at the first sampled slack and a
+    red shade after it (the taut-tether model no longer holds there), each named in the
+    panel's legend (once per panel), so that a panel shown alone explains its marks."""
+    seen = set(ax.get_legend_handles_labels()[1])
     if s.t_switch is not None:
-        ax.axvline(units.tau_to_days(s.t_switch), color="0.5", ls="--", lw=0.8)
+        label = "end of the length law"
+        ax.axvline(units.tau_to_days(s.t_switch), color="0.5", ls="--", lw=0.8,
+                   label=None if label in seen else label)
     if s.t_slack is not None:  # beyond it the taut-tether model no longer holds
-        ax.axvline(units.tau_to_days(s.t_slack), color="tab:red", ls=":", lw=1.0)
+        label = "first slack"
+        ax.axvline(units.tau_to_days(s.t_slack), color="tab:red", ls=":", lw=1.0,
+                   label=None if label in seen else label)
+        label = "after it: the taut model does not hold"
         ax.axvspan(units.tau_to_days(s.t_slack), ax.get_xlim()[1], color="tab:red",
-                   alpha=0.06, lw=0)
+                   alpha=0.06, lw=0, label=None if label in seen else label)
 
 
 def _orbit3d(fig, pos, runs: Iterable[tuple[str, _Series]], title: str):
@@ -247,6 +255,11 @@ def _orbit3d(fig, pos, runs: Iterable[tuple[str, _Series]], title: str):
     ax.tick_params(labelsize=7, pad=1)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(_max_n_locator(4))
+    # the layout does not count a 3D panel's z label: without room between the columns it
+    # runs into the next panel's y label
+    engine = fig.get_layout_engine()
+    if engine is not None and hasattr(engine, "set"):
+        engine.set(wspace=0.12)
     ax.set_title(title)
     _legend(ax, ncol=1)
     return ax
@@ -276,14 +289,52 @@ def _spin_panel(ax, runs, title="b) in-plane tether angular velocities"):
     _legend(ax)
 
 
+def _plain_angles(ax, axis: str = "y") -> None:
+    """Degrees as plain numbers: no offset or exponent above an angle axis."""
+    from matplotlib.ticker import ScalarFormatter
+
+    fmt = ScalarFormatter(useOffset=False)
+    fmt.set_scientific(False)
+    (ax.yaxis if axis == "y" else ax.xaxis).set_major_formatter(fmt)
+
+
+#: a series that changes sign more often than this per plotted curve is drawn as its
+#: envelope (a line through thousands of oscillations renders as a solid aliased block)
+ENVELOPE_SIGN_CHANGES = 400
+ENVELOPE_BINS = 600
+
+
+def _plot_or_envelope(ax, days, values, **kw) -> None:
+    """``values`` over ``days`` as a line, or, if it oscillates faster than the plot can
+    show (:data:`ENVELOPE_SIGN_CHANGES`), as its min-max band over :data:`ENVELOPE_BINS`
+    equal spans of time (the label says so)."""
+    centred = values - np.median(values)
+    if np.count_nonzero(np.diff(np.sign(centred)) != 0) <= ENVELOPE_SIGN_CHANGES:
+        ax.plot(days, values, lw=0.9, **kw)
+        return
+    edges = np.linspace(days[0], days[-1], ENVELOPE_BINS + 1)
+    idx = np.clip(np.searchsorted(edges, days, side="right") - 1, 0, ENVELOPE_BINS - 1)
+    lo = np.full(ENVELOPE_BINS, np.inf)
+    hi = np.full(ENVELOPE_BINS, -np.inf)
+    np.minimum.at(lo, idx, values)
+    np.maximum.at(hi, idx, values)
+    keep = np.isfinite(lo)
+    mid = 0.5 * (edges[:-1] + edges[1:])
+    label = kw.pop("label", "")
+    ax.fill_between(mid[keep], lo[keep], hi[keep], lw=0.5, alpha=0.6,
+                    label=_join(label, f"min-max over each 1/{ENVELOPE_BINS} of the time"),
+                    **kw)
+
+
 def _dtheta_panel(ax, runs, title=r"c) in-plane relative angle ($\Delta\theta=\theta_2-\theta_1$)"):
     for label, s in runs:
-        ax.plot(s.days, s.dtheta_deg, lw=0.9, label=label)
+        _plot_or_envelope(ax, s.days, s.dtheta_deg, label=label)
     _mark_law(ax, runs[0][1])  # the law's end and the first run's first slack
+    _plain_angles(ax)
     ax.set_xlabel("time [days]")
     ax.set_ylabel(r"$\Delta\theta - 180°$ [deg]")
     ax.set_title(title)
-    _legend(ax, ncol=1 if len(runs) > 2 else 2)
+    _legend(ax, ncol=1)
 
 
 def _phi_portrait(ax, runs, title="d) phase portrait of out-of-plane tether librations",
@@ -297,6 +348,7 @@ def _phi_portrait(ax, runs, title="d) phase portrait of out-of-plane tether libr
                         **kw)
             else:
                 ax.plot(s.phi_deg[:, i], s.phi_rate[:, i], ls=ls, lw=0.7, **kw)
+    _plain_angles(ax, "x")
     ax.set_xlabel(r"$\phi_i$ [deg]")
     ax.set_ylabel(r"$\phi_i'$ [n]")
     ax.set_title(title)
@@ -352,7 +404,7 @@ def _fig02(plt, runs: _Runs):
         for l_km, mu_v, label in spec:
             s = runs.static(l_km, mu_v)
             ax.semilogy(s.days, np.where(s.r_km[:, 0] > 0, s.r_km[:, 0], np.nan), lw=1.0,
-                        label=f"{label}: x ($x_e$ = {s.x_e_km * 1e5:.3g} cm)")
+                        label=f"{label}: x ($x_e$ = {s.x_e_km:.3g} km)")
             ax.axhline(s.x_e_km, color=ax.lines[-1].get_color(), lw=0.6, ls=":")
         ax.set_xlabel("time [days]")
         ax.set_ylabel("parent x from L2 [km] (log)")
@@ -459,6 +511,7 @@ def _stationkeeping_figure(plt, runs: _Runs, series, orbit_title: str, periods_t
     for label, s in series:
         ax.plot(s.days, s.phi_deg[:, 0] - 90.0, lw=0.6, label=f"{label}, tether 1")
     ax.set_xlabel("time [days]")
+    _plain_angles(ax)
     ax.set_ylabel(r"$\phi_1 - 90°$ [deg]")
     ax.set_title("(added) out-of-plane angle vs time")
     _legend(ax)
@@ -601,8 +654,14 @@ def _save_panels(fig, path: Path, letters: str) -> list[Path]:
 
 
 def _save_png(fig, path: Path, bbox=None) -> None:
-    """Save at :data:`DPI`, reduced to a 256-colour palette when Pillow is there (4x smaller);
-    ``bbox`` (inches) saves that region only."""
+    """Save at :data:`DPI`, reduced to a 256-colour palette when Pillow is there (4x smaller),
+    and the same as a vector PDF beside it (``<stem>.pdf``); ``bbox`` (inches) saves that
+    region only.  Both are written to a temporary name and renamed over the target."""
+    from tether_gym.io import atomic_path
+
+    with atomic_path(path.with_suffix(".pdf")) as tmp_pdf:
+        fig.savefig(tmp_pdf, format="pdf", bbox_inches=bbox,
+                    metadata={"CreationDate": None, "ModDate": None})
     buf = io.BytesIO()
     fig.savefig(buf, dpi=DPI, format="png", bbox_inches=bbox)
     try:
@@ -620,7 +679,8 @@ def _save_png(fig, path: Path, bbox=None) -> None:
 
 def write_figures(outdir, equations: str = "corrected", figures=None,
                   quick: bool = False) -> list[Path]:
-    """Compute and write the paper's Figs. 2-12 as PNGs; returns the paths written.
+    """Compute and write the paper's Figs. 2-12 as PNGs, each with a PDF beside it; returns
+    the PNG paths written.
 
     Args:
         outdir: directory for ``figNN.png`` (created if needed), and the single panels of
