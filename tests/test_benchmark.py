@@ -52,10 +52,35 @@ def test_learning_curves_png(tmp_path):
         fake_run(tmp_path, "HaloRetrieval", "sac", seed, 0.5, 5.0,
                  [(0, 0.5, 0.0, 0.2), (500, 60.0, 0.25, 2.0), (1000, 120.0, 0.5, 5.0)])
     out = benchmark.plot_curves(benchmark.read_runs(tmp_path), "HaloRetrieval",
-                                tmp_path / "curve.png")
+                                tmp_path / "curve.png", controller={"success": 1.0,
+                                                                    "return": 10.5})
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert out.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-"
     assert benchmark.plot_curves([], "HaloRetrieval", tmp_path / "none.png") is None
     assert not (tmp_path / "none.png").exists()
+
+
+def test_learning_curves_show_each_seed_the_mean_the_goal_and_the_controller(tmp_path):
+    """Each seed's line and their mean against env steps; each seed against wall-clock
+    minutes; the goal (90 % on the retrieval) and the controller as horizontal lines."""
+    for seed in range(2):
+        fake_run(tmp_path, "HaloRetrieval", "ppo", seed, 0.5, 5.0,
+                 [(0, 0.5, 0.0, 0.2), (500, 60.0 * (seed + 1), 0.25 * seed, 2.0),
+                  (1000, 120.0 * (seed + 1), 0.5, 5.0)])
+    fig = benchmark.curves_figure(benchmark.read_runs(tmp_path), "HaloRetrieval",
+                                  controller={"success": 1.0, "return": 10.5})
+    steps_ax, minutes_ax = fig.axes[0], fig.axes[1]
+    lines = {ln.get_label(): ln for ln in steps_ax.get_lines()}
+    assert {"ppo, each seed", "ppo, mean of 2 seeds", "goal: 90 %",
+            "classical controller"} <= set(lines)
+    np.testing.assert_allclose(lines["ppo, mean of 2 seeds"].get_ydata(), [0.0, 12.5, 50.0])
+    assert list(lines["goal: 90 %"].get_ydata()) == [90.0, 90.0]
+    assert list(lines["classical controller"].get_ydata()) == [100.0, 100.0]
+    seeds = [ln for ln in minutes_ax.get_lines() if ln.get_linestyle() == "-"]
+    assert sorted(tuple(ln.get_xdata()) for ln in seeds) == [(0.5 / 60, 1.0, 2.0),
+                                                             (0.5 / 60, 2.0, 4.0)]
+    returns = {ln.get_label(): ln for ln in fig.axes[2].get_lines()}
+    assert list(returns["classical controller"].get_ydata()) == [10.5, 10.5]
 
 
 def test_report_writes_table_and_readme_section(tmp_path):

@@ -183,7 +183,8 @@ def baseline_rows(task: str, n_episodes: int = 100, seed: int = 10_000,
         rows.append({"task": task, "policy": name, "seeds": "—",
                      "success": f"{100 * ev.success_rate:.0f} %",
                      "return": f"{r.mean():.3f} ± {r.std():.3f} (episodes)",
-                     "env_steps": "—", "wall_time": "—", "_success": ev.success_rate})
+                     "env_steps": "—", "wall_time": "—", "_success": ev.success_rate,
+                     "_return": float(r.mean())})
     return rows
 
 
@@ -256,51 +257,95 @@ def table_csv(rows_by_task: Mapping[str, list[dict[str, Any]]]) -> str:
     return buf.getvalue()
 
 
-def plot_curves(runs: Sequence[Run], task: str, path: Path, version: int = 1) -> Path | None:
-    """Success rate and mean return on the validation seeds against env steps."""
+#: the success goal of each task's from-scratch agents (mean over three training seeds, on
+#: held-out seeds), drawn on the curves
+SUCCESS_GOAL = {"HaloStationkeeping": 90.0, "HaloRetrieval": 90.0,
+                "L2StaticReconfiguration": 90.0, "HaloDeployment": 50.0,
+                "HaloStationkeepingSRP": 90.0}
+
+
+def plot_curves(runs: Sequence[Run], task: str, path: Path, version: int = 1,
+                controller: dict[str, float] | None = None) -> Path | None:
+    """:func:`curves_figure` written to ``path`` (PNG) and a PDF beside it; None (nothing
+    written) if ``task`` has no finished run with a curve."""
+    from tether_gym.figures import _pyplot
+    from tether_gym.io import atomic_path
+
+    fig = curves_figure(runs, task, version, controller)
+    if fig is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    with atomic_path(path.with_suffix(".pdf")) as tmp:
+        fig.savefig(tmp, format="pdf", metadata={"CreationDate": None, "ModDate": None})
+    _pyplot().close(fig)
+    return path
+
+
+def curves_figure(runs: Sequence[Run], task: str, version: int = 1,
+                  controller: dict[str, float] | None = None):
+    """Success rate and mean return on the validation seeds against env steps (left) and
+    wall-clock minutes (right, where off-policy runs of few steps are readable beside PPO):
+    each training seed's line, thin, and their mean, thick, per algorithm; the task's
+    success goal (:data:`SUCCESS_GOAL`) and, if given, the classical controller's success and
+    return (``controller``: ``{"success": [0, 1], "return": ...}``) as horizontal lines.
+    None if ``task`` has no finished run with a curve."""
     from tether_gym.figures import _pyplot
 
     group = [r for r in runs if r.task == task and r.curve and r.finished]
     if not group:
         return None
     plt = _pyplot()
-    # one column, 5.5 in at 150 dpi (825 px): shown at its own size in the README, so its
-    # 8 pt text stays ~17 px high
-    fig, axes = plt.subplots(2, 1, figsize=(5.5, 6.4), dpi=150, constrained_layout=True,
-                             sharex=True)
-    colors = {"ppo": "tab:blue", "sac": "tab:orange", "td3": "tab:green"}
+    # two columns, 8.25 in at 100 dpi (825 px): shown at its own size in the README
+    fig, axes = plt.subplots(2, 2, figsize=(8.25, 6.4), dpi=100, constrained_layout=True,
+                             sharey="row")
+    colors = {"ppo": "tab:blue", "sac": "tab:orange", "td3": "tab:green", "tqc": "tab:purple"}
     for algo in sorted({r.algo for r in group}):
-        mine = [r for r in group if r.algo == algo]
-        grid = np.array(sorted({row["num_timesteps"] for r in mine for row in r.curve}))
-        for ax, key, scale in ((axes[0], "success_rate", 100.0), (axes[1], "return_mean", 1.0)):
+        mine = sorted((r for r in group if r.algo == algo), key=lambda r: r.seed)
+        color = colors.get(algo)
+        grid = np.array(sorted({row["num_timesteps"] for r in mine for row in r.curve}),
+                        dtype=float)
+        for row_axes, key, scale in ((axes[0], "success_rate", 100.0),
+                                     (axes[1], "return_mean", 1.0)):
             ys = []
-            for r in mine:
+            for k, r in enumerate(mine):
                 x = np.array([row["num_timesteps"] for row in r.curve], dtype=float)
+                minutes = np.array([row["time_s"] for row in r.curve], dtype=float) / 60.0
                 y = np.array([row[key] for row in r.curve], dtype=float) * scale
+                label = f"{algo}, each seed" if k == 0 and len(mine) > 1 else None
+                for ax, xs in ((row_axes[0], x), (row_axes[1], minutes)):
+                    ax.plot(xs, y, color=color, lw=0.8, alpha=0.45,
+                            label=label if len(mine) > 1 else f"{algo}, seed {r.seed}")
                 ys.append(np.interp(grid, x, y, right=np.nan))
-            ys = np.array(ys)
-            mean = np.nanmean(ys, axis=0)
-            seeds = f"{len(mine)} seed" + ("s" if len(mine) > 1 else "")
-            ax.plot(grid, mean, color=colors.get(algo), label=f"{algo} ({seeds})")
             if len(mine) > 1:
-                ax.fill_between(grid, np.nanmin(ys, axis=0), np.nanmax(ys, axis=0),
-                                color=colors.get(algo), alpha=0.2, linewidth=0)
-    axes[0].set_ylabel("success on validation seeds [%]")
-    axes[0].set_ylim(-3, 103)
-    axes[1].set_ylabel("mean return")
-    axes[1].set_xlabel("env steps")
-    for ax in axes:
+                mean = np.nanmean(np.array(ys), axis=0)
+                row_axes[0].plot(grid, mean, color=color, lw=2.0,
+                                 label=f"{algo}, mean of {len(mine)} seeds")
+    goal = SUCCESS_GOAL.get(task)
+    for ax in axes[0]:
+        if goal is not None:
+            ax.axhline(goal, color="tab:red", ls="--", lw=1.0, label=f"goal: {goal:.0f} %")
+        if controller is not None:
+            ax.axhline(100.0 * controller["success"], color="k", ls=":", lw=1.0,
+                       label="classical controller")
+    if controller is not None:
+        for ax in axes[1]:
+            ax.axhline(controller["return"], color="k", ls=":", lw=1.0,
+                       label="classical controller")
+    axes[0][0].set_ylabel("success on validation seeds [%]")
+    axes[0][0].set_ylim(-3, 103)
+    axes[1][0].set_ylabel("mean return")
+    axes[1][0].set_xlabel("env steps")
+    axes[1][1].set_xlabel("wall-clock minutes")
+    for ax in axes.flat:
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", frameon=False)
-    fig.suptitle(f"{task}-v{version}: from-scratch agents\n(line: mean over training seeds; band: "
-                 "min-max)", fontsize=10)
-    from tether_gym.io import atomic_path
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
-    return path
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, frameon=False, fontsize=8)
+    fig.suptitle(f"{task}-v{version}: from-scratch agents, validation seeds 5000-5031 (thin: "
+                 "each training seed; thick: their mean;\nclassical controller and goal: "
+                 "held-out seeds 10000-10099)", fontsize=9)
+    return fig
 
 
 def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
@@ -317,10 +362,13 @@ def report(runs_dir: Path = DEFAULT_RUNS, out_dir: Path = DEFAULT_OUT,
     rows_by_task: dict[str, list[dict[str, Any]]] = {}
     for task in tasks:
         rows = baseline_rows(task, version=version) if baselines else []
+        controller = next(({"success": r["_success"], "return": r["_return"]}
+                           for r in rows if r["policy"] == "classical"), None)
         rows += agent_rows([r for r in runs if r.task == task])
         rows_by_task[task] = rows
         try:
-            plot_curves(runs, task, figures_dir / f"benchmark{tag}_{task}.png", version)
+            plot_curves(runs, task, figures_dir / f"benchmark{tag}_{task}.png", version,
+                        controller)
         except ImportError as exc:
             print(f"no learning curves: {exc}")
     text = table_markdown(rows_by_task).replace("benchmark_<task>.png",
