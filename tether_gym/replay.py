@@ -266,10 +266,13 @@ def episode_story(cfg, infos: list[dict], status: str) -> list[tuple[int, str, s
             end = j
             while end + 1 <= steps and governed[end + 1]:
                 end += 1
-            events.append((j, "INFO", f"tension governor engaged at {_day(t[j])}"))
-            if end < steps or not governed[steps]:
+            if end == j:
+                events.append((j, "INFO", f"tension governor engaged at {_day(t[j])} "
+                                          "(1 step)"))
+            else:
+                events.append((j, "INFO", f"tension governor engaged at {_day(t[j])}"))
                 events.append((end, "INFO", f"tension governor released at {_day(t[end])} "
-                                            f"({end - j + 1} step(s) engaged)"))
+                                            f"({end - j + 1} steps engaged)"))
             j = end + 1
         else:
             j += 1
@@ -371,7 +374,7 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
                                   1.6 * formation_radius],
                         look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 0.0, 1.0])),
                          rrb.TextLogView(name="events", origin="/events"),
-                         row_shares=[5, 5, 1.5]),
+                         row_shares=[4.5, 4.5, 2.5]),
             series, column_shares=[2, 3]),
         rrb.TimePanel(timeline="step", fps=max(1.0, steps / PLAY_SECONDS),
                       state="collapsed"),
