@@ -457,6 +457,11 @@ def test_the_l2_recording_frames_its_orbit_and_keeps_the_panels_that_apply(tmp_p
     assert any(n.startswith("orbit [1 km]") for n in names)
     assert not any("halo" in n for n in names) and not any("spin" in n for n in names)
     assert "/series/halo_deviation_km/success_limit" not in series
+    # the orbit camera stands about 2.6 extents from L2, in the view's units (km here)
+    eyes = sorted(np.linalg.norm(cols["EyeControls3D:position"].to_pylist()[0][0])
+                  for cols in bp.values() if "EyeControls3D:position" in cols)
+    assert any(e == pytest.approx(2.62 * extent, rel=0.01) for e in eyes), (eyes, extent)
+    assert extent >= 1.0  # never the centimetres of the track
     schedule = [v[0] for v in series["/series/tether_length_m/schedule"]["Scalars:scalars"]]
     assert schedule[0] == pytest.approx(10_000.0) and schedule[-1] > schedule[0]
 
