@@ -477,3 +477,29 @@ def test_a_halo_recording_keeps_every_panel(recording):
     series = read_series(path)
     limit = series["/series/phi_deviation_deg/success_limit_upper"]["Scalars:scalars"]
     assert [v[0] for v in limit] == [20.0] * 6  # the task's max |phi - 90 deg|
+
+
+def test_the_tension_plot_clips_spikes_so_slack_stays_visible(tmp_path):
+    """A tension spike (the deployment starts at ~11 times its median tension under the
+    controller, 182 nN against 16) would flatten the rest: the plot's range stops at 3 x the
+    90th percentile and starts a little below zero, and its title says so."""
+    from tether_gym.agents.evaluate import make_policy
+    from tether_gym.replay import tension_view_range
+
+    assert tension_view_range(np.array([[1.0, 2.0], [3.0, 4.0]])) is None  # no spike
+    lo, hi = tension_view_range(np.r_[np.linspace(10.0, 20.0, 99), 1000.0])
+    assert hi == pytest.approx(3.0 * np.percentile(np.r_[np.linspace(10.0, 20.0, 99), 1000.0],
+                                                   90)) and lo == pytest.approx(-0.05 * hi)
+    env = gym.make(resolve_env_id("HaloDeployment"))
+    path = tmp_path / "deploy.rrd"
+    record_episode(make_policy("classical", env.unwrapped.config), "HaloDeployment", path,
+                   seed=10_000)
+    tension = np.array([v[0] for v in read_series(path)[
+        "/series/tension_nanonewton/tether_1"]["Scalars:scalars"]])
+    bp = _blueprint_columns(path)
+    views = {str(cols["ViewBlueprint:display_name"].to_pylist()[0][0]): e
+             for e, cols in bp.items() if "ViewBlueprint:display_name" in cols}
+    (name,) = [n for n in views if n.startswith("tension [nN]")]
+    assert "clipped" in name
+    (rng,) = bp[f"{views[name]}/ScalarAxis"]["ScalarAxis:range"].to_pylist()
+    assert tension.max() > rng[0][1] > 4 * np.median(tension) and rng[0][0] < 0.0

@@ -196,6 +196,26 @@ def halo_title(cfg) -> str:
     return "distance from the halo [km]"
 
 
+#: the tension plot's top is this many times the episode's 90th percentile of the tensions
+#: (when the largest is above that): a reel-in spike of 100 times the typical tension would
+#: flatten the rest, and a slack tether (tension 0) must stay visible
+TENSION_VIEW_FACTOR = 3.0
+
+
+def tension_view_range(tension_nn: np.ndarray) -> tuple[float, float] | None:
+    """The tension plot's y range [nN] (None: the data's own): from a little below zero (or
+    the lowest tension) to :data:`TENSION_VIEW_FACTOR` x the 90th percentile, when spikes
+    reach above that."""
+    values = np.asarray(tension_nn, dtype=float)
+    values = values[np.isfinite(values)]
+    if not values.size:
+        return None
+    top = TENSION_VIEW_FACTOR * float(np.percentile(values, 90))
+    if top <= 0.0 or float(values.max()) <= top:
+        return None
+    return (min(float(values.min()), 0.0) - 0.05 * top, top)
+
+
 def limit_notes(cfg) -> dict[str, str]:
     """The success criterion's limit of each plotted quantity (its info key), as a panel
     title names it."""
@@ -306,7 +326,8 @@ def _is_end(text: str) -> bool:
 def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0,
               *, panels: dict[str, bool] | None = None, halo: str = "distance from the halo [km]",
               steps: int = 0, orbit_unit_km: float = ORBIT_UNIT_KM,
-              limits: dict[str, str] | None = None):
+              limits: dict[str, str] | None = None,
+              tension_range: tuple[float, float] | None = None):
     """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
     formation (3D, with scale bars) on the left, a grid of time series on the right (one
     quantity per plot, over the whole episode; only the ``panels`` of :func:`task_panels`
@@ -315,7 +336,8 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     in about 20 s.  The 3D cameras look at L2 and at the parent from above the x-z plane, at
     ``orbit_extent`` [``orbit_unit_km``] and ``formation_radius`` (the orbit's and the
     formation's sizes; the formation's entities are scaled to a unit radius).  ``limits``
-    adds the success criterion's limit of a quantity (its info key) to its panel's title."""
+    adds the success criterion's limit of a quantity (its info key) to its panel's title;
+    ``tension_range`` [nN] fixes the tension plot's y range (:func:`tension_view_range`)."""
     import rerun.blueprint as rrb
 
     panels = {"spin": True, "spacing": n_tethers > 1, "halo": True} if panels is None \
@@ -325,10 +347,11 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     whole_episode = rrb.TimeAxis(view_range=rrb.TimeRange(
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
 
-    def plot(title: str, *paths: str, corner="RightBottom"):
+    def plot(title: str, *paths: str, corner="RightBottom", y_range=None):
+        axis_y = None if y_range is None else rrb.ScalarAxis(range=y_range)
         return rrb.TimeSeriesView(name=title, origin="/series",
                                   contents=[f"+ {p}/**" for p in paths], axis_x=whole_episode,
-                                  plot_legend=rrb.PlotLegend(corner=corner))
+                                  axis_y=axis_y, plot_legend=rrb.PlotLegend(corner=corner))
 
     t = {key: f"/series/{name}" for key, (name, _, _) in TETHER_SERIES.items()}
     titles = {key: title + (f"; {limits[key]}" if key in limits else "")
@@ -339,7 +362,9 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     plots = [
         plot(titles["tether_length_m"], t["tether_length_m"], corner="RightTop"),
         plot(titles["tether_rate_m_s"], t["tether_rate_m_s"]),
-        plot(titles["tension_newton"], t["tension_newton"], corner="RightTop"),
+        plot(titles["tension_newton"] if tension_range is None
+             else f"{titles['tension_newton']}; spikes above {tension_range[1]:,.3g} clipped",
+             t["tension_newton"], corner="RightTop", y_range=tension_range),
     ]
     if panels.get("spin", True):
         plots.append(plot(titles["tether_spin_nmean"], t["tether_spin_nmean"],
@@ -485,7 +510,10 @@ class EpisodeRecorder:
             rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
             rec.save(tmp, default_blueprint=blueprint(
                 n, extent, 1.0, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps,
-                orbit_unit_km=unit_km, limits=limit_notes(cfg)))
+                orbit_unit_km=unit_km, limits=limit_notes(cfg),
+                tension_range=tension_view_range(
+                    1e9 * np.stack([np.asarray(i["tension_newton"], dtype=float)
+                                    for i in infos]))))
             # --- time series: /series/<quantity_unit>/tether_<k>, in display units
             for key, (name, factor, _) in TETHER_SERIES.items():
                 values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
