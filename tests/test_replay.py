@@ -503,3 +503,25 @@ def test_the_tension_plot_clips_spikes_so_slack_stays_visible(tmp_path):
     assert "clipped" in name
     (rng,) = bp[f"{views[name]}/ScalarAxis"]["ScalarAxis:range"].to_pylist()
     assert tension.max() > rng[0][1] > 4 * np.median(tension) and rng[0][0] < 0.0
+
+
+def test_legends_go_where_the_data_is_not(recording):
+    """The viewer draws a legend inside its plot: each goes to the corner whose legend-sized
+    box holds the fewest points (a rising line: top left; a falling one: top right)."""
+    from tether_gym.replay import free_corner
+
+    rising = np.linspace(0.0, 1.0, 100)
+    assert free_corner(rising) == "LeftTop"
+    assert free_corner(rising[::-1]) == "RightTop"
+    assert free_corner(np.column_stack([rising, rising[::-1]])) in ("LeftTop", "RightTop")
+    assert free_corner(np.full(10, np.nan)) == "RightTop"
+    # the recording's length plot (the deployment's lengths rise): its legend at top left
+    path, _ = recording
+    bp = _blueprint_columns(path)
+    views = {str(cols["ViewBlueprint:display_name"].to_pylist()[0][0]): e
+             for e, cols in bp.items() if "ViewBlueprint:display_name" in cols}
+    legend = bp[f"{views['tether length [m]']}/PlotLegend"]
+    from rerun.blueprint.components import Corner2D
+
+    corner = legend["PlotLegend:corner"].to_pylist()[0][0]
+    assert corner == Corner2D.LeftTop.value, corner

@@ -216,6 +216,34 @@ def tension_view_range(tension_nn: np.ndarray) -> tuple[float, float] | None:
     return (min(float(values.min()), 0.0) - 0.05 * top, top)
 
 
+#: the share of a plot's width and height a legend covers, for :func:`free_corner`
+LEGEND_BOX = (0.4, 0.4)
+CORNERS = ("RightTop", "LeftTop", "RightBottom", "LeftBottom")
+
+
+def free_corner(values, y_range: tuple[float, float] | None = None) -> str:
+    """The corner of a plot whose legend-sized box (:data:`LEGEND_BOX` of the width and the
+    height) holds the fewest of its points: ``values`` (T, k), one column per line over the
+    episode's steps, the y range the plot shows (default the data's); ties go in
+    :data:`CORNERS` order.  The viewer draws a legend inside the plot, so it goes where the
+    data is not."""
+    v = np.asarray(values, dtype=float)
+    if v.ndim == 1:
+        v = v[:, None]
+    finite = np.isfinite(v)
+    if not finite.any():
+        return CORNERS[0]
+    lo, hi = y_range if y_range is not None else (float(v[finite].min()), float(v[finite].max()))
+    span = hi - lo if hi > lo else 1.0
+    x = np.broadcast_to(np.linspace(0.0, 1.0, len(v))[:, None], v.shape)[finite]
+    y = ((v - lo) / span)[finite]
+    w, h = LEGEND_BOX
+    boxes = {"RightTop": (x >= 1 - w) & (y >= 1 - h), "LeftTop": (x <= w) & (y >= 1 - h),
+             "RightBottom": (x >= 1 - w) & (y <= h), "LeftBottom": (x <= w) & (y <= h)}
+    counts = {c: int(np.count_nonzero(boxes[c])) for c in CORNERS}
+    return min(CORNERS, key=lambda c: (counts[c], CORNERS.index(c)))
+
+
 def limit_notes(cfg) -> dict[str, str]:
     """The success criterion's limit of each plotted quantity (its info key), as a panel
     title names it."""
@@ -327,7 +355,8 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
               *, panels: dict[str, bool] | None = None, halo: str = "distance from the halo [km]",
               steps: int = 0, orbit_unit_km: float = ORBIT_UNIT_KM,
               limits: dict[str, str] | None = None,
-              tension_range: tuple[float, float] | None = None):
+              tension_range: tuple[float, float] | None = None,
+              corners: dict[str, str] | None = None):
     """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
     formation (3D, with scale bars) on the left, a grid of time series on the right (one
     quantity per plot, over the whole episode; only the ``panels`` of :func:`task_panels`
@@ -337,12 +366,15 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     ``orbit_extent`` [``orbit_unit_km``] and ``formation_radius`` (the orbit's and the
     formation's sizes; the formation's entities are scaled to a unit radius).  ``limits``
     adds the success criterion's limit of a quantity (its info key) to its panel's title;
-    ``tension_range`` [nN] fixes the tension plot's y range (:func:`tension_view_range`)."""
+    ``tension_range`` [nN] fixes the tension plot's y range (:func:`tension_view_range`);
+    ``corners`` puts each plot's legend (by its quantity's info key, ``"shaping"`` and
+    ``"return"`` for the reward's) in a corner away from the data (:func:`free_corner`)."""
     import rerun.blueprint as rrb
 
     panels = {"spin": True, "spacing": n_tethers > 1, "halo": True} if panels is None \
         else panels
     limits = limits or {}
+    corners = corners or {}
 
     whole_episode = rrb.TimeAxis(view_range=rrb.TimeRange(
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()))
@@ -359,27 +391,34 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
     if "halo_deviation_km" in limits:
         halo = f"{halo}; {limits['halo_deviation_km']}"
     g = {key: (title, f"/series/{name}") for key, (name, _, title, _) in SCALAR_SERIES.items()}
+    c = {"tether_length_m": "RightTop", "tether_rate_m_s": "RightBottom",
+         "tension_newton": "RightTop", "tether_spin_nmean": "LeftTop",
+         "phi_deviation_deg": "RightBottom", "spacing_error_deg": "RightBottom",
+         "halo_deviation_km": "LeftTop", "thrust_newton": "RightBottom",
+         "delta_v_m_s": "LeftTop", "shaping": "LeftBottom", "return": "LeftTop", **corners}
     plots = [
-        plot(titles["tether_length_m"], t["tether_length_m"], corner="RightTop"),
-        plot(titles["tether_rate_m_s"], t["tether_rate_m_s"]),
+        plot(titles["tether_length_m"], t["tether_length_m"], corner=c["tether_length_m"]),
+        plot(titles["tether_rate_m_s"], t["tether_rate_m_s"], corner=c["tether_rate_m_s"]),
         plot(titles["tension_newton"] if tension_range is None
              else f"{titles['tension_newton']}; spikes above {tension_range[1]:,.3g} clipped",
-             t["tension_newton"], corner="RightTop", y_range=tension_range),
+             t["tension_newton"], corner=c["tension_newton"], y_range=tension_range),
     ]
     if panels.get("spin", True):
         plots.append(plot(titles["tether_spin_nmean"], t["tether_spin_nmean"],
-                          corner="LeftTop"))
-    plots.append(plot(titles["phi_deviation_deg"], t["phi_deviation_deg"]))
+                          corner=c["tether_spin_nmean"]))
+    plots.append(plot(titles["phi_deviation_deg"], t["phi_deviation_deg"],
+                      corner=c["phi_deviation_deg"]))
     if panels.get("spacing", n_tethers > 1):
-        plots.append(plot(titles["spacing_error_deg"], t["spacing_error_deg"]))
+        plots.append(plot(titles["spacing_error_deg"], t["spacing_error_deg"],
+                          corner=c["spacing_error_deg"]))
     if panels.get("halo", True):
-        plots.append(plot(halo, g["halo_deviation_km"][1], corner="LeftTop"))
+        plots.append(plot(halo, g["halo_deviation_km"][1], corner=c["halo_deviation_km"]))
     plots += [
-        plot(*g["thrust_newton"]),
-        plot(*g["delta_v_m_s"], corner="LeftTop"),
-        plot("reward: shaping terms per step", "/series/reward/shaping", corner="LeftBottom"),
+        plot(*g["thrust_newton"], corner=c["thrust_newton"]),
+        plot(*g["delta_v_m_s"], corner=c["delta_v_m_s"]),
+        plot("reward: shaping terms per step", "/series/reward/shaping", corner=c["shaping"]),
         plot("return so far; alive, success, end", "/series/return",
-             "/series/reward/events", corner="LeftTop"),
+             "/series/reward/events", corner=c["return"]),
     ]
     series = rrb.Grid(*plots, grid_columns=3)
     return rrb.Blueprint(
@@ -503,6 +542,23 @@ class EpisodeRecorder:
         parent = parent_km / unit_km
         extent = extent_km / unit_km
         story = episode_story(cfg, infos, status)
+        tension_range = tension_view_range(
+            1e9 * np.stack([np.asarray(i["tension_newton"], dtype=float) for i in infos]))
+        corners = {}
+        for key, (_, factor, _) in TETHER_SERIES.items():
+            values = np.stack([np.asarray(i[key], dtype=float) for i in infos]) * factor
+            if key == "tether_length_m":
+                values = np.column_stack([values, [np.asarray(i["scheduled_length_m"])[0]
+                                                   for i in infos]])
+            corners[key] = free_corner(values, tension_range if key == "tension_newton"
+                                       else None)
+        for key, (_, factor, _, _) in SCALAR_SERIES.items():
+            corners[key] = free_corner(np.array([float(i[key]) for i in infos]) * factor)
+        if steps:
+            corners["shaping"] = free_corner(np.array(
+                [[i[k] for k in core.REWARD_KEYS if k.removeprefix("reward_")
+                  not in REWARD_EVENTS] for i in infos[1:]]))
+            corners["return"] = free_corner(np.cumsum(self.rewards))
         levels = {"INFO": rr.TextLogLevel.INFO, "WARN": rr.TextLogLevel.WARN,
                   "ERROR": rr.TextLogLevel.ERROR}
         target = Path(path)
@@ -510,10 +566,8 @@ class EpisodeRecorder:
             rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
             rec.save(tmp, default_blueprint=blueprint(
                 n, extent, 1.0, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps,
-                orbit_unit_km=unit_km, limits=limit_notes(cfg),
-                tension_range=tension_view_range(
-                    1e9 * np.stack([np.asarray(i["tension_newton"], dtype=float)
-                                    for i in infos]))))
+                orbit_unit_km=unit_km, limits=limit_notes(cfg), tension_range=tension_range,
+                corners=corners))
             # --- time series: /series/<quantity_unit>/tether_<k>, in display units
             for key, (name, factor, _) in TETHER_SERIES.items():
                 values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
