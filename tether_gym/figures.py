@@ -42,7 +42,7 @@ from tether_gym.physics import eom, halo, integrate, laws, statics, units
 
 #: Equation-set label used in titles.
 EQUATION_LABELS = {"corrected": "corrected equations", "paper": "equations as printed"}
-#: Resolution of the PNGs (issue 13: at least 150 dpi, so the README's ~830 px display keeps
+#: Resolution of the PNGs (at least 150 dpi, so the README's ~830 px display keeps
 #: the legend and panel text legible; a 256-colour palette keeps each file small).
 DPI = 150
 #: Font sizes [pt]: tick labels, legends and panel titles, axis labels, figure title.
@@ -218,7 +218,7 @@ def _title(fig, text: str, equations: str) -> None:
 
 
 def _legend(ax, ncol: int = 2, **kw) -> None:
-    """The legend below the axes, outside the data (issue 13)."""
+    """The legend below the axes, outside the data."""
     if not ax.get_legend_handles_labels()[0]:
         return
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol, frameon=False,

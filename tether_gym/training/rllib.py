@@ -1,4 +1,4 @@
-"""The RLlib backend of ``python train.py --backend rllib`` (issue 15): PPO on Ray.
+"""The RLlib backend of ``python train.py --backend rllib``: PPO on Ray.
 
 Needs the optional extra, ``pip install -e ".[ray]"`` (Ray pins gymnasium 1.2.2; the package
 supports it).  Same scenario, seed, output and resume conventions as the SB3 path:

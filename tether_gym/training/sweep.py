@@ -1,5 +1,5 @@
 """``tether-gym sweep``: a grid or a search space of training and scenario settings x seeds on
-Ray Tune (issue 15).
+Ray Tune.
 
     tether-gym sweep --scenario HaloRetrieval --algo ppo --grid reward.spin_weight=0.2,2.0 \\
         --seeds 0,1 --total-timesteps 4096 --out sweeps/demo
