@@ -12,8 +12,8 @@ All times are CPU times (:func:`time.process_time`, one thread: every env here r
 on the calling thread), so a busy shared machine changes them less than wall times.  Nothing
 fails on a time: the goals are printed as PASS / MISS and the exit code is 0 either way.
 
-1. **Steps per CPU-second**, per task (``TetherGym/<Task>-v1`` of the four tasks) and per
-   action case, over whole episodes:
+1. **Steps per CPU-second**, per task (``TetherGym/<Task>-v1`` of the four tasks, or
+   ``--ids``) and per action case, over whole episodes:
 
    - ``zero``: every action component 0;
    - ``reel_out`` / ``reel_in``: +1 / -1 on every reel (saturated), thrust 0;
@@ -85,6 +85,18 @@ TASKS = ("TetherGym/HaloStationkeeping-v1", "TetherGym/HaloDeployment-v1",
          "TetherGym/HaloRetrieval-v1", "TetherGym/L2StaticReconfiguration-v1")
 CASES = ("zero", "reel_out", "reel_in", "random", "bang_bang")
 
+
+def _scenario(env_id: str) -> str:
+    """The scenario of a registered id: a task's, or a v2 task's in progress."""
+    from tether_gym.registration import PREVIEW_SCENARIOS
+
+    if env_id in SCENARIOS:
+        return SCENARIOS[env_id]
+    if env_id in PREVIEW_SCENARIOS:
+        return PREVIEW_SCENARIOS[env_id]
+    raise ValueError(f"--ids: {env_id!r} is not a task id (allowed: "
+                     f"{', '.join([*SCENARIOS, *PREVIEW_SCENARIOS])})")
+
 GOAL_STEPS_PER_CPU_S = 200.0
 GOAL_GEOMETRY_RATIO = 1.20
 PAPER_RETRIEVAL_MS = 2.5
@@ -113,7 +125,7 @@ def case_actions(case: str, rng: np.random.Generator, batch: int, n_reels: int) 
 
 def bench_vector_case(env_id: str, case: str, episodes: int, max_steps: int | None) -> dict:
     """Whole episodes of ``case`` on the native vector env (one thread), live steps only."""
-    env = TetherFormationVectorEnv(episodes, scenario=SCENARIOS[env_id],
+    env = TetherFormationVectorEnv(episodes, scenario=_scenario(env_id),
                                    autoreset_mode=AutoresetMode.DISABLED, parallel=False,
                                    max_episode_steps=max_steps)
     n = env.n_tethers
@@ -184,7 +196,7 @@ def warm_up() -> float:
     """Load (or compile) the kernels outside the timings; the wall time it took."""
     c0 = time.perf_counter()
     for env_id in TASKS:
-        env = TetherFormationVectorEnv(1, scenario=SCENARIOS[env_id],
+        env = TetherFormationVectorEnv(1, scenario=_scenario(env_id),
                                        autoreset_mode=AutoresetMode.DISABLED, parallel=False)
         env.reset(seed=0)
         for _ in range(3):
@@ -435,7 +447,15 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=None,
                     help="geometry timings per variant, best kept (default 5, --quick 3)")
     ap.add_argument("--json", metavar="PATH", help="also write the numbers as JSON to PATH")
+    ap.add_argument("--ids", nargs="+", metavar="ID", default=None,
+                    help="the task ids to time (default: the four v1 tasks; the v2 tasks in "
+                         "progress are TetherGymPreview/<Task>-v2)")
     args = ap.parse_args(argv)
+    global TASKS
+    if args.ids:
+        for env_id in args.ids:
+            _scenario(env_id)  # a clear error before any timing
+        TASKS = tuple(args.ids)
     episodes = args.episodes if args.episodes is not None else (2 if args.quick else 16)
     scalar = (args.scalar_episodes if args.scalar_episodes is not None
               else (1 if args.quick else 2))
