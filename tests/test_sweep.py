@@ -127,3 +127,16 @@ def test_optuna_search_and_rllib_trials(tmp_path):
 def test_default_scenario_is_train_py_s():
     """A bare ``tether-gym sweep`` sweeps the task ``python train.py`` trains."""
     assert sweep.build_parser().parse_args([]).scenario == Args().scenario
+
+
+def test_a_bare_exponent_on_the_command_line_is_a_number():
+    """``--set max_reel_inward_accel_m_s2=2e-10``: YAML 1.1 reads a number with an exponent
+    and no dot as a string; the flag reads it as the number, and leaves words alone."""
+    from tether_gym.overrides import parse_assignment
+
+    assert parse_assignment("max_reel_inward_accel_m_s2=2e-10") == \
+        ("max_reel_inward_accel_m_s2", 2e-10)
+    assert parse_assignment("horizon_days=1E2") == ("horizon_days", 100.0)
+    assert parse_assignment("reference=genesis_south") == ("reference", "genesis_south")
+    assert parse_assignment("name=e5") == ("name", "e5")
+    assert parse_assignment("x=2.0e-10") == ("x", 2e-10)
