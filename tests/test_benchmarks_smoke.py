@@ -12,8 +12,9 @@ import pytest
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_physics.py"
 
 
-def _load_bench():
-    spec = importlib.util.spec_from_file_location("bench_physics", _PATH)
+def _script(name: str):
+    """The benchmark script ``benchmarks/<name>.py``, loaded as a module (not a package)."""
+    spec = importlib.util.spec_from_file_location(name, _PATH.with_name(f"{name}.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -104,14 +105,6 @@ def test_bench_training_speed_quick_runs(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["speed.md"]  # no temp file left over
 
 
-def _stock_bench():
-    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
-                                                  _PATH.with_name("bench_stock_ppo.py"))
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    return bench
-
-
 def test_readme_stock_ppo_table_is_the_runs_summaries():
     """The README's CleanRL table is what ``bench_stock_ppo.py table --readme`` writes from
     the committed runs' summaries (their success rates, steps and wall times), and each
@@ -119,7 +112,7 @@ def test_readme_stock_ppo_table_is_the_runs_summaries():
     import csv
     import math
 
-    bench = _stock_bench()
+    bench = _script("bench_stock_ppo")
     repo = _PATH.parents[1]
     readme = (repo / "README.md").read_text(encoding="utf-8")
     dirs = [repo / d for d in bench.README_RUNS]
@@ -135,7 +128,7 @@ def test_readme_stock_ppo_table_is_the_runs_summaries():
 
 
 def test_bench_stock_ppo_table_needs_summaries(tmp_path, capsys):
-    bench = _stock_bench()
+    bench = _script("bench_stock_ppo")
     with pytest.raises(SystemExit):
         bench.main(["table", str(tmp_path)])
     assert "no summary.json (nor one episodes CSV) in" in capsys.readouterr().err
@@ -153,10 +146,7 @@ def test_bench_stock_ppo_refuses_other_file(tmp_path, capsys):
     anything runs (in process: nothing is trained)."""
     import hashlib
 
-    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
-                                                  _PATH.with_name("bench_stock_ppo.py"))
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = _script("bench_stock_ppo")
     fake = tmp_path / "cleanrl" / "ppo_continuous_action.py"
     fake.parent.mkdir()
     fake.write_text("print('not CleanRL')\n", encoding="utf-8")
@@ -189,10 +179,7 @@ def test_bench_stock_ppo_quick_runs(tmp_path):
     if not script.is_file():
         pytest.skip(f"no CleanRL checkout at {checkout} (set $CLEANRL; see "
                     "benchmarks/bench_stock_ppo.py for the pinned commit)")
-    spec = importlib.util.spec_from_file_location("bench_stock_ppo",
-                                                  _PATH.with_name("bench_stock_ppo.py"))
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = _script("bench_stock_ppo")
     if hashlib.sha256(script.read_bytes()).hexdigest() != bench.CLEANRL_SHA256:
         pytest.skip(f"{script} is not CleanRL's pinned file (commit {bench.CLEANRL_COMMIT})")
     out = tmp_path / "out"
@@ -216,19 +203,11 @@ def test_bench_stock_ppo_quick_runs(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # CleanRL wrote inside --out
 
 
-def _zoo_bench():
-    spec = importlib.util.spec_from_file_location("bench_rl_zoo",
-                                                  _PATH.with_name("bench_rl_zoo.py"))
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    return bench
-
-
 def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
     """The zoo's monitor files (a JSON header line, then r, l, t and the recorded
     ``is_success``) merge in time order; the last tenth rounds up (11 episodes: the last 2);
     the steps are the last ``total_timesteps`` the zoo's logger printed."""
-    bench = _zoo_bench()
+    bench = _script("bench_rl_zoo")
     for env, rows in ((0, [(1.0, 360, 5.0, "True"), (2.0, 360, 1.0, "False")]),
                       (1, [(float(k), 360, 10.0 + k, "False") for k in range(8)]
                        + [(9.0, 360, 30.0, "True")])):
@@ -255,7 +234,7 @@ def test_readme_rl_zoo_table_is_the_runs_summaries():
     import csv
     import json
 
-    bench = _zoo_bench()
+    bench = _script("bench_rl_zoo")
     repo = _PATH.parents[1]
     out = repo / "results" / "benchmark" / "rl_zoo_v2"
     readme = (repo / "README.md").read_text(encoding="utf-8")
