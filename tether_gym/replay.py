@@ -139,9 +139,6 @@ PLAY_SECONDS = 20.0
 #: a success limit is drawn as a line when the data reaches this share of it (a line far
 #: above the data would flatten it); the panel's title always names it
 LIMIT_SHOWN_FROM = 0.1
-#: the info key of each series name that has a limit line
-_INFO_OF = {"phi_deviation_deg": "phi_deviation_deg", "spacing_error_deg": "spacing_error_deg",
-            "halo_deviation_km": "halo_deviation_km", "tether_spin_nmean": "tether_spin_nmean"}
 #: the threshold lines' colour (success limits, the schedule)
 LIMIT_COLOR = (200, 40, 40)
 SCHEDULE_COLOR = (120, 120, 120)
@@ -163,16 +160,9 @@ class Predictor(Protocol):
                 deterministic: bool = False) -> tuple[np.ndarray, Any]: ...
 
 
-def _termination_text(status: str, reason: str, steps: int, time_days: float) -> tuple[str, str]:
-    """(summary reason, log line) for an episode that stopped with ``status``."""
-    when = f"step {steps} (day {time_days:.2f})"
-    if status == "terminated":
-        return reason, f"terminated: {reason} at {when}"
-    if status == "truncated":
-        return "truncated", f"truncated at the horizon: {when}"
-    if status == "max_steps":
-        return "max_steps", f"stopped after max_steps = {steps} steps (day {time_days:.2f})"
-    return status, f"recording stopped ({status}) before the episode ended: {when}"
+def _end_reason(status: str, reason: str) -> str:
+    """The summary's reason: the env's termination reason, else how the recording stopped."""
+    return reason if status == "terminated" else status
 
 
 def _km_label(km: float) -> str:
@@ -261,15 +251,17 @@ def _day(t: float) -> str:
     return f"day {t:,.1f}" if abs(t - round(t)) > 1e-9 else f"day {t:,.0f}"
 
 
-def episode_story(cfg, infos: list[dict], status: str) -> list[tuple[int, str, str]]:
-    """The events of a recorded episode, ``[(step, level, text)]`` in step order, ``level``
-    one of ``"INFO"``, ``"WARN"``, ``"ERROR"``: the start; each intermediate waypoint of the
-    schedule reached or missed at the first control step at or after it (the env's rule:
-    every length within max(``length_tolerance_m``, ``length_tolerance_fraction`` x target)),
-    or not reached before the episode ended; each tether's first slack step; each spell of the
-    tension governor (its first and its last step); the end (``infos[-1]["termination_reason"]``)
-    and, for an episode that ended, the verdict: success, or each failed criterion of
-    ``infos[-1]["success_failures"]``, one line each."""
+def episode_story(cfg, infos: list[dict], status: str
+                  ) -> tuple[list[tuple[int, str, str]], list[tuple[int, str, str]]]:
+    """The events of a recorded episode, ``(story, end)``, each ``[(step, level, text)]`` in
+    step order, ``level`` one of ``"INFO"``, ``"WARN"``, ``"ERROR"``.  The story: the start;
+    each intermediate waypoint of the schedule reached or missed at the first control step at
+    or after it (the env's rule: every length within max(``length_tolerance_m``,
+    ``length_tolerance_fraction`` x target)), or not reached before the episode ended; each
+    tether's first slack step; each spell of the tension governor (its first and its last
+    step).  The end, on the last step: how the episode ended
+    (``infos[-1]["termination_reason"]``) and, for an episode that ended, the verdict:
+    success, or each failed criterion of ``infos[-1]["success_failures"]``, one line each."""
     events: list[tuple[int, str, str]] = []
     n = cfg.n_tethers
     t = np.array([float(i["time_days"]) for i in infos])
@@ -308,47 +300,37 @@ def episode_story(cfg, infos: list[dict], status: str) -> list[tuple[int, str, s
             events.append((j, "ERROR", f"{tether_name(i)} slack at {_day(t[j])} "
                                        f"(tension {tension[j, i]:.3g} N)"))
     governed = np.array([float(i.get("governor_engaged", 0.0)) > 0.0 for i in infos])
-    j = 1
-    while j <= steps:
-        if governed[j]:
-            end = j
-            while end + 1 <= steps and governed[end + 1]:
-                end += 1
-            if end == j:
-                events.append((j, "INFO", f"tension governor engaged at {_day(t[j])} "
-                                          "(1 step)"))
-            else:
-                events.append((j, "INFO", f"tension governor engaged at {_day(t[j])}"))
-                events.append((end, "INFO", f"tension governor released at {_day(t[end])} "
-                                            f"({end - j + 1} steps engaged)"))
-            j = end + 1
+    governed[0] = False  # the reset state: no reel has flown yet
+    edges = np.diff(np.r_[False, governed, False].astype(np.int8))
+    for first, stop in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        last_step = int(stop) - 1
+        if last_step == first:
+            events.append((int(first), "INFO", f"tension governor engaged at {_day(t[first])} "
+                                               "(1 step)"))
         else:
-            j += 1
+            events.append((int(first), "INFO", f"tension governor engaged at {_day(t[first])}"))
+            if last_step < steps:  # a spell that lasts to the end is never released
+                events.append((last_step, "INFO", f"tension governor released at "
+                                                  f"{_day(t[last_step])} "
+                                                  f"({last_step - first + 1} steps engaged)"))
+    events.sort(key=lambda e: e[0])
     last = infos[-1]
     when = f"{_day(t[-1])} (step {steps})"
     if status == "terminated":
-        events.append((steps, "ERROR", f"ended early: {last['termination_reason']} at {when}"))
+        end = [(steps, "ERROR", f"ended early: {last['termination_reason']} at {when}")]
     elif status == "truncated":
-        events.append((steps, "INFO", f"reached the horizon at {when}"))
+        end = [(steps, "INFO", f"reached the horizon at {when}")]
     else:
-        events.append((steps, "INFO", f"recording stopped ({status}) at {when}, before the "
-                                      f"episode ended"))
+        end = [(steps, "INFO", f"recording stopped ({status}) at {when}, before the episode "
+                               f"ended")]
     if status in ("terminated", "truncated"):
         if bool(last.get("is_success", False)):
-            events.append((steps, "INFO", "success: every criterion of the task met"))
+            end.append((steps, "INFO", "success: every criterion of the task met"))
         else:
             failures = [f.strip() for f in str(last.get("success_failures", "")).split(",")
                         if f.strip()]
-            for failure in failures or ["(no criterion named)"]:
-                events.append((steps, "WARN", f"failed: {failure}"))
-    events.sort(key=lambda e: e[0])
-    return events
-
-
-def _is_end(text: str) -> bool:
-    """Whether a story line is the end or the verdict (logged to ``/events/termination``)."""
-    return text.startswith(("ended early", "reached the horizon", "recording stopped",
-                            "success:", "failed:"))
+            end += [(steps, "WARN", f"failed: {f}") for f in failures or ["(no criterion named)"]]
+    return events, end
 
 
 def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0,
@@ -508,8 +490,7 @@ class EpisodeRecorder:
         infos, steps = self.infos, self.steps
         n = self.base.config.n_tethers
         time_days = np.array([i["time_days"] for i in infos], dtype=float)
-        reason, _ = _termination_text(status, infos[-1]["termination_reason"], steps,
-                                         float(time_days[-1]))
+        reason = _end_reason(status, infos[-1]["termination_reason"])
         step_index = np.arange(steps + 1)
         seconds = np.round(time_days * _SECONDS_PER_DAY, 6)  # whole microseconds
         index_all = [rr.TimeColumn("step", sequence=step_index),
@@ -541,7 +522,7 @@ class EpisodeRecorder:
         track = track_km / unit_km
         parent = parent_km / unit_km
         extent = extent_km / unit_km
-        story = episode_story(cfg, infos, status)
+        story, end = episode_story(cfg, infos, status)
         tension_range = tension_view_range(
             1e9 * np.stack([np.asarray(i["tension_newton"], dtype=float) for i in infos]))
         corners = {}
@@ -601,7 +582,7 @@ class EpisodeRecorder:
                 limits.append(("tether_spin_nmean", "success_limit_at_end",
                                ok.min_final_spin_nmean, "success: mean spin at the end"))
             for name, leaf, value, label in limits:
-                data = np.abs(np.stack([np.asarray(i[_INFO_OF[name]], dtype=float).ravel()
+                data = np.abs(np.stack([np.asarray(i[name], dtype=float).ravel()
                                         for i in infos]))
                 if np.max(data) >= LIMIT_SHOWN_FROM * abs(value):
                     # a limit far above the data would flatten it: then it is in the title
@@ -734,10 +715,7 @@ class EpisodeRecorder:
                 rec.send_columns(entity, indexes=index_all,
                                  columns=rr.Transform3D.columns(scale=zoom))
             # --- events: the story (start, waypoints, slack, governor) and the end
-            for entity, part in (("/events/story", [e for e in story if e[0] < steps
-                                                    or not _is_end(e[2])]),
-                                 ("/events/termination", [e for e in story if e[0] == steps
-                                                          and _is_end(e[2])])):
+            for entity, part in (("/events/story", story), ("/events/termination", end)):
                 if not part:
                     continue
                 at = np.array([e[0] for e in part])
