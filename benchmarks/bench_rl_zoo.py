@@ -200,12 +200,11 @@ def table(out: Path, root: Path) -> str:
 
 
 def write_readme(readme: Path, text: str) -> None:
-    start, end = README_MARKERS
-    doc = readme.read_text(encoding="utf-8")
-    if doc.count(start) != 1 or doc.count(end) != 1:
-        raise ValueError(f"{readme} needs one {start} ... {end} block")
-    head, rest = doc.split(start, 1)
-    atomic_write_text(readme, head + start + "\n" + text + end + rest.split(end, 1)[1])
+    """The table between the README's ``rl_zoo:table`` markers, rewritten atomically."""
+    from tether_gym.agents.readme import replace_between_markers
+
+    atomic_write_text(readme, replace_between_markers(readme.read_text(encoding="utf-8"),
+                                                      ["table"], text, prefix="rl_zoo"))
 
 
 def main(argv=None) -> int:
