@@ -75,6 +75,10 @@ returns the env's action: N reel-rate commands and the parent thrust.
      the payout at the tidal tension itself (l'' up to 9 n^2 l, a cosh(3 n t) growth), so the
      controller no longer caps it: it reaches 50 km in about 46 days, brakes the payout at
      the reel's inward limit, and succeeds on every validation seed.
+   - With ``actuators.spin_pump`` (HaloDeployment v2) the env pumps, damps and bounds the
+     reels itself with these same laws (``core._pump_terms``), and the controller sets only
+     the mean length: it asks for the target L + r T whose servo rate r is its law for the
+     mean (items 3 and 4), with L the mean the env's modulation is about.
 5. **Spacing: damped by differential reeling** (N = 2, ``spacing_gain``). The spacing error
    delta = theta_2 - theta_1 - pi of the pair is a bending mode of the free-hub chain, and
    at the low spins of the deployment (2-5 n) the tidal gradient (-12 cos(2 theta) delta)
@@ -186,7 +190,8 @@ class ClassicalController:
         line_thrust: fire the station-keeping thrust along the tether line only (N = 2).
         spin_limited_deployment: when the schedule reels out, reel out only as fast as the
             spin margin allows.
-        spin_margin_nmean: [n] the spin the deployment keeps.
+        spin_margin_nmean: [n] the spin the deployment keeps (None: 3.5, or 3 when the env
+            pumps, ``actuators.spin_pump``).
         spacing_gain: [1/tau] damping rate c asked of the spacing error by differential
             reeling (N = 2; 0 turns it off).
         braking_share: share of the reel's maximum acceleration its braking curve toward the
@@ -211,7 +216,7 @@ class ClassicalController:
                  length_gain: float = 0.5, pump_depth: float = 0.15,
                  closeout_days: float = 45.0, settle_days: float = 12.0,
                  line_thrust: bool = True, spin_limited_deployment: bool = True,
-                 spin_margin_nmean: float = 3.5, spacing_gain: float = 4.0,
+                 spin_margin_nmean: float | None = None, spacing_gain: float = 4.0,
                  braking_share: float = 0.3, thrust_lead: float = 0.5,
                  line_turn_max_rad: float = 1.0, symmetric_reel: bool = True):
         self.cfg = cfg
@@ -222,6 +227,10 @@ class ClassicalController:
         self.closeout_days = closeout_days
         self.settle_days = settle_days
         self.line_thrust = line_thrust
+        # the spin margin: 3.5 n with the controller's own pumping, 3 n with the env's
+        # (actuators.spin_pump; tuned on seeds 100-163: 98 % at 3, 70 % at 3.5, 59 % at 3.25)
+        if spin_margin_nmean is None:
+            spin_margin_nmean = 3.0 if cfg.actuators.spin_pump else 3.5
         self.spin_margin_nmean = spin_margin_nmean
         self.spacing_gain = spacing_gain
         self.braking_share = braking_share
@@ -244,6 +253,9 @@ class ClassicalController:
         self.v_max = cfg.actuators.max_reel_rate_m_s
         self._decoder = observation_decoder(cfg)
         self.env_holds_halo = act.thrust_command == "hold"
+        # actuators.spin_pump: the env pumps, damps and bounds the reels itself; the
+        # controller then sets only the mean length, through the env's servo
+        self.env_pumps = bool(act.spin_pump)
         self.target_spin = cfg.task.target_spin_nmean
         # a static formation: no spin asked, none given, none drawn
         self.static = (self.target_spin <= 0.0 and cfg.formation.spin_nmean == 0.0
@@ -326,12 +338,21 @@ class ClassicalController:
         # 2. spin by tidal pumping: l = l_aim (1 - e sin 2 theta) gains ~1.7 x 6 e n per tau
         spin = thd.mean(axis=1)
         need = np.zeros(nb)
+        if self.env_pumps:
+            # the env's modulation (core._pump_terms), to read the mean length off l
+            act = self.cfg.actuators
+            spin_gain, pump_depth = 2.0, act.spin_pump_depth
+            closeout, settle = act.spin_pump_closeout_days, act.spin_pump_settle_days
+        else:
+            spin_gain, pump_depth = self.spin_gain, self.pump_depth
+            closeout, settle = self.closeout_days, self.settle_days
         if self.target_spin > 0:
-            need = np.clip(self.spin_gain * (self.target_spin - spin) / self.target_spin,
-                           0.0, 1.0)
+            need = np.clip(spin_gain * (self.target_spin - spin) / self.target_spin, 0.0, 1.0)
+        window = max(closeout - settle, 1e-9)
+        fade = np.clip((self.horizon_days - settle - t_days) / window, 0.0, 1.0)
+        depth = (pump_depth * need * fade)[:, None]
+        # the closing run blends the aim into the targets over the controller's own window
         window = max(self.closeout_days - self.settle_days, 1e-9)
-        fade = np.clip((self.horizon_days - self.settle_days - t_days) / window, 0.0, 1.0)
-        depth = (self.pump_depth * need * fade)[:, None]
         turn_rate = thd * units.days_to_tau(1.0)  # rad per day
 
         def modulation(dt_days):
@@ -368,6 +389,9 @@ class ClassicalController:
 
         dt = self.dt_days
         dt_s = dt * 86400.0
+        if self.env_pumps:
+            return self._mean_length_action(d, length_m, modulation(0.0),
+                                            base if self.deploying else None)
         rate_end = (aim(1.5 * dt) - aim(0.5 * dt)) / dt_s
         err = aim(0.0) - length_m
         approach = self.length_gain * err / dt_s
@@ -417,6 +441,35 @@ class ClassicalController:
             action[:, n:] = 0.0
         else:
             action[:, n:] = force / self.f_max if self.f_max > 0 else 0.0
+        return np.clip(action, -1.0, 1.0)
+
+    def _mean_length_action(self, d, length_m, m0, base):
+        """Actions with ``actuators.spin_pump``: the env modulates the length about a mean L
+        = l/(1 - m0) and approaches the action's target with it through its servo, so the
+        controller asks for the target L + r T whose servo rate r is its own law for the
+        mean: the aim's rate plus ``length_gain`` x the error per interval, within the
+        braking curve (the aim: ``base``, the spin-limited length, or the schedule)."""
+        dt_s = self.dt_days * units.SECONDS_PER_DAY
+        mean = length_m / (1.0 - m0)
+        if base is None:
+            sched = [self._decoder.schedule_m(d.steps + k)[0] for k in (0.0, 0.5, 1.5)]
+            aim, rate_aim = sched[0], (sched[2] - sched[1]) / dt_s
+        else:
+            aim, rate_aim = base * np.ones_like(length_m), 0.0
+        err = aim - mean
+        approach = self.length_gain * err / dt_s
+        if self.braking_share > 0:
+            a_brake = self.braking_share * np.where(err > 0, self.a_brake_payout, self.a_max)
+            approach = np.sign(err) * np.minimum(np.abs(approach),
+                                                 np.sqrt(2.0 * a_brake * np.abs(err)))
+        target = mean + (rate_aim + approach) * self.cfg.actuators.reel_target_time_days \
+            * units.SECONDS_PER_DAY
+        nb = length_m.shape[0]
+        action = np.zeros((nb, self.n + 3))
+        action[:, :self.n] = self.cfg.actuators.action_of_target(
+            np.maximum(target, self.cfg.actuators.min_tether_length_m),
+            core.scheduled_length_m(self.cfg, d.time_days.astype(np.float64)
+                                    + self.cfg.task.control_interval_days))
         return np.clip(action, -1.0, 1.0)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):

@@ -77,6 +77,18 @@ actuators:
   thrust_command: direct
   # with thrust_command 'hold': the thrust the action commands at |action| = 1, as a fraction of max_thrust_newton (0: the thrust action is ignored)
   thrust_residual_share: 0.1
+  # with reel_command 'schedule': the env pumps the spin from the tidal field with the reels, and the reel action sets the mean length.  Each interval it aims every tether at L (1 - e sin 2 theta), L the mean length the action's target is approached by (the servo of reel_target_time_days), e = spin_pump_depth x clip(2 (target_spin - spin)/target_spin, 0, 1) (the two tethers of a pair share sin 2 theta); damps a pair's spacing by differential reeling (spin_pump_spacing_gain); and keeps every reel's outward acceleration below spin_pump_tension_share of the worst-orientation tension and its inward one at max_reel_accel_m_s2 (the pumping assumes a symmetric ramp). The modulation and the damper fade out over spin_pump_closeout_days before the horizon, ending spin_pump_settle_days before it.  The classical controller's laws, in the env: an exploring agent cannot keep the phase-locked modulation the pumping needs
+  spin_pump: false
+  # with spin_pump: the relative length modulation e at a full spin shortfall (target_spin_nmean - spin >= target_spin_nmean/2)
+  spin_pump_depth: 0.15
+  # with spin_pump and N = 2: the damping rate [1/tau] the differential reel asks of the spacing error (0: off)
+  spin_pump_spacing_gain: 4.0
+  # with spin_pump: the share of the worst-orientation tension per unit mass, l n^2 ((theta'+1)^2 - 4), an outward reel acceleration may take
+  spin_pump_tension_share: 0.6
+  # with spin_pump: the modulation and the damper fade out linearly from this long before the horizon [days]
+  spin_pump_closeout_days: 45.0
+  # with spin_pump: ... to zero this long before the horizon (below spin_pump_closeout_days) [days]
+  spin_pump_settle_days: 12.0
 reward:
   # paid on the last step of a successful episode
   success_bonus: 10.0
@@ -120,6 +132,8 @@ reward:
   reel_power_weight: 0.01
   # relative weight: the part of each reel command (over the full rate) that the length limits, the braking curve and the spread limit removed; 0 (off) in every shipped task, a training setting (train_reward): at a length floor any further reel-in command does the same, and this is the only term that tells a policy so
   reel_limit_weight: 0.0
+  # weight in the shaping potential (where the schedule and the halo weigh 1/2 each) of the angular momentum the final spin criterion still needs: 1 - mean_i (l_i/l_f,i)^2 (theta_i'+1)/(min_final_spin_nmean + 1) in [0, 1], l_f,i the last waypoint's length; reeling keeps l^2 (theta'+1), so only pumping lowers it (0: off)
+  momentum_weight: 0.0
 success:
   # every final length within max(this, length_tolerance_fraction x target) of the last waypoint; so is every length at an intermediate waypoint, at the first control step at or after its time [m]
   length_tolerance_m: 1.0

@@ -150,32 +150,35 @@ def test_the_v2_tolerances_admit_an_exploring_policy():
     action error of 0.1 moves the target by 2.5-5 % of the length (span 1.25-1.5) and the
     15-day servo passes ~0.18 of it to the length: at std 0.1 the controller keeps 97-100 %
     of the station-keeping, retrieval and static round trip (measured; over the reel's whole
-    range, v2's first design, 0 % on the last two).  The deployment is the exception: its
-    span is 4 (the pumping needs it) and its payouts are fragile, 88 % at 0.01, 0 % at 0.03
-    (docs/environments.md, "How precise a policy must be")."""
+    range, v2's first design, 0 % on the last two).  The deployment, where the env pumps
+    the spin and the action sets the mean length (span 2), keeps 31 % at 0.1 (measured; 100
+    % at 0.01, 91 % at 0.03); with the pumping in the action (span 4, no pump) it kept 88 %
+    at 0.01 and 0 % at 0.03 (docs/environments.md, "How precise a policy must be")."""
     specs = ["classical:noise=0.01", "classical:noise=0.1"]
     for task in V2_TASKS:
         res = evaluate(specs, task, n_episodes=32, seed=10_000).policies
         assert res[specs[0]].success_rate >= 0.75, (task, res[specs[0]].success_rate)
         rate = res[specs[1]].success_rate
         if task == "halo_deployment_v2":
-            assert rate == 0.0, (task, rate)
+            assert rate >= 0.2, (task, rate)
         else:
             assert rate >= 0.9, (task, rate)
 
 
 def test_the_deployments_noise_fragility_is_the_pumping_not_the_reels_asymmetry():
-    """Why the deployment v2 admits no exploring policy (docs/environments.md, "How precise a
-    policy must be"): not the reel's fast inward ramp (a reel-in speeds up at the hardware's
-    1e-6 m/s^2, a payout at 2e-10, a ratchet under noise), since with a symmetric reel
-    (``max_reel_inward_accel_m_s2`` = the outward 2e-10) the controller with action noise of
-    std 0.03 still wins at most 1 of 16 held-out episodes (measured on seeds 10000-10031: 0
-    of 32 with the task's reel, 1 of 32 with the symmetric one), but the spin the pumping
-    builds: the noisy controller ends below the criterion's 1 n (0.57 and 0.66 n mean), the
-    controller itself at 1.9 n."""
+    """Why the deployment admits no exploring policy when the action must pump the spin
+    itself (``spin_pump`` off, span 4: the deployment v2's first design; docs/environments.md,
+    "How precise a policy must be"): not the reel's fast inward ramp (a reel-in speeds up at
+    the hardware's 1e-6 m/s^2, a payout at 2e-10, a ratchet under noise), since with a
+    symmetric reel (``max_reel_inward_accel_m_s2`` = the outward 2e-10) the controller with
+    action noise of std 0.03 still wins at most 1 of 16 held-out episodes (measured on seeds
+    10000-10031: 0 of 32 with the task's reel, 1 of 32 with the symmetric one), but the spin
+    the pumping builds: the noisy controller ends below the criterion's 1 n (0.57 and 0.66 n
+    mean), the controller itself at 1.9 n."""
     specs = ["classical", "classical:noise=0.03"]
     res = evaluate(specs, "halo_deployment_v2", n_episodes=16, seed=10_000,
-                   max_reel_inward_accel_m_s2=2.0e-10).policies
+                   max_reel_inward_accel_m_s2=2.0e-10, spin_pump=False,
+                   reel_target_span=4.0).policies
     clean, noisy = res[specs[0]], res[specs[1]]
     assert clean.success_rate == 1.0
     assert noisy.success_rate <= 1 / 16

@@ -143,10 +143,11 @@ def test_a_log_schedule_target_follows_the_schedule():
     """``reel_target_scale: log``: action a asks for the scheduled length x span^a; on the
     station-keeping's constant 200 m with span 1.5, held a = 0.5 ends at 200 x 1.5^0.5 =
     244.9 m and a = -0.5 at 200 / 1.5^0.5 = 163.3 m.  The deployment's map is the same with
-    span 4 (its 500 m end x 4^0.3 = 758 m is clipped to its 600 m limit)."""
+    span 2 (its 500 m end x 2^0.3 = 615.6 m is clipped to its 600 m limit; 500 / 2^0.5 =
+    353.6 m)."""
     dep = load_scenario("halo_deployment_v2")
     assert dep.actuators.target_of_action([0.3, -0.5], 500.0) == pytest.approx(
-        [600.0, 250.0])
+        [600.0, 500.0 / 2.0 ** 0.5])
     ov = dict(reel_target_scale="log", reel_target_span=1.5)
     for action in (0.5, -0.5):
         expected_m = 200.0 * 1.5 ** action
@@ -242,13 +243,17 @@ def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (span 4 about the schedule, "
-                   "log): zero-mean targets held 1-20 steps end 35-45 % of its 450 m range "
-                   "short of action 0's length and slacken 2-8 of 16 episodes (measured; "
-                   "-19 % and none at hold 100): a payout from 50 m leaves the formation "
-                   "almost without spin (h = l^2 (theta' + 1) is kept: 30 n at 50 m is 0.0 n "
-                   "at 305 m), where the tidal tension across the Sun line is negative, and "
-                   "the governor reels in to keep the tethers taut")
+@pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (the env's spin pump, span 2 "
+                   "about the schedule, log): zero-mean targets held 1-100 steps end 17-46 % "
+                   "of its 450 m range short of action 0's length and slacken 0-2 of 16 "
+                   "episodes (measured; Ornstein-Uhlenbeck at 3 and 30 steps -35 and -31 %, "
+                   "saturated -29 to -46 % and 0-3 slack; span 4 without the pump: -19 to -45 %, "
+                   "2-8 slack): "
+                   "a payout from 50 m leaves the formation almost without spin (h = l^2 "
+                   "(theta' + 1) is kept: 30 n at 50 m is 0.0 n at 305 m), where the tidal "
+                   "tension across the Sun line is negative and the pumping stops; the pump "
+                   "then allows no outward reel acceleration and the governor reels in to "
+                   "keep the tethers taut")
 def test_held_zero_mean_targets_keep_the_deployment_taut():
     drift, ended = _drift_percent("halo_deployment_v2", 460, 20)
     assert ended == 0 and abs(drift) <= 5.0, (drift, ended)

@@ -392,6 +392,44 @@ class ActuatorConfig(_Section):
                                              "action commands at |action| = 1, as a "
                                              "fraction of max_thrust_newton (0: the thrust "
                                              "action is ignored)")
+    spin_pump: bool = _spec(False, "bool",
+                            doc="with reel_command 'schedule': the env pumps the spin from "
+                                "the tidal field with the reels, and the reel action sets "
+                                "the mean length.  Each interval it aims every tether at "
+                                "L (1 - e sin 2 theta), L the mean length the action's target "
+                                "is approached by (the servo of reel_target_time_days), e = "
+                                "spin_pump_depth x clip(2 (target_spin - spin)/target_spin, "
+                                "0, 1) (the two tethers of a pair share sin 2 theta); damps "
+                                "a pair's spacing by differential reeling "
+                                "(spin_pump_spacing_gain); and keeps every reel's outward "
+                                "acceleration below spin_pump_tension_share of the "
+                                "worst-orientation tension and its inward one at "
+                                "max_reel_accel_m_s2 (the pumping assumes a symmetric ramp). "
+                                "The modulation and the damper fade out over "
+                                "spin_pump_closeout_days before the horizon, ending "
+                                "spin_pump_settle_days before it.  The classical "
+                                "controller's laws, in the env: an exploring agent cannot "
+                                "keep the phase-locked modulation the pumping needs")
+    spin_pump_depth: float = _spec(0.15, "float", 0.0, 0.5,
+                                   doc="with spin_pump: the relative length modulation e at a "
+                                       "full spin shortfall (target_spin_nmean - spin >= "
+                                       "target_spin_nmean/2)")
+    spin_pump_spacing_gain: float = _spec(4.0, "float", 0.0, 1e3,
+                                          doc="with spin_pump and N = 2: the damping rate "
+                                              "[1/tau] the differential reel asks of the "
+                                              "spacing error (0: off)")
+    spin_pump_tension_share: float = _spec(0.6, "float", 0.0, 1.0, lo_open=True,
+                                           doc="with spin_pump: the share of the "
+                                               "worst-orientation tension per unit mass, l n^2 "
+                                               "((theta'+1)^2 - 4), an outward reel "
+                                               "acceleration may take")
+    spin_pump_closeout_days: float = _spec(45.0, "float", 0.0, 1e5, unit="days",
+                                           doc="with spin_pump: the modulation and the damper "
+                                               "fade out linearly from this long before the "
+                                               "horizon")
+    spin_pump_settle_days: float = _spec(12.0, "float", 0.0, 1e5, unit="days",
+                                         doc="with spin_pump: ... to zero this long before "
+                                             "the horizon (below spin_pump_closeout_days)")
 
 
     @property
@@ -537,6 +575,15 @@ class RewardConfig(_Section):
                                          "(train_reward): at a length floor any further "
                                          "reel-in command does the same, and this is the "
                                          "only term that tells a policy so")
+
+    momentum_weight: float = _spec(0.0, "float", 0.0, 1e3,
+                                   doc="weight in the shaping potential (where the schedule "
+                                       "and the halo weigh 1/2 each) of the angular momentum "
+                                       "the final spin criterion still needs: 1 - mean_i "
+                                       "(l_i/l_f,i)^2 (theta_i'+1)/(min_final_spin_nmean + 1) "
+                                       "in [0, 1], l_f,i the last waypoint's length; reeling "
+                                       "keeps l^2 (theta'+1), so only pumping lowers it (0: "
+                                       "off)")
 
     @property
     def rank_margin(self) -> float:
@@ -903,6 +950,14 @@ class ScenarioConfig(BaseModel):
                               "range for reel_target_scale 'linear': allowed (1, 2] (action "
                               "-1 asks for (2 - span) x the schedule); a larger span needs "
                               "reel_target_scale 'log'")
+        if a.spin_pump and a.reel_command != "schedule":
+            raise ConfigError(f"actuators.spin_pump = true needs actuators.reel_command = "
+                              f"'schedule' (the action sets the mean length relative to the "
+                              f"schedule), not {a.reel_command!r}")
+        if a.spin_pump and a.spin_pump_settle_days >= a.spin_pump_closeout_days:
+            raise ConfigError(f"actuators.spin_pump_settle_days = {a.spin_pump_settle_days!r} "
+                              "is out of range: allowed below actuators.spin_pump_closeout_days "
+                              f"= {a.spin_pump_closeout_days!r}")
         if a.thrust_frame == "tether_line" and n != 2:
             raise ConfigError(f"actuators.thrust_frame = 'tether_line' needs a pair of "
                               f"tethers (N = 2), this formation has N = {n}: allowed "

@@ -82,6 +82,12 @@ class Params(NamedTuple):
     thrust_line: bool  # thrust fired along the tether line (actuators.thrust_frame)
     thrust_hold: bool  # the env's station-keeping loop flies the thrust (thrust_command hold)
     residual_share: float  # with thrust_hold: the action's thrust at |action| = 1, / fmax
+    pump: bool  # the env pumps the spin and damps the spacing (actuators.spin_pump)
+    pump_depth: float  # relative modulation at a full spin shortfall
+    pump_spacing_gain: float  # [1/tau] damping rate of the pair's spacing
+    pump_tension_share: float  # share of the worst-orientation tension l'' > 0 may take
+    pump_fade_end: float  # [tau] the modulation is zero from this time on
+    pump_fade_window: float  # [tau] ... and fades out linearly over this long before it
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
@@ -110,6 +116,7 @@ class Params(NamedTuple):
     w_thrust: float
     w_reel: float
     w_limit: float  # the part of the reel commands the limits removed (0: off)
+    w_momentum: float  # the potential's weight of the missing angular momentum (0: off)
     # success criterion
     length_tol_m: float
     length_tol_frac: float
@@ -400,14 +407,34 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
 
 
 @njit(cache=True)
-def _potential(b, out, p, sc, n):
-    """Shaping potential Phi in [-potential_budget, 0]: half the mean schedule badness
-    (:func:`_length_badness`), half the halo badness (:func:`_halo_badness`)."""
+def _potential(b, out, p, sc, task, n):
+    """Shaping potential Phi in [-potential_budget, 0]: the mean schedule badness
+    (:func:`_length_badness`) and the halo badness (:func:`_halo_badness`) at weight 1/2
+    each, and with ``reward.momentum_weight`` w > 0 the angular momentum still missing
+    (:func:`_momentum_missing`) at weight w, over 1 + w."""
     length = 0.0
     for i in range(n):
         err_m = abs(out.tm[b, T_LENGTH, i] - out.tm[b, T_SCHED, i])
         length += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
-    return -p.potential_budget * (0.5 * length / n + 0.5 * _halo_badness(b, out, p))
+    bad = 0.5 * length / n + 0.5 * _halo_badness(b, out, p)
+    if p.w_momentum > 0.0:
+        bad = (bad + p.w_momentum * _momentum_missing(b, out, p, task, n)) \
+            / (1.0 + p.w_momentum)
+    return -p.potential_budget * bad
+
+
+@njit(cache=True)
+def _momentum_missing(b, out, p, task, n):
+    """In [0, 1]: the share of the angular momentum the final spin criterion needs that the
+    formation lacks, 1 - mean_i (l_i/l_f,i)^2 (theta_i' + 1)/(s_min + 1), clipped (l_f,i the
+    last waypoint's length, s_min the success section's min_final_spin_nmean).  Reeling
+    keeps h = l^2 (theta' + 1), so this is the spin the formation would have at the final
+    lengths: only the tidal torque (pumping) changes it."""
+    h = 0.0
+    for i in range(n):
+        lf = task.wl[task.wl.shape[0] - 1, i] * units.LENGTH_UNIT_M
+        h += (out.tm[b, T_LENGTH, i] / lf) ** 2 * (out.tm[b, T_SPIN, i] + 1.0)
+    return min(1.0, max(0.0, 1.0 - h / n / (p.min_final_spin_nmean + 1.0)))
 
 
 @njit(cache=True)
@@ -500,7 +527,7 @@ def _reward(b, s, out, p, task, thrust_frac, limited, waypoint_close, reason, at
     terms = out.terms
     for k in range(terms.shape[1]):
         terms[b, k] = 0.0
-    phi_new = _potential(b, out, p, sc, n)
+    phi_new = _potential(b, out, p, sc, task, n)
     terms[b, R_POTENTIAL] = phi_new - s.potential[b]
     s.potential[b] = phi_new
     if reason != REASON_NONE:
@@ -614,6 +641,63 @@ def _hold_tension_cap(b, s, fp):
 
 
 @njit(cache=True)
+def _pump_terms(b, s, p, t0, m0, dm, diff):
+    """actuators.spin_pump: the modulation of the aim l = L (1 - m), m = e sin 2 theta, and
+    the pair's spacing damper, for formation b at time t0 (classical.ClassicalController's
+    laws 2 and 5).  Fills m0 (N,) with m now, dm with m(1.5 dt) - m(0.5 dt) (the change of
+    m over the interval the rate command ends, theta advanced at its present rate), diff
+    with the damper's differential rates; returns the bound on the outward acceleration
+    l'' [nd], spin_pump_tension_share x the smallest worst-orientation tension per unit mass
+    l ((theta'+1)^2 - 4)."""
+    n = s.l.shape[1]
+    theta = np.empty(n)
+    rate = np.empty(n)
+    spin = 0.0
+    for i in range(n):
+        o = 6 + 6 * i
+        ux = s.y[b, o]
+        uy = s.y[b, o + 1]
+        sp2 = max(ux * ux + uy * uy, 1e-24)
+        theta[i] = math.atan2(uy, ux)
+        rate[i] = (ux * s.y[b, o + 4] - uy * s.y[b, o + 3]) / sp2
+        spin += rate[i]
+    spin /= n
+    need = 0.0
+    if p.target_spin_nmean > 0.0:
+        need = min(1.0, max(0.0, 2.0 * (p.target_spin_nmean - spin) / p.target_spin_nmean))
+    fade = min(1.0, max(0.0, (p.pump_fade_end - t0) / p.pump_fade_window))
+    depth = p.pump_depth * need * fade
+    for i in range(n):
+        m0[i] = math.sin(2.0 * theta[i])
+        dm[i] = (math.sin(2.0 * (theta[i] + rate[i] * 1.5 * p.dt))
+                 - math.sin(2.0 * (theta[i] + rate[i] * 0.5 * p.dt)))
+    if n == 2:  # a collinear pair (theta, theta + pi) shares sin 2 theta
+        a = 0.5 * (m0[0] + m0[1])
+        c = 0.5 * (dm[0] + dm[1])
+        m0[0] = m0[1] = a
+        dm[0] = dm[1] = c
+    for i in range(n):
+        m0[i] *= depth
+        dm[i] *= depth
+        diff[i] = 0.0
+    if n == 2 and p.pump_spacing_gain > 0.0:
+        # delta'' = -2 (theta' + 1)(l_2' - l_1')/l from the Coriolis terms: ask for
+        # delta'' = -c delta' (inertial spin theta' + 1, its sign kept, at least 1 in size)
+        w = spin + 1.0
+        if abs(w) < 1.0:
+            w = -1.0 if w < 0.0 else 1.0
+        d = p.pump_spacing_gain * fade * (rate[1] - rate[0]) * 0.5 * (s.l[b, 0] + s.l[b, 1]) \
+            / (2.0 * w)
+        diff[0] = -0.5 * d
+        diff[1] = 0.5 * d
+    up = math.inf
+    for i in range(n):
+        up = min(up, p.pump_tension_share * s.l[b, i]
+                 * max((rate[i] + 1.0) ** 2 - 4.0, 0.0))
+    return up
+
+
+@njit(cache=True)
 def _step_member(b, actions, s, out, p, sc, task, model):
     n = s.l.shape[1]
     dim = s.y.shape[1]
@@ -638,6 +722,12 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     for i in range(1, n):
         l_short = min(l_short, s.l[b, i])
         l_long = max(l_long, s.l[b, i])
+    pump_m0 = np.zeros(n)
+    pump_dm = np.zeros(n)
+    pump_diff = np.zeros(n)
+    pump_up = math.inf
+    if p.pump:
+        pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff)
     for i in range(n):
         ai = min(1.0, max(-1.0, a[i]))
         li = s.l[b, i]
@@ -653,6 +743,18 @@ def _step_member(b, actions, s, out, p, sc, task, model):
                 else:
                     tgt = sched1[i] * (1.0 + ai * (math.exp(p.target_log_span) - 1.0))
                 tgt = min(p.lmax, max(p.lmin, tgt))
+                if p.pump:
+                    # the env's pumping: the mean length L = l/(1 - m) approaches the target
+                    # through the servo, the modulation is fed forward, the damper added;
+                    # then the outward acceleration stays within the tension's share and the
+                    # inward one at the outward hardware bound (a symmetric ramp); the
+                    # command becomes the target l + c T, within the length limits
+                    big_l = li / (1.0 - pump_m0[i])
+                    cp = ((tgt - big_l) / p.target_time * (1.0 - pump_m0[i])
+                          - big_l * pump_dm[i] / dt + pump_diff[i])
+                    cp = min(cp, ldi + pump_up * dt)
+                    cp = max(cp, ldi - a_out * dt)
+                    tgt = min(p.lmax, max(p.lmin, li + cp * p.target_time))
             elif p.target_log:
                 tgt = p.target_lo * (p.target_hi / p.target_lo) ** (0.5 * (ai + 1.0))
             else:
@@ -931,7 +1033,7 @@ def observe_member(b, s, out, p, sc, task):
     geo = np.empty(n + 2)
     init_geometry(s.y[b], s.l[b], geo)
     _observe(b, s, out, p, sc, task, 0.0, geo)
-    s.potential[b] = _potential(b, out, p, sc, n)
+    s.potential[b] = _potential(b, out, p, sc, task, n)
     _check_waypoints(b, s, p, task, 0.0, sc)
     for k in range(out.terms.shape[1]):
         out.terms[b, k] = 0.0
@@ -1151,6 +1253,12 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         thrust_line=act.thrust_frame == "tether_line",
         thrust_hold=act.thrust_command == "hold",
         residual_share=float(act.thrust_residual_share),
+        pump=bool(act.spin_pump), pump_depth=float(act.spin_pump_depth),
+        pump_spacing_gain=float(act.spin_pump_spacing_gain),
+        pump_tension_share=float(act.spin_pump_tension_share),
+        pump_fade_end=n_steps * dt - units.days_to_tau(act.spin_pump_settle_days),
+        pump_fade_window=max(units.days_to_tau(act.spin_pump_closeout_days
+                                               - act.spin_pump_settle_days), 1e-12),
         srp_on=bool(cfg.srp.srp_enabled),
         period=float(reference.period), has_phase=bool(reference.has_phase),
         t_ref0=-cfg.orbit.start_phase * float(reference.period),
@@ -1167,7 +1275,7 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         mode_scale_km=rw.halo_mode_scale_km,
         w_length=rw.length_weight, length_scale_m=rw.length_scale_m,
         w_thrust=rw.thrust_weight, w_reel=rw.reel_power_weight,
-        w_limit=rw.reel_limit_weight,
+        w_limit=rw.reel_limit_weight, w_momentum=rw.momentum_weight,
         length_tol_m=sc.length_tolerance_m, length_tol_frac=sc.length_tolerance_fraction,
         max_phi_deg=sc.max_phi_deviation_deg, max_spacing_deg=sc.max_spacing_error_deg,
         min_final_spin_nmean=sc.min_final_spin_nmean, max_halo_km=sc.halo_tolerance_km,
