@@ -48,7 +48,15 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         return 0.5 * np.minimum(1.0, e / leg_m) + 0.5 * e / (e + rw.length_scale_m)
 
     length_bad = badness(length_err)
-    phi = -rw.potential_budget * (0.5 * length_bad.mean() + 0.5 * halo_bad)
+    bad = 0.5 * length_bad.mean() + 0.5 * halo_bad
+    if rw.momentum_weight > 0:
+        # the share of the angular momentum l_f^2 (s_min + 1) per unit mass the final spin
+        # criterion needs that the formation lacks (reeling keeps l^2 (theta' + 1))
+        final = np.asarray(task.length_schedule[-1][1], dtype=float)
+        h = (info["tether_length_m"] / final) ** 2 * (info["tether_spin_nmean"] + 1.0)
+        missing = np.clip(1.0 - h.mean() / (cfg.success.min_final_spin_nmean + 1.0), 0.0, 1.0)
+        bad = (bad + rw.momentum_weight * missing) / (1.0 + rw.momentum_weight)
+    phi = -rw.potential_budget * bad
     out = dict.fromkeys(core.REWARD_TERMS, 0.0)
     out["potential"] = phi - phi_prev
     if terminated:
@@ -75,6 +83,11 @@ def expected_terms(env: TetherFormationEnv, info: dict, terminated: bool, at_end
         reel = np.minimum(1.0, np.abs(info["tension_newton"] / m_i * info["tether_rate_m_s"])
                           / (t_ref * cfg.actuators.max_reel_rate_m_s))
         thrust_frac = info["thrust_newton"] / cfg.actuators.max_thrust_newton
+        if cfg.actuators.thrust_command == "hold":
+            # the effort prices the action's own thrust, thrust_residual_share of it, not
+            # the env's station-keeping loop
+            assert cfg.actuators.thrust_residual_share == 0.0
+            thrust_frac = 0.0
         out["effort"] = -c * (rw.thrust_weight * thrust_frac + rw.reel_power_weight * reel.mean())
         out["alive"] = unit
         # intermediate waypoints, on the first control step at or after each
@@ -123,6 +136,19 @@ def test_terms_follow_their_formulas_and_the_success_bonus_is_paid():
     rw = env.config.reward
     assert 10.0 + (phi_end - phi0) <= ret <= 10.0 + rw.quality_budget + (phi_end - phi0) \
         + rw.final_length_budget + 1e-12
+
+
+def test_the_momentum_potential_follows_its_formula():
+    """HaloDeployment v2 (``reward.momentum_weight`` 2): 60 days of the classical
+    controller, every term by its formula; at the reset the formation (50 m, about 30 n)
+    holds (50/500)^2 x 31 / 2 = 16 % of the angular momentum 500 m at 1 n needs, so the
+    potential starts near -(2 x 0.84)/3 of its budget."""
+    env = TetherFormationEnv("halo_deployment_v2", horizon_days=60.0)
+    assert env.config.reward.momentum_weight == 2.0
+    ctl = ClassicalController(env.config)
+    _, phi0, _, _ = fly(env, lambda o: ctl.predict(o)[0], seed=4)
+    budget = env.config.reward.potential_budget
+    assert -phi0 / budget == pytest.approx(2.0 * (1.0 - 0.01 * 31.0 / 2.0) / 3.0, abs=0.02)
 
 
 def test_waypoint_term_is_paid_once_at_the_waypoint():
