@@ -249,3 +249,23 @@ def test_readme_rl_zoo_table_is_the_runs_summaries():
             rows = list(csv.DictReader(f))
         assert len(rows) == summary["episodes"]
         assert bench.last_tenth_success(rows) == pytest.approx(summary["success_last_tenth"])
+
+
+def test_bench_shield_finds_the_slack_a_search_makes(tmp_path):
+    """benchmarks/bench_shield.py on a cheap case (4 episodes, 2 CEM generations, 30 days of
+    the static round trip): it writes the task's JSON and the README table from it, skips a
+    task already done, and its counts are the episodes' ends.  With the governor off every
+    search slackens every episode of the static round trip within 30 days (measured: 4 of 4,
+    8 of 8 for the CEM, each ending with a cost of 1, the slack step's); with it on none."""
+    bench = _script("bench_shield")
+    res = bench.run_task("l2_static_reconfiguration_v2", 4, 2, 10, {"horizon_days": 30.0})
+    on, off = res["searches"]["on"], res["searches"]["off"]
+    assert set(on) == set(off) == set(bench.SEARCHES)
+    assert on["cem"]["episodes"] == 8 and on["uniform"]["episodes"] == 4
+    assert all(r["slack"] + r["collision"] == 0 for r in on.values())
+    assert off["bang_1"]["slack"] >= 1 and off["bang_1"]["cost_mean"] > 0
+    assert off["cem"]["slack"] >= 1
+    bench.atomic_write_json(tmp_path / "l2_static_reconfiguration_v2.json", res)
+    text = bench.table(tmp_path)
+    assert "| l2_static_reconfiguration_v2 | on | 0/4 (0.0) |" in text
+    assert bench.main(["--tasks", "l2_static_reconfiguration_v2", "--out", str(tmp_path)]) == 0
