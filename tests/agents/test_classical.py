@@ -116,12 +116,16 @@ def test_the_controller_wins_every_v2_task(task):
     into the target l + rate x T the servo runs to and leaves the thrust to the env's loop
     (its own gains).  16 held-out episodes each (the slow test below: 100).  The zero action
     fails every task but the station-keeping, whose only difficulty on v1 was the halo: with
-    the halo the env's, holding still keeps the 200 m pair (docs/environments.md)."""
+    the halo the env's, holding still keeps the 200 m pair (docs/environments.md); and but
+    a few deployments, where the env pumps the spin (measured: 2 of these 16, 5 of 100)."""
     result = evaluate({"classical": "classical", "zero": "zero"}, task,
                       n_episodes=16, seed=10_000)
     assert result.policies["classical"].success_rate == 1.0
     zero = result.policies["zero"].success_rate
-    assert zero == (1.0 if task == "halo_stationkeeping_v2" else 0.0)
+    if task == "halo_deployment_v2":
+        assert zero <= 0.2
+    else:
+        assert zero == (1.0 if task == "halo_stationkeeping_v2" else 0.0)
 
 
 @pytest.mark.slow
