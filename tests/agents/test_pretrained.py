@@ -133,7 +133,10 @@ def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
 #: on the env alone, so plain ``PPO.load`` is the agent
 V2_AGENTS = {"HaloRetrieval": "halo_retrieval_v2_ppo",
              "HaloStationkeeping": "halo_stationkeeping_v2_ppo",
-             "L2StaticReconfiguration": "l2_static_reconfiguration_v2_ppo"}
+             "L2StaticReconfiguration": "l2_static_reconfiguration_v2_ppo",
+             "HaloDeployment": "halo_deployment_v2_ppo"}
+#: the issue's success goals: 90 %, and 50 % on the deployment
+V2_GOALS = {"HaloDeployment": 0.5}
 
 
 def _plain_episodes(stem: str, env_id: str, seeds) -> list[bool]:
@@ -167,6 +170,7 @@ def test_a_v2_agent_loads_the_standard_way(short, stem):
 @pytest.mark.parametrize("short, stem", V2_AGENTS.items())
 def test_a_v2_agent_succeeds_on_seeds_no_tuning_touched(short, stem):
     """32 episodes on seeds 731000-731031, which no tuning of the env or of the recipe
-    used, through plain ``PPO.load``: at least 90 % succeed (the issue's goal)."""
+    used, through plain ``PPO.load``: at least 90 % succeed, 50 % on the deployment (the
+    success goals)."""
     wins = _plain_episodes(stem, f"TetherGymPreview/{short}-v2", range(731_000, 731_032))
-    assert np.mean(wins) >= 0.9, np.mean(wins)
+    assert np.mean(wins) >= V2_GOALS.get(short, 0.9), np.mean(wins)
