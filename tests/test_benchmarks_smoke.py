@@ -269,3 +269,29 @@ def test_bench_shield_finds_the_slack_a_search_makes(tmp_path):
     text = bench.table(tmp_path)
     assert "| l2_static_reconfiguration_v2 | on | 0/4 (0.0) |" in text
     assert bench.main(["--tasks", "l2_static_reconfiguration_v2", "--out", str(tmp_path)]) == 0
+
+
+def test_readme_shield_table_is_the_searches_results():
+    """The README's shield table is what ``bench_shield.py table --readme`` writes from the
+    committed results, and each result holds every search of both settings, each row's
+    counts within its episodes."""
+    import json
+
+    bench = _script("bench_shield")
+    repo = _PATH.parents[1]
+    out = repo / "results" / "benchmark" / "shield"
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    start, end = "<!-- shield:table start -->", "<!-- shield:table end -->"
+    block = readme.split(start, 1)[1].split(end, 1)[0].strip("\n") + "\n"
+    assert block == bench.table(out)
+    files = sorted(out.glob("*.json"))
+    assert {f.stem for f in files} == set(bench.TASKS)
+    for f in files:
+        res = json.loads(f.read_text(encoding="utf-8"))
+        for setting in ("on", "off"):
+            rows = res["searches"][setting]
+            assert set(rows) == set(bench.SEARCHES)
+            for name, r in rows.items():
+                want = res["episodes_per_search"] * (res["cem_iterations"] if name == "cem"
+                                                      else 1)
+                assert r["episodes"] == want and 0 <= r["slack"] + r["collision"] <= want
