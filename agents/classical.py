@@ -153,8 +153,11 @@ leave the halo in every case). The cause is authority:
   1.1 km) but scissors the pair (slack on 19 of them). Thrust in the plane of the pair is enough;
   the z component is not needed.
 
-The defaults are pump_depth 0.15, spin_margin_nmean 3.5, tension_share 0.6, spacing_gain 4 and
-braking_share 0.3. LQR: 1 km, 0.1 mm/s, and half the maximum acceleration.
+The defaults are pump_depth 0.15, spin_margin_nmean 3.5 (3 when the env pumps), tension_share
+0.6, spacing_gain 4 and braking_share 0.3. When the env pumps (``actuators.spin_pump``) its own
+``spin_pump_*`` settings replace spin_gain, pump_depth, spacing_gain, the reel tension_share and
+symmetric_reel, which the controller then does not use. LQR: 1 km, 0.1 mm/s, and half the
+maximum acceleration.
 """
 
 from __future__ import annotations

@@ -20,18 +20,24 @@ with actions on every component, reels and thrust:
 - ``held_H``: uniform, held for H = 5, 20 and 100 steps;
 - ``bang_H``: each component +-1, held for H = 1, 5 and 50 steps (a saturated policy);
 - ``ou_T``: Ornstein-Uhlenbeck noise of time constant T = 3 and 30 steps, std 0.6, clipped;
-- ``thrust_20``: full thrust in a random direction and uniform reels, both held 20 steps;
+- ``thrust_20``: full thrust in a random direction and uniform reels, both held 20 steps (on
+  a task that ignores the thrust action, ``thrust_residual_share: 0`` as on every v2 task,
+  the same as reels held 20 steps);
 - ``cem``: cross-entropy search over piecewise-constant sequences (segments of
   ``--segment`` steps, every component), minimising the episode's smallest tension (a
   collision or a slack tether counts as minus infinity): a Gaussian over the segment values,
   ``--cem-iterations`` generations of ``--episodes`` sequences, the best tenth refits it.
+  Each generation flies sequence j from episode seed j.  With the shield on the smallest
+  tension sits at the governor's margin on most episodes, so the score separates sequences
+  only once one breaks through: a weak adversary where the shield mostly holds.
 
 Each search reports the share of episodes that ended slack or in a collision, the mean cost
 per episode (the sum of ``info["cost"]``, Safety-Gymnasium's definition: a step counts each
 constraint it violates), the smallest tension seen, and the step cost: whole-episode steps
 per CPU-second (:func:`time.process_time` of the ``step`` calls; the vector env runs on the
-calling thread) and the CPU time of the slowest batch step over the batch size (the mean
-step of the worst interval; the goal is >= 200 steps per CPU-second in every search).
+calling thread) and the CPU time of the slowest batch step over the episodes still running
+in it (the mean step of the worst interval; the goal is >= 200 steps per CPU-second in every
+search).
 
 The guarantee this measures is "no violation found" under these searches and this budget;
 each task's JSON records both.  Output: ``--out`` (default ``results/benchmark/shield``),
@@ -202,8 +208,8 @@ def run_task(task: str, episodes: int, cem_iterations: int, segment: int,
 def table(out_dir: Path) -> str:
     """The README's table: per task and shield setting, each group of searches pooled."""
     head = ("| task | shield | " + " | ".join(g for g, _ in TABLE_GROUPS)
-            + " | slowest search, steps/CPU-s |")
-    lines = [head, "|---|---|" + "---:|" * (len(TABLE_GROUPS) + 1)]
+            + " | other ends | slowest search, steps/CPU-s |")
+    lines = [head, "|---|---|" + "---:|" * (len(TABLE_GROUPS) + 2)]
     files = sorted(out_dir.glob("*.json"), key=lambda p: TASKS.index(p.stem)
                    if p.stem in TASKS else len(TASKS))
     if not files:
@@ -219,8 +225,13 @@ def table(out_dir: Path) -> str:
                 cost = sum(rows[s]["cost_mean"] * rows[s]["episodes"] for s in names) / ep
                 cells.append(f"{bad}/{ep} ({cost:.1f})")
             slow = min(r["steps_per_cpu_s"] for r in rows.values())
+            other = {}
+            for r in rows.values():
+                for k, v in r["other_ends"].items():
+                    other[k] = other.get(k, 0) + v
+            ends = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in sorted(other.items()))
             lines.append(f"| {res['task']} | {setting} | " + " | ".join(cells)
-                         + f" | {slow:,.0f} |")
+                         + f" | {ends or '-'} | {slow:,.0f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -252,9 +263,12 @@ def main(argv=None) -> int:
                    help="CEM generations (default 16: 1,024 episodes)")
     p.add_argument("--segment", type=int, default=20,
                    help="CEM: steps per piecewise-constant segment (default 20)")
-    p.add_argument("--out", type=Path, default=ROOT / "results/benchmark/shield")
+    p.add_argument("--out", type=Path, default=None,
+                   help="the results' directory (default results/benchmark/shield, the "
+                        "README's; with --quick runs/shield_quick)")
     p.add_argument("--quick", action="store_true",
-                   help="8 episodes, 2 CEM generations, 40-day horizons (a smoke run)")
+                   help="8 episodes, 2 CEM generations, 40-day horizons (a smoke run; it "
+                        "replaces --episodes and --cem-iterations)")
     args = p.parse_args(argv)
     for name, v in (("--episodes", args.episodes), ("--cem-iterations", args.cem_iterations),
                     ("--segment", args.segment)):
@@ -263,6 +277,9 @@ def main(argv=None) -> int:
     overrides = {}
     if args.quick:
         args.episodes, args.cem_iterations, overrides = 8, 2, {"horizon_days": 40.0}
+    if args.out is None:
+        args.out = (Path("runs/shield_quick") if args.quick
+                    else ROOT / "results" / "benchmark" / "shield")
     args.out.mkdir(parents=True, exist_ok=True)
     for task in args.tasks:
         path = args.out / f"{task}.json"

@@ -40,5 +40,5 @@ TetherGymPreview/L2StaticReconfiguration-v2:
   <<: *default
 TetherGymPreview/HaloDeployment-v2:
   <<: *default
-  n_timesteps: !!float 4e6   # here: configs/train/ppo_v2.yaml's budget (seed 0 there: 0 % of
+  n_timesteps: !!float 4e6   # here: configs/train/ppo_v2.yaml's budget (seed 0 there: 3 % of
                              # its validation episodes at 7.5e5 steps, 50 % at 1e6)

@@ -94,7 +94,7 @@ reward:
   success_bonus: 10.0
   # the most the per-step terms can add up to over an episode (each surviving step pays up to budget/H)
   quality_budget: 0.5
-  # scale of the shaping potential Phi in [-budget, 0] (half the schedule error, half the halo badness)
+  # scale of the shaping potential Phi in [-budget, 0] (half the schedule error, half the halo badness; with momentum_weight w, plus w x the missing angular momentum, over 1 + w)
   potential_budget: 0.1
   # paid on the step that reaches the horizon: budget x (1 - mean length error to the final waypoint, e/(e + length_scale_m))
   final_length_budget: 0.1
@@ -132,7 +132,7 @@ reward:
   reel_power_weight: 0.01
   # relative weight: the part of each reel command (over the full rate) that the length limits, the braking curve and the spread limit removed; 0 (off) in every shipped task, a training setting (train_reward): at a length floor any further reel-in command does the same, and this is the only term that tells a policy so
   reel_limit_weight: 0.0
-  # weight in the shaping potential (where the schedule and the halo weigh 1/2 each) of the angular momentum the final spin criterion still needs: 1 - mean_i (l_i/l_f,i)^2 (theta_i'+1)/(min_final_spin_nmean + 1) in [0, 1], l_f,i the last waypoint's length; reeling keeps l^2 (theta'+1), so only pumping lowers it (0: off)
+  # weight in the shaping potential (where the schedule and the halo weigh 1/2 each) of the angular momentum the final spin criterion still needs: 1 - mean_i (l_i/l_f,i)^2 (theta_i'+1)/(min_final_spin_nmean + 1) in [0, 1], l_f,i the last waypoint's length; reeling keeps l^2 (theta'+1), so only the tidal torque changes it: pumping, and a swing at 2 theta (0: off)
   momentum_weight: 0.0
 success:
   # every final length within max(this, length_tolerance_fraction x target) of the last waypoint; so is every length at an intermediate waypoint, at the first control step at or after its time [m]

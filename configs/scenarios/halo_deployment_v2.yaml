@@ -21,8 +21,9 @@ reward:
   # success bonus still outweighs every shaping term).  The plan that wins pays out early
   # (the pumping gains as l^2: the controller is at 125 m on day 46, the schedule at 64 m)
   # and spends the spin down to 1-4 n, so v1's per-step spin terms, which pay for spin kept,
-  # and its schedule term each price the winning plan below the zero action; what is priced
-  # instead is the angular momentum the final spin needs (the potential)
+  # and its schedule term each price the winning plan below the zero action; the spin
+  # shortfall goes, the barrier moves down, and the potential adds, at twice the weight of
+  # the schedule and the halo together, the angular momentum the final spin needs
   spin_weight: 0.0             # v1: 0.2, a shortfall below target_spin_nmean (10 n)
   spin_floor_nmean: 1.0        # v1: 2 (a barrier from 4 n down): now from 2 n, the criterion's 1 n at the end
   # length_scale_m stays v1's 10 m, the final tolerance: at 100 m the agents overshot the

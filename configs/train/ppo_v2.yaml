@@ -43,5 +43,5 @@ HaloStationkeeping:
 L2StaticReconfiguration:
   total_timesteps: !!float 2e6
 HaloDeployment:
-  total_timesteps: !!float 4e6   # here: seed 0 went from 0 % of its validation episodes at
+  total_timesteps: !!float 4e6   # here: seed 0 went from 3 % of its validation episodes at
                                  # 7.5e5 steps to 50 % at 1e6

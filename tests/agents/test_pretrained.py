@@ -135,7 +135,7 @@ V2_AGENTS = {"HaloRetrieval": "halo_retrieval_v2_ppo",
              "HaloStationkeeping": "halo_stationkeeping_v2_ppo",
              "L2StaticReconfiguration": "l2_static_reconfiguration_v2_ppo",
              "HaloDeployment": "halo_deployment_v2_ppo"}
-#: the issue's success goals: 90 %, and 50 % on the deployment
+#: the project's success goals: 90 %, and 50 % on the deployment
 V2_GOALS = {"HaloDeployment": 0.5}
 
 

@@ -513,7 +513,9 @@ class RewardConfig(_Section):
                                       "episode (each surviving step pays up to budget/H)")
     potential_budget: float = _spec(0.1, "float", 0.0, 1e6,
                                     doc="scale of the shaping potential Phi in [-budget, 0] "
-                                        "(half the schedule error, half the halo badness)")
+                                        "(half the schedule error, half the halo badness; "
+                                        "with momentum_weight w, plus w x the missing "
+                                        "angular momentum, over 1 + w)")
     final_length_budget: float = _spec(0.1, "float", 0.0, 1e6,
                                        doc="paid on the step that reaches the horizon: budget "
                                            "x (1 - mean length error to the final waypoint, "
@@ -582,8 +584,8 @@ class RewardConfig(_Section):
                                        "the final spin criterion still needs: 1 - mean_i "
                                        "(l_i/l_f,i)^2 (theta_i'+1)/(min_final_spin_nmean + 1) "
                                        "in [0, 1], l_f,i the last waypoint's length; reeling "
-                                       "keeps l^2 (theta'+1), so only pumping lowers it (0: "
-                                       "off)")
+                                       "keeps l^2 (theta'+1), so only the tidal torque "
+                                       "changes it: pumping, and a swing at 2 theta (0: off)")
 
     @property
     def rank_margin(self) -> float:

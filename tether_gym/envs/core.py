@@ -429,7 +429,9 @@ def _momentum_missing(b, out, p, task, n):
     formation lacks, 1 - mean_i (l_i/l_f,i)^2 (theta_i' + 1)/(s_min + 1), clipped (l_f,i the
     last waypoint's length, s_min the success section's min_final_spin_nmean).  Reeling
     keeps h = l^2 (theta' + 1), so this is the spin the formation would have at the final
-    lengths: only the tidal torque (pumping) changes it."""
+    lengths: only the tidal torque changes it, on average by pumping, and by a swing at
+    2 theta besides (3 l^2 cos(2 theta)/theta' per unit mass, not removed: a ripple of the
+    potential, which still telescopes)."""
     h = 0.0
     for i in range(n):
         lf = task.wl[task.wl.shape[0] - 1, i] * units.LENGTH_UNIT_M

@@ -236,6 +236,9 @@ class TetherFormationEnv(gym.Env):
     - potential = Phi(s') - Phi(s), Phi = -``potential_budget`` (mean_i g(|l_i -
       l_sched,i|)/2 + h/2): potential-based shaping
       toward the schedule and the halo, gamma = 1 (it telescopes to Phi(s_T) - Phi(s_0));
+      with ``momentum_weight`` w > 0, Phi = -``potential_budget`` (mean_i g/2 + h/2 + w m)/(1
+      + w), m in [0, 1] the share of the angular momentum l_f^2 (s_min + 1) per unit mass the
+      final spin criterion needs that the formation lacks (``RewardConfig.momentum_weight``);
     - final = ``final_length_budget`` (1 - mean_i g(|l_i - l_final,i|)) on the step that
       reaches the horizon;
     - waypoint (in the final term) = ``waypoint_budget``/K (1 - mean_i g(|l_i - l_k,i|)) on
