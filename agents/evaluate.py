@@ -64,6 +64,7 @@ from tether_gym.agents.readme import (
     check_readme,
     marker_keys,
     replace_between_markers,
+    rewrite_between_markers,
     update_readme,
     update_readme_panel,
 )
@@ -96,8 +97,9 @@ __all__ = ["COMPACT_COLUMNS", "DEFAULT_SEED", "MISSION_COLUMNS", "PANEL_NOISE", 
            "RandomPolicy", "SuccessCriteria", "ZeroPolicy", "build_parser", "check_readme",
            "describe_success", "evaluate", "evaluate_panel", "main", "make_policy",
            "marker_keys", "panel_markdown", "panel_policies", "replace_between_markers",
-           "run_policy_batch", "run_scalar_episode", "seed_policy_episodes", "shipped_agents",
-           "task_stem", "update_readme", "update_readme_panel"]
+           "rewrite_between_markers", "run_policy_batch", "run_scalar_episode",
+           "seed_policy_episodes", "shipped_agents", "task_stem", "update_readme",
+           "update_readme_panel"]
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:

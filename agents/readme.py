@@ -19,7 +19,8 @@ from pathlib import Path
 from tether_gym.agents.results import EvaluationResult
 from tether_gym.io import atomic_write_text
 
-__all__ = ["check_readme", "marker_keys", "replace_between_markers", "update_readme",
+__all__ = ["check_readme", "marker_keys", "replace_between_markers", "rewrite_between_markers",
+           "update_readme",
            "update_readme_panel"]
 
 
@@ -37,6 +38,14 @@ def replace_between_markers(text: str, keys: Sequence[str], body: str, prefix: s
     expected = " or ".join(f"'<!-- {prefix}:{k} start -->' ... '<!-- {prefix}:{k} end -->'"
                            for k in keys)
     raise ValueError(f"markers not found: expected {expected}")
+
+
+def rewrite_between_markers(path: str | os.PathLike, key: str, body: str, prefix: str) -> Path:
+    """The file at ``path`` with :func:`replace_between_markers` applied for one key,
+    written atomically; returns the path."""
+    p = Path(path)
+    return atomic_write_text(p, replace_between_markers(p.read_text(encoding="utf-8"), [key],
+                                                        body, prefix=prefix))
 
 
 def marker_keys(scenario: str, env_id: str | None) -> list[str]:

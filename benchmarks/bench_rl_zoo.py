@@ -201,10 +201,9 @@ def table(out: Path, root: Path) -> str:
 
 def write_readme(readme: Path, text: str) -> None:
     """The table between the README's ``rl_zoo:table`` markers, rewritten atomically."""
-    from tether_gym.agents.readme import replace_between_markers
+    from tether_gym.agents.readme import rewrite_between_markers
 
-    atomic_write_text(readme, replace_between_markers(readme.read_text(encoding="utf-8"),
-                                                      ["table"], text, prefix="rl_zoo"))
+    rewrite_between_markers(readme, "table", text, prefix="rl_zoo")
 
 
 def main(argv=None) -> int:

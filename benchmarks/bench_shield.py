@@ -58,7 +58,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from tether_gym.envs.vector_env import TetherFormationVectorEnv
-from tether_gym.io import atomic_write_json, atomic_write_text
+from tether_gym.io import atomic_write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ("halo_stationkeeping_v2", "halo_retrieval_v2", "l2_static_reconfiguration_v2",
@@ -246,10 +246,9 @@ def main(argv=None) -> int:
         targs = tp.parse_args(argv[1:])
         text = table(targs.out)
         if targs.readme is not None:
-            from tether_gym.agents.readme import replace_between_markers
+            from tether_gym.agents.readme import rewrite_between_markers
 
-            atomic_write_text(targs.readme, replace_between_markers(
-                targs.readme.read_text(encoding="utf-8"), ["table"], text, prefix="shield"))
+            rewrite_between_markers(targs.readme, "table", text, prefix="shield")
             print(f"wrote the table into {targs.readme}")
         else:
             print(text, end="")
