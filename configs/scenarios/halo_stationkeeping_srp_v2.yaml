@@ -13,4 +13,4 @@ actuators:
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
-  governor_reel_in_pace: 0.5         # a reel-in speeds up at most at half the tension's pace
+  governor_reel_in_pace: 0.4         # as HaloStationkeeping-v2's: saturated actions flipped every step do not drift the length

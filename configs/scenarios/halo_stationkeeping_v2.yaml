@@ -13,4 +13,6 @@ actuators:
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
-  governor_reel_in_pace: 0.5         # a reel-in speeds up at most at half the tension's pace
+  governor_reel_in_pace: 0.4         # a reel-in speeds up at most at 0.4 x the tension's pace: saturated
+                                     # actions flipped every step then drift the mean length +2.3 % of the
+                                     # range (at 0.5: -9.1 %, 0.3: +20.5 %; tests/envs/test_actions.py)

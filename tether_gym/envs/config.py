@@ -318,6 +318,15 @@ class ActuatorConfig(_Section):
             "curve toward the floor assumes the static tension's mean over the path, "
             "(1 + l_min/l)/2 of the present one, not its value at the floor; null: the "
             "hardware limit and the floor's tension")
+    governor_payout_pace: float | None = _spec(
+        None, "float", 0.0, 1e3, lo_open=True, optional=True,
+        doc="with reel_governor: while a reel's command still asks for a payout (its target "
+            "ahead, or a positive rate command), the payout may slow down, over an interval, "
+            "by at most this many times the tension-safe outward acceleration, the pace at "
+            "which it can speed up again; a stop at the target or at a length limit still "
+            "brakes at the hardware limit.  Where the outward acceleration is the tension's "
+            "(a long static tether), a noisy policy otherwise loses in each dip of its "
+            "payout command speed that takes days to regain; null: the hardware limit")
     min_tether_length_m: float = _spec(10.0, "float", 0.0, 1e9, lo_open=True, unit="m",
                                        doc="the reel stops paying in at this length")
     max_tether_length_m: float = _spec(1000.0, "float", 0.0, 1e9, lo_open=True, unit="m",
@@ -423,6 +432,16 @@ class ActuatorConfig(_Section):
                                                "worst-orientation tension per unit mass, l n^2 "
                                                "((theta'+1)^2 - 4), an outward reel "
                                                "acceleration may take")
+    spin_pump_spin_margin_nmean: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
+                                               doc="with spin_pump: the spin a payout must "
+                                                   "leave.  Reeling keeps the angular "
+                                                   "momentum per unit mass h = l^2 (theta' + "
+                                                   "1), so the mean length a reel action may "
+                                                   "aim at is capped at sqrt(h / (margin + "
+                                                   "1)), and below the margin no payout is "
+                                                   "made: a payout cannot spend the spin the "
+                                                   "pumping needs.  Released with the "
+                                                   "modulation over the closeout (0, the default: no cap)")
     spin_pump_closeout_days: float = _spec(45.0, "float", 0.0, 1e5, unit="days",
                                            doc="with spin_pump: the modulation and the damper "
                                                "fade out linearly from this long before the "
