@@ -55,6 +55,8 @@ actuators:
   governor_max_length_ratio: null
   # with reel_governor: a reel-in may speed up, over an interval, by at most this many times the tension-safe outward acceleration (the tension the tether would carry at l'' = 0, per unit mass, capped at max_reel_accel_m_s2), the pace at which the tension can brake it again; braking a payout stays at the hardware limit.  A fast reel-in the tension cannot brake runs on to the floor and spins the tether up by Coriolis (l^2 (theta'+1) is kept).  With the pace, the braking curve toward the floor assumes the static tension's mean over the path, (1 + l_min/l)/2 of the present one, not its value at the floor; null: the hardware limit and the floor's tension
   governor_reel_in_pace: null
+  # with reel_governor: while a reel's command still asks for a payout (its target ahead, or a positive rate command), the payout may slow down, over an interval, by at most this many times the tension-safe outward acceleration, the pace at which it can speed up again; a stop at the target or at a length limit still brakes at the hardware limit.  Where the outward acceleration is the tension's (a long static tether), a noisy policy otherwise loses in each dip of its payout command speed that takes days to regain; null: the hardware limit
+  governor_payout_pace: null
   # the reel stops paying in at this length [m]
   min_tether_length_m: 10.0
   # the reel stops paying out at this length [m]

@@ -181,8 +181,8 @@ def test_the_rate_to_action_map_inverts_the_target_maps():
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
-    """HaloStationkeeping-v2 (span 1.25 about 200 m, a reel-in pace of 0.5), 120 days:
-    measured -0.7 to +0.5 % of its 100 m range; rate commands lose 48 % at hold 1 (below)."""
+    """HaloStationkeeping-v2 (span 1.25 about 200 m, a reel-in pace of 0.4), 120 days:
+    measured +0.4 to +2.5 % of its 100 m range; rate commands lose 48 % at hold 1 (below)."""
     drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -193,8 +193,8 @@ def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
 @pytest.mark.parametrize("tau", [3, 30])
 def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
     """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
-    within 0.5 % of the range on the station-keeping and the retrieval, +2.8 % on the
-    static round trip."""
+    within 1.5 % of the range on the station-keeping and the retrieval, +1.5 and +3.4 % on
+    the static round trip."""
     drift, ended = _drift_percent(scenario, days, tau, draw="ou")
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -204,21 +204,22 @@ def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
 @pytest.mark.parametrize("hold", [1, 5, 50])
 def test_saturated_exploration_does_not_drift_the_targets(scenario, days, hold):
     """Saturated reel actions (+-1, a saturated policy) redrawn every 1, 5 or 50 steps:
-    measured within 0.7 % of the retrieval's range, -4.8 to +1.6 % of the static round
+    measured within 0.7 % of the retrieval's range, -1.3 to +3.4 % of the static round
     trip's."""
     drift, ended = _drift_percent(scenario, days, hold, draw="bang")
     assert abs(drift) <= 5.0 and ended == 0, (drift, ended)
 
 
-@pytest.mark.xfail(strict=True, reason="HaloStationkeeping-v2: saturated reel actions "
-                   "(+-1, 150 or 250 m) redrawn every step end -9.1 % of the 100 m range "
-                   "short of action 0's 200 m at day 120 (measured; -2.1 % at hold 5, +0.8 % "
-                   "at 50): each flip asks for the rate limit both ways, and the reel brakes "
-                   "a payout at the hardware's inward limit but a reel-in only at the "
-                   "tension's outward one")
 def test_saturated_exploration_does_not_drift_the_stationkeeping():
-    drift, _ = _drift_percent("halo_stationkeeping_v2", 120, 1, draw="bang")
-    assert abs(drift) <= 5.0, drift
+    """HaloStationkeeping-v2, saturated reel actions (+-1, 150 or 250 m) redrawn every 1, 5 or
+    50 steps, 120 days: measured +2.3, +0.5 and +1.4 % of the 100 m range.  Each flip asks
+    for the rate limit both ways, and the reel brakes a payout at the hardware's inward limit
+    but a reel-in only at the tension's outward one: the reel-in pace of 0.4 (a reel-in
+    speeds up at 0.4 x the tension's pace) balances the two (measured at hold 1: -9.1 % at
+    0.5, +20.5 % at 0.3)."""
+    for hold in (1, 5, 50):
+        drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold, draw="bang")
+        assert abs(drift) <= 4.0 and ended == 0, (hold, drift, ended)
 
 
 def test_rate_commands_ratchet_where_targets_do_not():
@@ -236,9 +237,9 @@ def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
-    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, a reel-in pace of 1), 200
-    days: measured -0.3 to +3.3 % of its 40 km range (with the v2 targets over the 1-60 km
-    limits, -22.7 % at hold 1)."""
+    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, reel-in and payout paces of
+    1), 200 days: measured -0.1 to +3.8 % of its 40 km range (with the v2 targets over the
+    1-60 km limits, -22.7 % at hold 1)."""
     drift, ended = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -382,19 +383,48 @@ def test_the_stationkeeping_schedule_map_is_its_former_target_range():
 
 
 @pytest.mark.slow
-def test_a_faster_static_servo_trades_drift_for_noise_tolerance():
-    """L2StaticReconfiguration: a servo of 10 days and span 1.3 admits a noisier policy than
-    v2's 15 days and 1.5 (the controller with action noise of std 0.3: 31 % against 0 % of 16
-    episodes, measured) but drifts more under zero-mean exploration (+7.1 % against +3.3 %
-    of the range at hold 1): docs/environments.md, "Actions that exploration cannot steer"."""
+def test_the_payout_pace_admits_a_noisy_static_policy():
+    """L2StaticReconfiguration-v2's first leg runs at the tension's outward limit (2e-9 m/s^2
+    at 10 km: ~50 days to full speed), so each dip of a noisy payout command loses speed the
+    reel takes days to regain; with ``governor_payout_pace`` 1 a payout toward a target ahead
+    slows only at the pace it speeds up.  The controller with action noise of std 0.3 on 64
+    episodes (seeds 20000-20063): measured 42 % with the pace, 0 % without; the noiseless
+    controller 100 and 98 %.  (A 10-day servo at span 1.3 instead won 31 % of 16 at the
+    price of +7.1 % drift: docs/environments.md, "Actions that exploration cannot
+    steer".)"""
     from tether_gym.agents.runner import evaluate
 
-    fast = dict(reel_target_time_days=10.0, reel_target_span=1.3)
     noisy = "classical:noise=0.3"
-    v2 = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=16, seed=20_000)
-    quick = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=16, seed=20_000,
-                     **fast)
-    assert v2.policies[noisy].success_rate <= 0.1 < 0.2 <= quick.policies[noisy].success_rate
-    drift_v2, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1)
-    drift_fast, _ = _drift_percent("l2_static_reconfiguration_v2", 200, 1, **fast)
-    assert abs(drift_v2) <= 4.0 < 5.0 <= drift_fast, (drift_v2, drift_fast)
+    paced = evaluate(["classical", noisy], "l2_static_reconfiguration_v2", n_episodes=64,
+                     seed=20_000).policies
+    unpaced = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=64, seed=20_000,
+                       governor_payout_pace=None).policies
+    assert paced["classical"].success_rate >= 0.95
+    assert unpaced[noisy].success_rate <= 0.05 < 0.25 <= paced[noisy].success_rate, (
+        unpaced[noisy].success_rate, paced[noisy].success_rate)
+
+
+def _rates_after_a_dip(pace):
+    """L2StaticReconfiguration-v2, one formation: action +1 for 60 steps, then one step of
+    action 0 (the target still ahead), then +1 again; the mean reel rate [m/s] per step."""
+    env = _venv("l2_static_reconfiguration_v2", governor_payout_pace=pace)
+    env.reset(seed=2)
+    a = np.zeros((B, 5), np.float32)
+    rates = []
+    for k in range(64):
+        a[:, :2] = 0.0 if k == 60 else 1.0
+        _, _, term, _, info = env.step(a)
+        assert not term.any()
+        rates.append(info["tether_rate_m_s"].mean())
+    return np.array(rates)
+
+
+def test_a_payout_dip_costs_the_paced_reel_little_speed():
+    """With the payout pace a one-step dip of the command slows the payout by at most the
+    tension-safe acceleration over the interval (the pace it regains speed at); without it
+    the reel brakes at the hardware's 1e-6 m/s^2 and needs days to recover."""
+    paced, unpaced = _rates_after_a_dip(1.0), _rates_after_a_dip(None)
+    np.testing.assert_allclose(paced[:60], unpaced[:60], rtol=1e-9)  # the same until the dip
+    lost_paced = paced[59] - paced[60:].min()
+    lost_unpaced = unpaced[59] - unpaced[60:].min()
+    assert lost_paced < 0.2 * lost_unpaced, (lost_paced, lost_unpaced)

@@ -432,16 +432,6 @@ class ActuatorConfig(_Section):
                                                "worst-orientation tension per unit mass, l n^2 "
                                                "((theta'+1)^2 - 4), an outward reel "
                                                "acceleration may take")
-    spin_pump_spin_margin_nmean: float = _spec(0.0, "float", 0.0, 1e3, unit="n",
-                                               doc="with spin_pump: the spin a payout must "
-                                                   "leave.  Reeling keeps the angular "
-                                                   "momentum per unit mass h = l^2 (theta' + "
-                                                   "1), so the mean length a reel action may "
-                                                   "aim at is capped at sqrt(h / (margin + "
-                                                   "1)), and below the margin no payout is "
-                                                   "made: a payout cannot spend the spin the "
-                                                   "pumping needs.  Released with the "
-                                                   "modulation over the closeout (0, the default: no cap)")
     spin_pump_closeout_days: float = _spec(45.0, "float", 0.0, 1e5, unit="days",
                                            doc="with spin_pump: the modulation and the damper "
                                                "fade out linearly from this long before the "

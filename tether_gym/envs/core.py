@@ -87,7 +87,6 @@ class Params(NamedTuple):
     pump_depth: float  # relative modulation at a full spin shortfall
     pump_spacing_gain: float  # [1/tau] damping rate of the pair's spacing
     pump_tension_share: float  # share of the worst-orientation tension l'' > 0 may take
-    pump_margin: float  # [n] the spin a payout must leave (0: no cap on the mean length)
     pump_fade_end: float  # [tau] the modulation is zero from this time on
     pump_fade_window: float  # [tau] ... and fades out linearly over this long before it
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
@@ -645,19 +644,14 @@ def _hold_tension_cap(b, s, fp):
 
 
 @njit(cache=True)
-def _pump_terms(b, s, p, t0, m0, dm, diff, cap):
+def _pump_terms(b, s, p, t0, m0, dm, diff):
     """actuators.spin_pump: the modulation of the aim l = L (1 - m), m = e sin 2 theta, and
     the pair's spacing damper, for formation b at time t0 (classical.ClassicalController's
     laws 2 and 5).  Fills m0 (N,) with m now, dm with m(1.5 dt) - m(0.5 dt) (the change of
     m over the interval the rate command ends, theta advanced at its present rate), diff
     with the damper's differential rates; returns the bound on the outward acceleration
     l'' [nd], spin_pump_tension_share x the smallest worst-orientation tension per unit mass
-    l ((theta'+1)^2 - 4).  cap[0] gets the longest mean length a payout may aim at
-    (classical.ClassicalController's law 3): per unit mass h = l^2 (theta' + 1) is kept by
-    reeling, so a payout past sqrt(h / (margin + 1)) would leave less than the margin's spin,
-    where the pumping stalls; h's tidal oscillation 3 l^2 cos(2 theta)/theta' is removed.
-    The cap is released with the modulation's fade (inf when spin_pump_spin_margin_nmean is
-    0)."""
+    l ((theta'+1)^2 - 4)."""
     n = s.l.shape[1]
     theta = np.empty(n)
     rate = np.empty(n)
@@ -703,14 +697,6 @@ def _pump_terms(b, s, p, t0, m0, dm, diff, cap):
     for i in range(n):
         up = min(up, p.pump_tension_share * s.l[b, i]
                  * max((rate[i] + 1.0) ** 2 - 4.0, 0.0))
-    cap[0] = math.inf
-    if p.pump_margin > 0.0 and fade > 0.0:
-        h_bar = 0.0
-        for i in range(n):
-            h_bar += s.l[b, i] ** 2 * (rate[i] + 1.0 - 3.0 * math.cos(2.0 * theta[i])
-                                       / max(rate[i], 1.0))
-        allowed = math.sqrt(max(h_bar / n, 0.0) / (p.pump_margin + 1.0))
-        cap[0] = fade * allowed + (1.0 - fade) * p.lmax
     return up
 
 
@@ -743,9 +729,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     pump_dm = np.zeros(n)
     pump_diff = np.zeros(n)
     pump_up = math.inf
-    pump_cap = np.full(1, math.inf)
     if p.pump:
-        pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff, pump_cap)
+        pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff)
     for i in range(n):
         ai = min(1.0, max(-1.0, a[i]))
         li = s.l[b, i]
@@ -768,8 +753,6 @@ def _step_member(b, actions, s, out, p, sc, task, model):
                     # inward one at the outward hardware bound (a symmetric ramp); the
                     # command becomes the target l + c T, within the length limits
                     big_l = li / (1.0 - pump_m0[i])
-                    # no payout past the momentum's cap (and none at all below the margin)
-                    tgt = min(tgt, max(pump_cap[0], big_l))
                     cp = ((tgt - big_l) / p.target_time * (1.0 - pump_m0[i])
                           - big_l * pump_dm[i] / dt + pump_diff[i])
                     cp = min(cp, ldi + pump_up * dt)
@@ -1286,7 +1269,6 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         pump=bool(act.spin_pump), pump_depth=float(act.spin_pump_depth),
         pump_spacing_gain=float(act.spin_pump_spacing_gain),
         pump_tension_share=float(act.spin_pump_tension_share),
-        pump_margin=float(act.spin_pump_spin_margin_nmean),
         pump_fade_end=n_steps * dt - units.days_to_tau(act.spin_pump_settle_days),
         pump_fade_window=max(units.days_to_tau(act.spin_pump_closeout_days
                                                - act.spin_pump_settle_days), 1e-12),
