@@ -14,7 +14,8 @@ actuators:
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
   governor_reel_in_pace: 1.0         # a reel-in speeds up at most at the tension's pace: at 0.5, zero-mean target noise slows the return leg, +7 % of the 40 km range by day 200 (+3 % at 1.0)
-  governor_payout_pace: 1.0          # a payout toward a target ahead slows at most at the tension's pace, at which it can speed up again: the first leg runs at the tension's outward limit, and the controller with action noise of std 0.3 then wins 53 % of 32 episodes (0 % without; 81 % at 0.75, 22 % at 2, the noiseless controller 0 % at 0.5)
+  # no governor_payout_pace: at 1.0 the controller with action noise of std 0.3 wins 42 % of 64 episodes
+  # (0 % without), but the PPO recipe's seed 0 ended at 0 % held out (64 % its best validation model)
 reward:
   # the training recipes' shaping, now the task's own reward (rank_margin 1.8 > 0: the success
   # bonus still outweighs every shaping term).  v1's terms hardly price the schedule: the

@@ -193,8 +193,8 @@ def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
 @pytest.mark.parametrize("tau", [3, 30])
 def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
     """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
-    within 1.5 % of the range on the station-keeping and the retrieval, +1.5 and +3.4 % on
-    the static round trip."""
+    within 1.5 % of the range on the station-keeping and the retrieval, +2.8 % on the
+    static round trip."""
     drift, ended = _drift_percent(scenario, days, tau, draw="ou")
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -204,7 +204,7 @@ def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
 @pytest.mark.parametrize("hold", [1, 5, 50])
 def test_saturated_exploration_does_not_drift_the_targets(scenario, days, hold):
     """Saturated reel actions (+-1, a saturated policy) redrawn every 1, 5 or 50 steps:
-    measured within 0.7 % of the retrieval's range, -1.3 to +3.4 % of the static round
+    measured within 0.7 % of the retrieval's range, -4.8 to +1.6 % of the static round
     trip's."""
     drift, ended = _drift_percent(scenario, days, hold, draw="bang")
     assert abs(drift) <= 5.0 and ended == 0, (drift, ended)
@@ -237,9 +237,9 @@ def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
-    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, reel-in and payout paces of
-    1), 200 days: measured -0.1 to +3.8 % of its 40 km range (with the v2 targets over the
-    1-60 km limits, -22.7 % at hold 1)."""
+    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, a reel-in pace of 1), 200
+    days: measured -0.3 to +3.3 % of its 40 km range (with the v2 targets over the 1-60 km
+    limits, -22.7 % at hold 1)."""
     drift, ended = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -386,8 +386,8 @@ def test_the_stationkeeping_schedule_map_is_its_former_target_range():
 def test_the_payout_pace_admits_a_noisy_static_policy():
     """L2StaticReconfiguration-v2's first leg runs at the tension's outward limit (2e-9 m/s^2
     at 10 km: ~50 days to full speed), so each dip of a noisy payout command loses speed the
-    reel takes days to regain; with ``governor_payout_pace`` 1 a payout toward a target ahead
-    slows only at the pace it speeds up.  The controller with action noise of std 0.3 on 64
+    reel takes days to regain; with ``governor_payout_pace: 1`` (an option the task does not
+    set) a payout toward a target ahead slows only at the pace it speeds up.  The controller with action noise of std 0.3 on 64
     episodes (seeds 20000-20063): measured 42 % with the pace, 0 % without; the noiseless
     controller 100 and 98 %.  (A 10-day servo at span 1.3 instead won 31 % of 16 at the
     price of +7.1 % drift: docs/environments.md, "Actions that exploration cannot
@@ -396,9 +396,9 @@ def test_the_payout_pace_admits_a_noisy_static_policy():
 
     noisy = "classical:noise=0.3"
     paced = evaluate(["classical", noisy], "l2_static_reconfiguration_v2", n_episodes=64,
-                     seed=20_000).policies
-    unpaced = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=64, seed=20_000,
-                       governor_payout_pace=None).policies
+                     seed=20_000, governor_payout_pace=1.0).policies
+    unpaced = evaluate([noisy], "l2_static_reconfiguration_v2", n_episodes=64,
+                       seed=20_000).policies
     assert paced["classical"].success_rate >= 0.95
     assert unpaced[noisy].success_rate <= 0.05 < 0.25 <= paced[noisy].success_rate, (
         unpaced[noisy].success_rate, paced[noisy].success_rate)
