@@ -3,6 +3,7 @@
 Run as::
 
     python benchmarks/bench_rl_zoo.py --ids TetherGymPreview/HaloRetrieval-v2 --seed 0
+    python benchmarks/bench_rl_zoo.py --algo tqc --ids TetherGymPreview/HaloStationkeeping-v2
     python benchmarks/bench_rl_zoo.py --quick          # 16,384 steps on the station-keeping
     python benchmarks/bench_rl_zoo.py table            # the table of the runs in --out
     python benchmarks/bench_rl_zoo.py table --readme README.md   # the README's table
@@ -10,20 +11,23 @@ Run as::
 What it measures: whether RL Zoo (``rl_zoo3``, installed from the package index, not part of
 this repository) trains our tasks with one hyperparameter file for every task,
 ``hyperparams/ppo.yml``, given nothing from this project but ``--gym-packages tether_gym``
-(which registers the ids).  Per id (``--ids``, default the v2 tasks) and ``--seed`` it runs,
-as a subprocess in a scratch log folder (``--work``, default ``runs/rl_zoo``)::
+(which registers the ids); with ``--algo tqc`` (or ``sac``) the off-policy rows, from
+``hyperparams/tqc.yml`` (``sac.yml``), each task's budget sized to about 30 minutes here.
+Per id (``--ids``, default the v2 tasks) and ``--seed`` it runs, as a subprocess in a
+scratch log folder (``--work``, default ``runs/rl_zoo``)::
 
-    python -m rl_zoo3.train --algo ppo --env ID --gym-packages tether_gym \\
-        --conf-file hyperparams/ppo.yml --seed S --num-threads 1 -f WORK/S
+    python -m rl_zoo3.train --algo ALGO --env ID --gym-packages tether_gym \\
+        --conf-file hyperparams/ALGO.yml --seed S --num-threads 1 -f WORK/S
 
 with the zoo's own defaults for everything else (its evaluation every 25,000 steps on 5
 episodes, which it uses to keep ``best_model.zip``).  ``--num-threads 1``: the machine is
 shared; the number of threads is not a hyperparameter.  Then it loads the zoo's final model
-and its best model with plain ``PPO.load`` (no VecNormalize file: the recipe does not
-normalise observations) and runs each, deterministically, on ``gym.make(ID)`` for 100
-episodes on held-out seeds 10000-10099, which no tuning touched.
+and its best model with plain ``PPO.load`` (``TQC.load``, ``SAC.load``; no VecNormalize
+file: the recipes do not normalise observations) and runs each, deterministically, on
+``gym.make(ID)`` for 100 episodes on held-out seeds 10000-10099, which no tuning touched.
 
-Files in ``--out`` (default ``results/benchmark/rl_zoo_v2``), per run ``<Task>_s<seed>/``:
+Files in ``--out`` (default ``results/benchmark/rl_zoo_v2``), per run ``<Task>_s<seed>/``
+(``<Task>_<algo>_s<seed>/`` for an algorithm other than PPO):
 ``summary.json`` (steps, wall time, the load average at the end, the success rate of the last
 tenth of the training episodes, as the zoo's monitor recorded them, and the held-out success
 of the final and the best model), ``episodes.csv`` (every training episode: reward, length,
@@ -56,6 +60,8 @@ from tether_gym.io import atomic_write_json, atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "hyperparams" / "ppo.yml"
+#: the algorithms this benchmark runs: PPO, and the off-policy SAC and TQC (sb3-contrib)
+ALGOS = ("ppo", "sac", "tqc")
 V2_IDS = ("TetherGymPreview/HaloStationkeeping-v2", "TetherGymPreview/HaloRetrieval-v2",
           "TetherGymPreview/L2StaticReconfiguration-v2", "TetherGymPreview/HaloDeployment-v2")
 #: the held-out seeds of the evaluation (the recipes' held-out seeds: no tuning touched them)
@@ -70,8 +76,20 @@ def zoo_name(env_id: str) -> str:
     return env_id.replace("/", "-").replace(":", "-")
 
 
-def run_dir_name(env_id: str, seed: int) -> str:
-    return f"{env_id.split('/')[-1].rsplit('-v', 1)[0]}_s{seed}"
+def run_dir_name(env_id: str, seed: int, algo: str = "ppo") -> str:
+    task = env_id.split('/')[-1].rsplit('-v', 1)[0]
+    return f"{task}_s{seed}" if algo == "ppo" else f"{task}_{algo}_s{seed}"
+
+
+def algo_class(algo: str):
+    """The SB3 (or sb3-contrib) class that loads a zoo model of ``algo``."""
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        return TQC
+    import stable_baselines3
+
+    return getattr(stable_baselines3, algo.upper())
 
 
 def merged_episodes(log_dir: Path) -> list[dict]:
@@ -103,14 +121,14 @@ def trained_steps(log: str) -> int:
     return int(found[-1])
 
 
-def held_out_success(model_path: Path, env_id: str, seeds=HELD_OUT_SEEDS) -> float:
-    """The share of ``seeds`` whose deterministic episode of ``PPO.load(model_path)`` on
-    ``gym.make(env_id)`` succeeds."""
+def held_out_success(model_path: Path, env_id: str, seeds=HELD_OUT_SEEDS,
+                     algo: str = "ppo") -> float:
+    """The share of ``seeds`` whose deterministic episode of ``PPO.load(model_path)`` (the
+    class of ``algo``) on ``gym.make(env_id)`` succeeds."""
     import torch
-    from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
-    model = PPO.load(model_path, device="cpu")
+    model = algo_class(algo).load(model_path, device="cpu")
     env = gym.make(env_id)
     wins = 0
     for seed in seeds:
@@ -126,20 +144,20 @@ def held_out_success(model_path: Path, env_id: str, seeds=HELD_OUT_SEEDS) -> flo
 
 
 def run(env_id: str, seed: int, out: Path, work: Path, n_timesteps: int | None,
-        hyperparams: Path = HYPERPARAMS, seeds=HELD_OUT_SEEDS) -> dict:
+        hyperparams: Path = HYPERPARAMS, seeds=HELD_OUT_SEEDS, algo: str = "ppo") -> dict:
     """Train ``env_id`` with the zoo and evaluate it; the summary (see the module's text)."""
     if env_id not in gym.registry:
         raise ValueError(f"--ids: {env_id!r} is not a registered id (tether_gym registers "
                          f"{', '.join(V2_IDS)} and the v1 ids)")
-    dest = out / run_dir_name(env_id, seed)
+    dest = out / run_dir_name(env_id, seed, algo)
     if (dest / "summary.json").is_file():
         print(f"{dest}: done before, kept")
         return json.loads((dest / "summary.json").read_text(encoding="utf-8"))
     folder = work / f"s{seed}"
-    log_dir = folder / "ppo" / f"{zoo_name(env_id)}_1"
+    log_dir = folder / algo / f"{zoo_name(env_id)}_1"
     if log_dir.exists():  # an interrupted run starts again
         shutil.rmtree(log_dir)
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id,
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id,
            "--gym-packages", "tether_gym", "--conf-file", str(hyperparams), "--seed", str(seed),
            "--num-threads", "1", "-f", str(folder)]
     if n_timesteps is not None:
@@ -166,14 +184,15 @@ def run(env_id: str, seed: int, out: Path, work: Path, n_timesteps: int | None,
     final = log_dir / f"{zoo_name(env_id)}.zip"
     best = log_dir / "best_model.zip"
     summary = {
-        "env_id": env_id, "seed": seed, "algo": "ppo",
+        "env_id": env_id, "seed": seed, "algo": algo,
         "hyperparams": hyperparams.relative_to(ROOT).as_posix()
         if hyperparams.is_relative_to(ROOT) else str(hyperparams),
         "steps": trained_steps(proc.stdout), "episodes": len(rows), "wall_s": wall,
         "load_avg_end": list(load), "success_last_tenth": last_tenth_success(rows),
         "held_out_seeds": [seeds.start, seeds.stop - 1],
-        "held_out_success_final": held_out_success(final, env_id, seeds),
-        "held_out_success_best": held_out_success(best, env_id, seeds) if best.is_file() else None,
+        "held_out_success_final": held_out_success(final, env_id, seeds, algo),
+        "held_out_success_best": (held_out_success(best, env_id, seeds, algo) if best.is_file()
+                                  else None),
     }
     atomic_write_json(dest / "summary.json", summary)
     print(json.dumps(summary, indent=1))
@@ -186,13 +205,14 @@ def _pct(x) -> str:
 
 def table(out: Path, root: Path) -> str:
     """One markdown row per run summary in ``out`` (links relative to ``root``)."""
-    lines = ["| env id | seed | steps | wall min (load at the end) | success, last tenth of "
-             "training | held out, final model | held out, zoo's best model |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| env id | algorithm | seed | steps | wall min (load at the end) | success, last "
+             "tenth of training | held out, final model | held out, zoo's best model |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
     for path in sorted(out.glob("*/summary.json")):
         s = json.loads(path.read_text(encoding="utf-8"))
         link = path.relative_to(root).as_posix()
-        lines.append(f"| [{s['env_id']}]({link}) | {s['seed']} | {s['steps']:,} | "
+        lines.append(f"| [{s['env_id']}]({link}) | {s.get('algo', 'ppo').upper()} | "
+                     f"{s['seed']} | {s['steps']:,} | "
                      f"{s['wall_s'] / 60:.0f} ({s['load_avg_end'][0]:.1f}) | "
                      f"{_pct(s['success_last_tenth'])} | {_pct(s['held_out_success_final'])} | "
                      f"{_pct(s['held_out_success_best'])} |")
@@ -230,17 +250,22 @@ def main(argv=None) -> int:
                     help="where the runs' text goes (default results/benchmark/rl_zoo_v2)")
     ap.add_argument("--work", type=Path, default=Path("runs/rl_zoo"),
                     help="the zoo's log folder: models, VecNormalize files (default runs/rl_zoo)")
-    ap.add_argument("--hyperparams", type=Path, default=HYPERPARAMS,
-                    help="the zoo's --conf-file (default hyperparams/ppo.yml)")
+    ap.add_argument("--algo", choices=ALGOS, default="ppo",
+                    help="the zoo's --algo (default ppo; tqc needs sb3-contrib)")
+    ap.add_argument("--hyperparams", type=Path, default=None,
+                    help="the zoo's --conf-file (default hyperparams/<algo>.yml)")
     ap.add_argument("--quick", action="store_true",
                     help="16,384 steps on the station-keeping into --work, 4 held-out "
                          "episodes (a smoke test)")
     a = ap.parse_args(argv)
     if a.quick:
         a.ids, a.out = [V2_IDS[0]], a.work / "quick"
+    hyperparams = a.hyperparams or ROOT / "hyperparams" / f"{a.algo}.yml"
+    if not hyperparams.is_file():
+        ap.error(f"--hyperparams: no file {hyperparams}")
     for env_id in a.ids:
-        run(env_id, a.seed, a.out, a.work, 16_384 if a.quick else None, a.hyperparams.resolve(),
-            range(10_000, 10_004) if a.quick else HELD_OUT_SEEDS)
+        run(env_id, a.seed, a.out, a.work, 16_384 if a.quick else None, hyperparams.resolve(),
+            range(10_000, 10_004) if a.quick else HELD_OUT_SEEDS, a.algo)
     return 0
 
 
