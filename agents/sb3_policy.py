@@ -7,21 +7,16 @@ Next to ``run/model.zip`` the loader looks for
   ``"algo"``, PPO, SAC and TD3 are tried in turn.  ``"vecnormalize"`` may name the statistics
   file (relative to the zip's directory); ``"config"`` (a scenario dict) or ``"overrides"``
   (a dict of config keys) refine ``"scenario"`` when the loader has to build the scenario;
-- ``"action_frame": "line"`` in the sidecar: the model's action is (reels, thrust along the
-  tether line), mapped to the env's by :class:`agents.line_frame.LineFrameActions`;
-- ``"reel_action": "delta"`` (with ``"reel_delta_scale"``, ``"reel_delta_inward"``): the
-  model's reel actions are changes of the observed reel rate, mapped to the env's rate
-  commands by :class:`agents.reel_delta.ReelDeltaActions` (which keeps the rates it last
-  saw: call the policy once per control step, on the whole batch);
-- ``"reel_action": "paced"`` (with ``"reel_in_pace"``): rate commands whose reel-in speed-up
-  is limited by :class:`agents.reel_delta.ReelPaceActions` (the same state as above);
-- ``"reel_frame": "modes"`` (with ``"reel_differential_scale"``): the model's reel actions
-  are a common and differential modes, mapped to per-tether actions by
-  :class:`agents.reel_modes.ReelModeActions` (before the rate-change map, if any);
 - ``run/model.vecnormalize.pkl``, else ``run/vecnormalize.pkl``: a pickled
   ``VecNormalize`` (``venv.save(path)``).  Only its observation statistics are used,
   obs -> clip((obs - mean)/sqrt(var + epsilon), +-clip_obs), as ``VecNormalize.normalize_obs``
   does (rewards are not needed to act).
+
+A sidecar that names one of the agent-side action maps tether-gym used to have
+(``"action_frame"`` other than ``"env"``, ``"reel_action"`` other than ``"rate"``,
+``"reel_frame"`` other than ``"tether"``) is refused with an error naming the field
+(:func:`refuse_action_maps`): the maps were removed, since the v2 tasks shape their actions in
+the env, and the model would act wrongly without its map.
 
 With ``"residual": "classical"`` the model's action is a correction to the classical
 controller's: action = clip(base + residual_scale x model, -1, 1)
@@ -55,14 +50,23 @@ from tether_gym.envs.observation import (
     observation_size,
 )
 
-__all__ = ["ALGORITHMS", "MappedAgentPolicy", "SB3Policy", "acts_on_the_env_alone",
-           "refuse_plain_loading", "sidecar_paths"]
+__all__ = ["ALGORITHMS", "MAP_FIELDS", "NO_MAP", "MappedAgentPolicy", "SB3Policy",
+           "acts_on_the_env_alone", "refuse_action_maps", "refuse_plain_loading",
+           "sidecar_paths"]
+
+#: The sidecar fields (and training keys) that selected the agent-side action maps, with the
+#: value that meant "no map" (null and a missing field mean the same).  The maps were removed:
+#: the v2 tasks shape their actions in the env.
+NO_MAP = {"action_frame": "env", "reel_action": "rate", "reel_frame": "tether"}
+#: :data:`NO_MAP`'s fields and the maps' parameters
+MAP_FIELDS = (*NO_MAP, "reel_delta_scale", "reel_delta_inward", "reel_in_pace",
+              "reel_differential_scale")
 
 #: What a guarded zip says when loaded with plain ``PPO.load``.
 PLAIN_LOAD_MESSAGE = (
     "this tether-gym agent maps its observations or actions outside its network (the "
-    "VecNormalize statistics, and any action map named in its .json sidecar), so PPO.load "
-    "alone would act wrongly on gym.make(id).  Load it with "
+    "VecNormalize statistics, or a residual on the classical controller, named in its .json "
+    "sidecar), so PPO.load alone would act wrongly on gym.make(id).  Load it with "
     "tether_gym.agents.sb3_policy.SB3Policy.load('<path of the .zip>'), which applies them; "
     "its .predict(obs) has SB3's signature.")
 
@@ -87,13 +91,29 @@ def _is_guarded(zip_path: Path) -> bool:
         and item.get("__module__") == MappedAgentPolicy.__module__
 
 
+def refuse_action_maps(meta: dict[str, Any], where: str | os.PathLike) -> None:
+    """Raise ``ValueError`` naming the field if the sidecar ``meta`` (of ``where``) names an
+    agent-side action map (:data:`NO_MAP`): tether-gym no longer has them, and the model
+    would act wrongly without its map."""
+    for key, plain in NO_MAP.items():
+        value = meta.get(key)
+        if value is not None and value != plain:
+            raise ValueError(
+                f"{where}: {key} = {value!r}: the model acts through an agent-side action map "
+                "that tether-gym no longer has (the maps were removed because the v2 tasks "
+                "shape their actions in the env themselves), and it would act wrongly without "
+                f"it (allowed: {key} = {plain!r} or absent).  Use the task's v2 agent "
+                "(configs/train/ppo_v2.yaml); this model loads only with a tether-gym "
+                "checkout from before the removal")
+
+
 def acts_on_the_env_alone(meta: dict[str, Any], stats_path: Path | None) -> bool:
     """Whether a model with this sidecar ``meta`` acts right as plain ``PPO.load`` returns
-    it: no residual, no action map and no observation statistics (``stats_path``, its
-    VecNormalize file, normalises rewards only or is absent)."""
-    if meta.get("residual") or (meta.get("action_frame") or "env") != "env" \
-            or (meta.get("reel_action") or "rate") != "rate" \
-            or (meta.get("reel_frame") or "tether") != "tether":
+    it: no residual and no observation statistics (``stats_path``, its VecNormalize file,
+    normalises rewards only or is absent).  A sidecar naming a removed action map raises
+    (:func:`refuse_action_maps`)."""
+    refuse_action_maps(meta, "the sidecar")
+    if meta.get("residual"):
         return False
     return stats_path is None or not SB3Policy._read_vecnormalize(stats_path)
 
@@ -199,70 +219,17 @@ class SB3Policy(Policy):
                  obs_var: np.ndarray | None = None, epsilon: float = 1e-8,
                  clip_obs: float = 10.0, base: Policy | None = None,
                  residual_scale: float = 1.0, cfg: ScenarioConfig | None = None,
-                 metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None,
-                 action_frame: str = "env", reel_action: str = "rate",
-                 reel_delta_scale: float = 1.0, reel_delta_inward: float = 1.0,
-                 reel_in_pace: float = 0.5, reel_frame: str = "tether",
-                 reel_differential_scale: float = 1.0):
+                 metadata: dict[str, Any] | None = None, path: str | os.PathLike | None = None):
         self.model = model
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
         self.action_size = int(np.prod(model.action_space.shape))
-        #: "env" (the model's action is the env's) or "line" (thrust along the tether line,
-        #: :mod:`agents.line_frame`)
-        self.action_frame = str(action_frame)
-        self.frame = None
-        #: observations the line frame appends to the env's (action_frame "line_obs")
-        self.extra_obs = 0
-        from tether_gym.agents.line_frame import LINE_FRAMES, LineFrameActions
-
-        if self.action_frame in LINE_FRAMES:
-            if cfg is None:
-                raise ValueError(f"the model {path} acts in the line frame: it needs its "
-                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
-            self.frame = LineFrameActions.for_frame(cfg, self.action_frame)
-            self.extra_obs = self.frame.n_features
-            if self.frame.action_size != self.action_size:
-                raise ValueError(f"the model {path} has {self.action_size} actions, the line "
-                                 f"frame of {cfg.name!r} {self.frame.action_size}")
-        elif self.action_frame != "env":
-            raise ValueError(f"action_frame = {action_frame!r}: allowed 'env', "
-                             f"{', '.join(repr(f) for f in LINE_FRAMES)}")
-        self.n_tethers = (self.action_size - 3 if self.frame is None
-                          else self.frame.n)
-        #: "rate" (the model's reel actions are the env's rate commands), "delta" (changes
-        #: of the observed rate) or "paced" (rate commands with the reel-in pace),
-        #: :mod:`agents.reel_delta`
-        self.reel_action = str(reel_action)
-        self.reel = None
-        from tether_gym.agents.reel_delta import REEL_ACTIONS, reel_actions
-
-        if self.reel_action not in REEL_ACTIONS:
-            raise ValueError(f"reel_action = {reel_action!r}: allowed "
-                             f"{', '.join(map(repr, REEL_ACTIONS))}")
-        if self.reel_action != "rate":
-            if cfg is None:
-                raise ValueError(f"the model {path} maps its reel actions by the observed "
-                                 f"rates (reel_action {self.reel_action!r}): it needs its "
-                                 "scenario (cfg=, or \"scenario\" in its sidecar)")
-            self.reel = reel_actions(cfg, self.reel_action, reel_delta_scale,
-                                     reel_delta_inward, reel_in_pace)
-        #: "tether" (one reel action per tether) or "modes" (a common and differential reel
-        #: modes, :mod:`agents.reel_modes`)
-        self.reel_frame = str(reel_frame)
-        self.modes = None
-        if self.reel_frame == "modes":
-            from tether_gym.agents.reel_modes import ReelModeActions
-
-            self.modes = ReelModeActions(self.n_tethers, reel_differential_scale)
-        elif self.reel_frame != "tether":
-            raise ValueError(f"reel_frame = {reel_frame!r}: allowed 'tether', 'modes'")
+        self.n_tethers = self.action_size - 3
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
         if cfg is not None:
-            if observation_size(cfg.n_tethers) - self.legacy_layout + self.extra_obs \
-                    != self.obs_size:
+            if observation_size(cfg.n_tethers) - self.legacy_layout != self.obs_size:
                 raise ValueError(f"the model {path} observes {self.obs_size} numbers but the "
                                  f"{cfg.name!r} scenario has {observation_size(cfg.n_tethers)} "
                                  f"(N = {cfg.n_tethers}): it was trained on another formation")
@@ -295,6 +262,7 @@ class SB3Policy(Policy):
                                     "model .zip saved with model.save)")
         meta_path, stats_path = sidecar_paths(zip_path)
         meta = _read_json(meta_path) if meta_path.is_file() else {}
+        refuse_action_maps(meta, meta_path)
         model = cls._load_model(zip_path, meta.get("algo"), device)
         norm: dict[str, Any] = {}
         if stats_path is not None:
@@ -315,19 +283,8 @@ class SB3Policy(Policy):
             from tether_gym.agents.classical import ClassicalController  # lazy: optional module
 
             base = ClassicalController(cfg)
-        frame = meta.get("action_frame") or "env"
-        reel_action = meta.get("reel_action") or "rate"
-        if (frame != "env" or reel_action != "rate") and cfg is None:
-            cfg = cls._scenario_from_metadata(meta, meta_path)
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
-                   path=zip_path, action_frame=frame, reel_action=reel_action,
-                   reel_delta_scale=float(meta.get("reel_delta_scale") or 1.0),
-                   reel_delta_inward=float(meta.get("reel_delta_inward") or 1.0),
-                   reel_in_pace=float(meta.get("reel_in_pace") or 0.5),
-                   reel_frame=meta.get("reel_frame") or "tether",
-                   reel_differential_scale=float(1.0 if meta.get("reel_differential_scale") is None
-                                                 else meta["reel_differential_scale"]),
-                   **norm)
+                   path=zip_path, **norm)
 
     @staticmethod
     def _load_model(zip_path: Path, algo: str | None, device: str):
@@ -373,8 +330,7 @@ class SB3Policy(Policy):
     @staticmethod
     def _scenario_from_metadata(meta: dict[str, Any], meta_path: Path) -> ScenarioConfig:
         if "scenario" not in meta:
-            raise ValueError(f"{meta_path}: a residual or line-frame model needs its scenario: "
-                             "pass cfg= or "
+            raise ValueError(f"{meta_path}: a residual model needs its scenario: pass cfg= or "
                              "add \"scenario\" to the sidecar")
         _, scenario = resolve_scenario(meta["scenario"])
         config = meta.get("config")
@@ -426,26 +382,15 @@ class SB3Policy(Policy):
         base controller's (residual mode) or the model's recurrent state.
         """
         x = np.asarray(obs)
-        size = self.obs_size + self.legacy_layout - self.extra_obs  # the env's observation
+        size = self.obs_size + self.legacy_layout  # the env's observation
         if x.shape[-1:] != (size,) or x.ndim not in (1, 2):
             raise ValueError(f"observation has shape {x.shape}, expected ({size},) or "
                              f"(B, {size})")
-        if self.legacy_layout:
-            x_model = self._legacy(x)
-        elif self.frame is not None:
-            x_model = self.frame.observation(x)
-        else:
-            x_model = x
+        x_model = self._legacy(x) if self.legacy_layout else x
         z = self.normalize(x_model)
         if self.base is None:
             actions, state = self.model.predict(z, state=state, episode_start=episode_start,
                                                 deterministic=deterministic)
-            if self.modes is not None:
-                actions = self.modes.to_env(actions)
-            if self.reel is not None:
-                actions = self.reel.to_env(x, actions, episode_start)
-            if self.frame is not None:
-                return self.frame.to_env(x, actions), state
             return np.clip(actions, -1.0, 1.0).astype(np.float32), state
         from tether_gym.agents.residual import residual_action  # lazy: optional module
 

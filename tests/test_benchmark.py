@@ -167,6 +167,21 @@ def test_ship_of_a_model_that_acts_on_the_env_alone_loads_the_standard_way(tmp_p
     np.testing.assert_allclose(plain, ours, rtol=1e-6, atol=1e-7)
 
 
+def test_ship_refuses_a_run_trained_through_a_removed_action_map(tmp_path):
+    """A run whose sidecar names an agent-side action map (removed) is not shipped: no loader
+    could make its model act right."""
+    d = fake_run(tmp_path / "runs", "HaloStationkeeping", "ppo", 1, 1.0, 10.5,
+                 [(0, 0.5, 0.0, 0.2), (1000, 60.0, 1.0, 10.5)])
+    (d / "model.zip").write_bytes(b"zip")
+    (d / "model.json").write_text(json.dumps({"num_timesteps": 1000, "residual": None,
+                                              "action_frame": "project",
+                                              "reel_action": "delta"}))
+    with pytest.raises(ValueError, match="model.json: action_frame = 'project': the model "
+                                         "acts through an agent-side action map"):
+        benchmark.ship(d, tmp_path / "pretrained")
+    assert not (tmp_path / "pretrained").exists()
+
+
 def test_ship_writes_into_the_checkout_it_runs_in(tmp_path, monkeypatch):
     """``ship`` with no ``--dest`` writes into ``agents/pretrained/`` of the working
     directory's checkout, not into the installed package's (which an editable install may

@@ -25,20 +25,24 @@ REPO = Path(__file__).resolve().parents[1]
 
 # settings of every test run: small and fast
 #: a small retrieval run (the default task, `python train.py` with no flags, is
-#: HaloStationkeeping: test_default_job_is_station_keeping_in_the_project_frame)
+#: HaloStationkeeping: test_default_job_is_station_keeping)
 SMALL = ["--scenario", "HaloRetrieval", "--set", "n_steps=64", "--set", "batch_size=64",
          "--set", "n_eval_episodes=2", "--env-override", "horizon_days=20", "--no-progress-bar"]
 
 
-def test_default_job_is_station_keeping_in_the_project_frame():
+def test_default_job_is_station_keeping():
     """`python train.py` with no flags: PPO from scratch on HaloStationkeeping-v1 with the
-    committed ppo.yaml block (the project action frame, gSDE, rate-change reels, 1e7 steps)."""
+    committed ppo.yaml block (gSDE, a KL target, 10x shaping in training, 1e7 steps), the
+    env's own actions (no agent-side action map: the maps were removed)."""
     args = train.parse_args([])
     assert args.scenario == "HaloStationkeeping" and args.algo == "ppo"
     cfg = train.resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
-    assert cfg["action_frame"] == "project" and cfg["use_sde"] is True
+    assert cfg["use_sde"] is True and cfg["target_kl"] == 0.03
     assert cfg["residual"] == "none" and cfg["total_timesteps"] == 10_000_000
-    assert cfg["reel_action"] == "delta" and cfg["train_reward"] == {"potential_budget": 1.0}
+    assert cfg["train_reward"] == {"potential_budget": 1.0}
+    from tether_gym.training.config import REMOVED_KEYS
+
+    assert not set(REMOVED_KEYS) & set(cfg)
 
 
 def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:
@@ -525,195 +529,40 @@ def test_best_validation_model_is_kept_and_evaluated(tmp_path):
         assert (run.best_success, run.best_ret) == (run.success, run.ret)
 
 
-@pytest.mark.slow
-def test_line_frame_run_trains_and_acts_in_the_standard_env(tmp_path):
-    """action_frame: line: the model has N + 1 actions (reels, thrust along the line), its
-    sidecar says so, and the loaded policy gives the env thrust along the aimed line only."""
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
-                                     "--set", "action_frame=line"))
-    meta = json.loads((run_dir / "model.json").read_text())
-    assert meta["action_frame"] == "line"
-    policy = SB3Policy.load(run_dir / "model.zip")
-    assert policy.action_size == 3 and policy.n_tethers == 2
-    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
-    obs, _ = env.reset(seed=3)
-    for _ in range(3):
-        action = policy.act(obs[None])[0]
-        assert action.shape == (5,)
-        # along the aimed line: the cross part is zero (the aim itself is checked against the
-        # classical controller's in tests/agents/test_line_frame.py)
-        aim = policy.frame.aim(obs[None])[0]
-        thrust = action[2:5].astype(np.float64)
-        assert np.linalg.norm(np.cross(thrust, aim)) < 1e-6
-        obs, *_ = env.step(action)
-    with pytest.raises(train.TrainConfigError, match="residual"):
-        train.resolve_train_config(train.Args(set=["action_frame=line", "residual=classical"]),
-                                   "TetherGym/HaloStationkeeping-v1")
+@pytest.mark.parametrize("setting", [
+    "action_frame=project", "action_frame=env", "reel_action=delta", "reel_delta_scale=1.0",
+    "reel_delta_inward=3", "reel_in_pace=0.5", "reel_frame=modes",
+    "reel_differential_scale=0.1"])
+def test_removed_action_map_keys_are_refused_by_name(setting, tmp_path):
+    """The training keys of the agent-side action maps, removed with them, are refused by
+    name with the reason, from --set and from a training YAML, whatever their value."""
+    key = setting.split("=")[0]
+    reason = (f"'{key}' is no longer a training key: it belonged to the agent-side action "
+              "maps, which were removed because the v2 tasks")
+    with pytest.raises(train.TrainConfigError, match=f"--set {setting}: {reason}"):
+        train.resolve_train_config(train.Args(set=[setting]), "TetherGym/HaloRetrieval-v1")
+    path = tmp_path / "old.yaml"
+    path.write_text(f"HaloRetrieval:\n  {key}: {setting.split('=')[1]}\n")
+    with pytest.raises(train.TrainConfigError, match=f"old.yaml: HaloRetrieval: {reason}"):
+        train.resolve_train_config(train.Args(config=str(path)), "TetherGym/HaloRetrieval-v1")
 
 
-@pytest.mark.slow
-def test_project_frame_run_fires_only_the_along_line_part(tmp_path):
-    """action_frame: project: the model has the env's N + 3 actions, its sidecar says
-    project, and the loaded policy gives the env the along-line part of the model's own thrust
-    vector (the map itself: tests/agents/test_line_frame.py)."""
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
-                                     "--set", "action_frame=project", "--set", "use_sde=true"))
-    assert json.loads((run_dir / "model.json").read_text())["action_frame"] == "project"
-    policy = SB3Policy.load(run_dir / "model.zip")
-    assert policy.action_size == 5 and policy.n_tethers == 2
-    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
-    obs, _ = env.reset(seed=4)
-    for _ in range(3):
-        action = policy.act(obs[None])[0].astype(np.float64)
-        aim = policy.frame.aim(obs[None])[0]
-        assert np.linalg.norm(np.cross(action[2:5], aim)) < 1e-6
-        obs, *_ = env.step(action)
-
-
-@pytest.mark.slow
-def test_reel_delta_run_commands_rate_changes_in_the_standard_env(tmp_path):
-    """reel_action: delta: the sidecar says so, and the loaded policy gives the env the
-    observed rate plus the model's reel action times the map's reach (the reach itself:
-    tests/agents/test_reel_delta.py), on top of the project frame; the validation rows use
-    the same map (the run's validation.csv is written)."""
-    from tether_gym.agents.reel_delta import ReelDeltaActions
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
-                                     "--set", "reel_action=delta", "--set",
-                                     "action_frame=project", "--set", "reel_frame=tether",
-                                     "--set", "val_freq=1024", "--set", "val_episodes=2"))
-    meta = json.loads((run_dir / "model.json").read_text())
-    assert (meta["reel_action"], meta["reel_delta_scale"], meta["reel_delta_inward"]) == \
-        ("delta", 1.0, 1.0)
-    with open(run_dir / "logs" / "validation.csv", newline="") as f:
-        assert len(list(csv.DictReader(f))) >= 2
-    policy = SB3Policy.load(run_dir / "model.zip")
-    assert policy.reel is not None and policy.action_size == 5
-    env = TetherFormationEnv(scenario="l2_static_reconfiguration", horizon_days=10)
-    mirror = ReelDeltaActions(env.config)
-    obs, _ = env.reset(seed=6)
-    for _ in range(4):
-        raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
-        expected = policy.frame.to_env(obs[None], mirror.to_env(obs[None], raw))[0]
-        action = policy.act(obs[None])[0]
-        np.testing.assert_allclose(action, expected, atol=1e-6)
-        obs, *_ = env.step(action)
-
-
-@pytest.mark.slow
-def test_reel_paced_run_commands_paced_rates_in_the_standard_env(tmp_path):
-    """reel_action: paced: the sidecar says so with its reel_in_pace, and the loaded policy
-    gives the unpaced deployment env the model's rate commands with the reel-in floor of
-    agents/reel_delta.ReelPaceActions at that pace (the floor itself:
-    tests/agents/test_reel_delta.py), under the reel modes as in training, in the reels-only
-    action frame (two actions, no thrust)."""
-    from tether_gym.agents.reel_delta import ReelPaceActions
-    from tether_gym.agents.reel_modes import ReelModeActions
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloDeployment", "--set",
-                                     "reel_action=paced", "--set", "reel_in_pace=0.25",
-                                     "--set", "reel_frame=modes", "--set",
-                                     "reel_differential_scale=0.1", "--set",
-                                     "action_frame=reels"))
-    meta = json.loads((run_dir / "model.json").read_text())
-    assert (meta["reel_action"], meta["reel_in_pace"], meta["action_frame"]) == \
-        ("paced", 0.25, "reels")
-    policy = SB3Policy.load(run_dir / "model.zip")
-    assert type(policy.reel) is ReelPaceActions and policy.reel.pace == 0.25
-    assert policy.action_size == 2
-    env = TetherFormationEnv(scenario="halo_deployment", horizon_days=10)
-    assert env.config.actuators.governor_reel_in_pace is None  # the task itself is unpaced
-    mirror, modes = ReelPaceActions(env.config, 0.25), ReelModeActions(2, 0.1)
-    obs, _ = env.reset(seed=6)
-    for _ in range(4):
-        raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
-        reels = mirror.to_env(obs[None], modes.to_env(np.clip(raw, -1.0, 1.0)))[0]
-        expected = np.concatenate([reels, np.zeros(3, dtype=np.float32)])
-        action = policy.act(obs[None])[0]
-        np.testing.assert_allclose(action, expected, atol=1e-6)
-        obs, *_ = env.step(action)
-
-
-@pytest.mark.parametrize(("settings", "match"), [
-    (["reel_action=delta", "residual=classical"], "residual"),
-    (["reel_action=paced", "residual=classical"], "residual"),
-    (["reel_action=paced", "reel_in_pace=0"], "reel_in_pace"),
-    (["reel_action=delta", "reel_delta_inward=0.5"], "reel_delta_inward"),
-    (["reel_action=jerk"], "reel_action"),
-    (["reel_frame=modes", "residual=classical"], "residual"),
-    (["reel_frame=modes", "reel_differential_scale=1.5"], "reel_differential_scale"),
-    (["reel_frame=polar"], "reel_frame"),
-])
-def test_reel_settings_are_checked(settings, match):
-    with pytest.raises(train.TrainConfigError, match=match):
-        train.resolve_train_config(train.Args(set=settings),
-                                   "TetherGym/L2StaticReconfiguration-v1")
-
-
-@pytest.mark.slow
-def test_line_obs_frame_appends_the_halo_deviation_in_the_line_frame(tmp_path):
-    """action_frame: line_obs: the model observes the env's observation plus 4 numbers, the
-    halo deviation along and across the aimed line (asinh over 1 km and 0.1 mm/s; checked
-    against the classical controller's aim in tests/agents/test_line_frame.py)."""
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloStationkeeping",
-                                     "--set", "action_frame=line_obs"))
-    policy = SB3Policy.load(run_dir / "model.zip")
-    env = TetherFormationEnv(scenario="halo_stationkeeping", horizon_days=20)
-    assert policy.obs_size == env.observation_space.shape[0] + 4 and policy.extra_obs == 4
-    obs, info = env.reset(seed=5)
-    for _ in range(3):
-        f = policy.frame.features(obs[None])[0].astype(np.float64)
-        d = policy.frame.decoder.decode(obs[None])
-        r = d.halo_position_km[0]
-        assert np.linalg.norm(r) == pytest.approx(info["halo_deviation_km"], rel=1e-4)
-        assert np.sinh(f[0]) == pytest.approx(r @ policy.frame.aim(obs[None])[0], rel=1e-4)
-        action = policy.act(obs[None])[0]
-        assert action.shape == (5,)
-        obs, _, _, _, info = env.step(action)
-
-
-@pytest.mark.slow
-def test_reels_obs_frame_trains_on_the_double_angle_features(tmp_path):
-    """action_frame: reels_obs: the model observes the env's observation plus sin 2 theta_i
-    and cos 2 theta_i per tether (checked against the double-angle identities in
-    tests/agents/test_line_frame.py), the training VecEnv's space says so, and the loaded
-    policy acts in the standard env with the model's reels on those features and no thrust."""
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    # rate reels per tether, so that no reel map of the committed block sits between
-    run_dir = train.train(small_args(tmp_path, "--scenario", "HaloDeployment", "--set",
-                                     "action_frame=reels_obs", "--set", "reel_action=rate",
-                                     "--set", "reel_frame=tether"))
-    assert json.loads((run_dir / "model.json").read_text())["action_frame"] == "reels_obs"
-    policy = SB3Policy.load(run_dir / "model.zip")
-    env = TetherFormationEnv(scenario="halo_deployment", horizon_days=10)
-    assert policy.obs_size == env.observation_space.shape[0] + 4 and policy.extra_obs == 4
-    assert policy.action_size == 2
-    obs, _ = env.reset(seed=3)
-    for _ in range(3):
-        theta = policy.frame.decoder.decode(obs[None]).theta_rad[0]
-        seen = policy.frame.observation(obs[None])[0]
-        np.testing.assert_allclose(seen[-4:], np.r_[np.sin(2 * theta), np.cos(2 * theta)],
-                                   atol=1e-6)
-        raw, _ = policy.model.predict(policy.normalize(seen[None]), deterministic=True)
-        action = policy.act(obs[None])[0]
-        np.testing.assert_allclose(action[:2], np.clip(raw[0], -1.0, 1.0), atol=1e-6)
-        np.testing.assert_array_equal(action[2:], 0.0)
-        obs, *_ = env.step(action)
+def test_a_run_saved_before_the_maps_were_removed_resumes_only_without_a_map(tmp_path):
+    """--resume of a run whose config.yaml records the removed map keys: at their "no map"
+    values they are dropped (the run goes on to look for its checkpoint), a map is refused
+    naming the key."""
+    cfg = train.resolve_train_config(train.Args(), "TetherGym/HaloRetrieval-v1")
+    old = {**cfg, "action_frame": "env", "reel_action": "rate", "reel_delta_scale": 1.0,
+           "reel_delta_inward": 1.0, "reel_in_pace": None, "reel_frame": "tether",
+           "reel_differential_scale": 1.0}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"train": old}))
+    with pytest.raises(train.TrainConfigError, match="no complete checkpoint"):
+        train.train(train.Args(resume=str(tmp_path)))
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"train": {**old,
+                                                                    "reel_frame": "modes"}}))
+    with pytest.raises(train.TrainConfigError, match="reel_frame = 'modes': the run was "
+                                                     "trained through an agent-side action map"):
+        train.train(train.Args(resume=str(tmp_path)))
 
 
 def test_runs_started_together_get_their_own_directories(tmp_path):
@@ -731,71 +580,18 @@ def test_runs_started_together_get_their_own_directories(tmp_path):
     assert all(d.name.startswith("HaloRetrieval__ppo__0__") for d in dirs)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("scale", [0.25, 0.0])
-def test_reel_modes_run_maps_modes_before_the_rate_changes(tmp_path, scale):
-    """reel_frame: modes: the sidecar says so, and the loaded policy gives the env the
-    rate-change map of the mode map of the model's action (common c, differential d: reels
-    c -/+ s d), as the training env did; s = 0 (common reels only) survives the sidecar."""
-    from tether_gym.agents.reel_delta import ReelDeltaActions
-    from tether_gym.agents.reel_modes import ReelModeActions
-    from tether_gym.agents.sb3_policy import SB3Policy
-    from tether_gym.envs import TetherFormationEnv
-
-    run_dir = train.train(small_args(tmp_path, "--scenario", "L2StaticReconfiguration",
-                                     "--set", "reel_action=delta", "--set",
-                                     "reel_frame=modes", "--set", "action_frame=env",
-                                     "--set", f"reel_differential_scale={scale}"))
-    meta = json.loads((run_dir / "model.json").read_text())
-    assert (meta["reel_frame"], meta["reel_differential_scale"]) == ("modes", scale)
-    policy = SB3Policy.load(run_dir / "model.zip")
-    assert policy.modes is not None and policy.modes.scale == scale
-    env = TetherFormationEnv(scenario="l2_static_reconfiguration", horizon_days=10)
-    delta, modes = ReelDeltaActions(env.config), ReelModeActions(2, scale)
-    obs, _ = env.reset(seed=6)
-    for _ in range(4):
-        raw, _ = policy.model.predict(policy.normalize(obs[None]), deterministic=True)
-        raw = np.clip(raw, -1.0, 1.0)
-        reels = np.clip([raw[0, 0] - scale * raw[0, 1], raw[0, 0] + scale * raw[0, 1]], -1, 1)
-        np.testing.assert_allclose(modes.to_env(raw)[0, :2], reels, atol=1e-6)
-        expected = delta.to_env(obs[None], modes.to_env(raw))[0]
-        action = policy.act(obs[None])[0]
-        np.testing.assert_allclose(action, expected, atol=1e-6)
-        obs, *_ = env.step(action)
-
-
-def test_env_side_actions_refuse_agent_side_maps():
+def test_env_side_actions_refuse_a_residual():
     """A scenario whose env shapes its actions (target reels, line thrust: the v2 tasks'
-    actuators) takes no agent-side action map on top: a rate map would drive the targets
-    silently wrong."""
+    actuators) takes no residual on the classical controller's rate commands."""
     from tether_gym.training.args import parse_args
     from tether_gym.training.config import resolve_train_config
 
-    env_side = ["--env-override", "reel_command=target", "--env-override",
-                "thrust_frame=tether_line"]
-    base = ["--scenario", "HaloStationkeeping", *env_side, "--set", "action_frame=env",
-            "--set", "reel_action=rate", "--set", "reel_frame=tether"]
-    cfg = resolve_train_config(parse_args(base), "TetherGym/HaloStationkeeping-v1")
-    assert cfg["env_overrides"] == {"reel_command": "target", "thrust_frame": "tether_line"}
-    for key, value in (("action_frame", "project"), ("reel_action", "delta"),
-                       ("reel_frame", "modes"), ("residual", "classical")):
-        args = parse_args([*base, "--set", f"{key}={value}"])
-        with pytest.raises(train.TrainConfigError, match=f"{key} = '{value}' on TetherGym/"
-                           f"HaloStationkeeping-v1: its env shapes these actions itself"):
-            resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
-    # each option refuses only the maps of its own actions: a thrust frame over target
-    # reels with the rotating frame's thrust, a reel map with line thrust
-    reels_only = ["--scenario", "HaloStationkeeping", "--env-override", "reel_command=target",
-                  "--set", "reel_action=rate", "--set", "reel_frame=tether"]
-    cfg = resolve_train_config(parse_args([*reels_only, "--set", "action_frame=project"]),
-                               "TetherGym/HaloStationkeeping-v1")
-    assert cfg["action_frame"] == "project"
-    line_only = ["--scenario", "HaloStationkeeping", "--env-override",
-                 "thrust_frame=tether_line", "--set", "action_frame=env"]
-    cfg = resolve_train_config(parse_args([*line_only, "--set", "reel_action=delta"]),
-                               "TetherGym/HaloStationkeeping-v1")
-    assert cfg["reel_action"] == "delta"
-    # the task's own block (project frame, rate-change reels) is refused the same way
-    with pytest.raises(train.TrainConfigError, match="reel_action = 'delta'|action_frame = "):
-        resolve_train_config(parse_args(["--scenario", "HaloStationkeeping", *env_side]),
-                             "TetherGym/HaloStationkeeping-v1")
+    for side in (["--env-override", "reel_command=target"],
+                 ["--env-override", "thrust_frame=tether_line"]):
+        base = ["--scenario", "HaloStationkeeping", *side]
+        cfg = resolve_train_config(parse_args(base), "TetherGym/HaloStationkeeping-v1")
+        assert cfg["residual"] == "none"
+        with pytest.raises(train.TrainConfigError, match="residual = 'classical' on TetherGym/"
+                           "HaloStationkeeping-v1: its env shapes these actions itself"):
+            resolve_train_config(parse_args([*base, "--residual", "classical"]),
+                                 "TetherGym/HaloStationkeeping-v1")

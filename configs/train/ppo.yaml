@@ -3,10 +3,8 @@
 # HaloStationkeeping, L2StaticReconfiguration, Formation) on top of `default`.  Keys:
 # train.py's own (total_timesteps, n_envs, policy, norm_obs, norm_reward, clip_obs,
 # checkpoint_freq, keep_checkpoints, n_eval_episodes, eval_seed, val_freq, val_episodes,
-# val_seed, save_best, action_frame, reel_action, reel_delta_scale, reel_delta_inward,
-# reel_in_pace, reel_frame, reel_differential_scale, residual, residual_scale, device,
-# env_overrides, train_reward) and the arguments of SB3's PPO constructor; anything else is
-# an error.  Read with yaml.safe_load: numbers with an exponent need a dot or the !!float
+# val_seed, save_best, residual, residual_scale, device, env_overrides, train_reward) and
+# the arguments of SB3's PPO constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent need a dot or the !!float
 # tag (YAML 1.1 reads a bare 3e-4 as a string).  The residual agents on the classical controller are
 # configs/train/ppo_residual.yaml.
 #
@@ -15,6 +13,12 @@
 # "here" = measured or reasoned on this project's envs (episodes of 360-460 control steps).
 # Tuning used the validation seeds 5000-5031 only (val_seed); the README's numbers are on the
 # held-out 10000-10099.  What was tried is under each block.
+#
+# The v1 recipes of HaloStationkeeping, L2StaticReconfiguration and HaloDeployment trained
+# through agent-side action maps (training keys action_frame, reel_action, reel_frame and
+# their parameters), which were removed: the v2 tasks shape their actions in the env.  Those
+# blocks keep their other settings but no longer reproduce their agents or the benchmark's
+# runs (results/benchmark/runs/); the tasks' v2 recipe is configs/train/ppo_v2.yaml.
 default:
   total_timesteps: !!float 1e7
   n_envs: 16                # zoo (pybullet: 16); SB3VecEnv steps all 16 in one compiled call
@@ -73,31 +77,22 @@ HaloRetrieval:
                             # before, 76 % and 9 % (best validation model 24 %) with this at
                             # 3e6 steps (results/scouting/s14/)
 HaloStationkeeping:
-  # `python train.py` with no arguments: the task where learning from scratch goes furthest
-  # (the agent learns to hold the unstable halo, the spacing and the lengths at once, with
-  # no controller underneath).
+  # `python train.py` with no arguments.  The v1 recipe with the agent-side maps
+  # (action_frame: project, reel_action: delta: 95 +- 8 % held-out over three seeds,
+  # results/benchmark/runs/) was removed with the maps; this block is that recipe without
+  # them, not trained since.  The task's v2 recipe is configs/train/ppo_v2.yaml.  The numbers
+  # below are the recipe's with the maps.
   total_timesteps: !!float 1e7  # here: ~8,000 env-steps/s with another run on the other
                                 # core, so about 21 minutes; the benchmark's three runs took
                                 # 27-33 min with three or four trainings on the 2 cores (the
                                 # issue's ~30-minute budget); seed 1's validation rate was
                                 # still rising at 7e6 (s12/)
-  reel_action: delta        # here: the reel action is the rate's change, up to the tension-
-                            # safe acceleration either way (agents/reel_delta.py): with rate
-                            # commands the 5,000x faster reel-in turns zero-mean exploration
-                            # into an inward drift (200 -> 183 m in 100 days at std 0.135)
   target_kl: 0.03           # here: late updates reached approx. KL 0.1-0.35 without it (s11/)
   train_reward:
     potential_budget: 1.0   # here: 10x the task's shaping, in training only (validation and
                             # held-out use the task's reward): seed 1 went from 0 % (7e6
-                            # steps, the committed block before) to 32 % held-out with the
-                            # three settings above (s12/)
-  action_frame: project     # here: the thrust vector's part along the tether line is fired,
-                            # as the classical controller fires its LQR force; in the env's
-                            # frame the agent's thrust scissored the pair (spacing lost on
-                            # 100/100 held-out episodes, results/scouting/s8/), with the scalar
-                            # along-line thrust it never learned the orbit (s9/, s10/); this
-                            # frame: 54 % held-out on seed 0, 70 % for its best validation
-                            # model (s11/)
+                            # steps, the committed block before) to 32 % held-out with
+                            # target_kl and the rate-change reels (s12/)
   use_sde: true             # zoo (pybullet PPO): state-dependent exploration; here it learned
   sde_sample_freq: 4        # the station-keeping where plain Gaussian noise did not (s8/)
   policy_kwargs:
@@ -109,6 +104,10 @@ HaloStationkeeping:
   # success by 3.75e6 steps in either, where the constant rate had 44-66 % from 3.5e6
 
 L2StaticReconfiguration:
+  # The v1 recipe with the agent-side maps (action_frame: project, reel_frame: modes with
+  # reel_differential_scale: 0.1) was removed with the maps; this block is that recipe
+  # without them, not trained since.  The task's v2 recipe is configs/train/ppo_v2.yaml.
+  # The numbers below are the recipe's with the maps.
   # here (results/scouting/s16/): seed 0 of this block, 89 % held-out for its best validation
   # model (4.5e6 steps), 53 % for the final one; every earlier block had 0-4 %.  Three
   # changes made it: the env's own rate
@@ -118,15 +117,10 @@ L2StaticReconfiguration:
                                 # on the 2 cores; the lin_3e-4 runs (s18/) 42-53 min with one
                                 # to four other jobs
   # tried (s18/): learning_rate lin_3e-4 (the zoo's linear decay to 0). Seed 0: validation
-  # 91-100 % from 4.75e6 to 5.5e6 steps, best validation model 98 % held-out (the shipped
-  # agent, rebuilt with --set learning_rate=lin_3e-4); seeds 1 and 2: 0 %, the 50 km waypoint
+  # 91-100 % from 4.75e6 to 5.5e6 steps, best validation model 98 % held-out (the agent
+  # shipped until the maps were removed); seeds 1 and 2: 0 %, the 50 km waypoint
   # missed on 32/32 at every point (the decay freezes a policy that has not found it by
   # ~4e6 steps). Kept the constant rate: 83 +- 5 % over three seeds against 33 +- 57 %.
-  action_frame: project     # here: the thrust vector's part along the tether line is fired,
-                            # as on HaloStationkeeping
-  reel_frame: modes         # here: a common reel and a differential one at a tenth of full
-  reel_differential_scale: 0.1  # scale: the task needs no differential reeling (s14/), and
-                            # with common reels only (0) the tethers ended up to 1.8 km apart
   ent_coef: 0.005           # here: as on HaloRetrieval, keeps the reel std from collapsing
   train_reward:             # in training only; validation and held-out use the task's reward
     length_scale_m: 2000.0  # here: 10x the task's 200 m; 20 km (needed through the rate-change
@@ -142,6 +136,10 @@ L2StaticReconfiguration:
     log_std_init: -1.0      # the default block's
 
 HaloDeployment:
+  # The v1 recipe with the agent-side maps (action_frame: reels, reel_action: paced with
+  # reel_in_pace: 0.5, reel_frame: modes with reel_differential_scale: 0.1) was removed with
+  # the maps; this block is that recipe without them, not trained since.  The task's v2
+  # recipe is configs/train/ppo_v2.yaml.  The numbers below are the recipe's with the maps.
   # here (results/scouting/s17/): the block before (rate commands, the env's frame) ended on
   # the 10 m floor, 0 % over three seeds (results/scouting/benchmark_deploy_before_reels/).
   # Seed 0 of this block's settings (deploy_paced_reels.yaml, stopped and resumed): 2 %
@@ -151,15 +149,6 @@ HaloDeployment:
                                   # ~42 min; the benchmark's runs took 54, 54 and 98 min with
                                   # two to four jobs on the 2 cores (over the issue's ~30-minute
                                   # budget; at 7e6 steps the scouting run had 2 %)
-  action_frame: reels       # here: the reels only, no thrust: the task needs none (no injection
-                            # error; the classical controller fires none), and agents with
-                            # thrust bent the pair out of line with it to drive the spin
-                            # (spacing lost on every episode, s17/deploy_pace_modes.yaml)
-  reel_action: paced        # here: rate commands with a reel-in pace of 0.5 on the agent's
-  reel_in_pace: 0.5         # side: without it zero-mean reel noise ratchets the tethers from
-                            # 50 m to 13.5 m by day 120 (the reel-in is 5,000x the payout)
-  reel_frame: modes         # here: a common reel and a differential one at a tenth of full
-  reel_differential_scale: 0.1  # scale (the classical controller's differential: < 0.08)
   ent_coef: 0.005           # here: as on HaloRetrieval and L2StaticReconfiguration
   train_reward:             # in training only; validation and held-out use the task's reward
     length_scale_m: 100.0   # here: 10x the task's 10 m, as 2 km is on the static task

@@ -2,11 +2,10 @@
 # HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, Formation) on top
 # of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs,
 # norm_reward, clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer,
-# n_eval_episodes, eval_seed, val_freq, val_episodes, val_seed, save_best, action_frame,
-# reel_action, reel_delta_scale, reel_delta_inward, reel_in_pace, reel_frame,
-# reel_differential_scale, residual, residual_scale, device, env_overrides, train_reward) and
-# the arguments of SB3's SAC constructor; anything else is an error.  Read with
-# yaml.safe_load: numbers with an exponent need a dot or the !!float tag.
+# n_eval_episodes, eval_seed, val_freq, val_episodes, val_seed, save_best, residual,
+# residual_scale, device, env_overrides, train_reward) and the arguments of SB3's SAC
+# constructor; anything else is an error.  Read with yaml.safe_load: numbers with an exponent
+# need a dot or the !!float tag.
 #
 # Sources: "SB3" = the SAC constructor's default in stable-baselines3 2.9; "zoo" =
 # rl-baselines3-zoo hyperparams/sac.yml, its tuned pybullet entries (HalfCheetahBulletEnv-v0
@@ -49,15 +48,11 @@ HaloStationkeeping:
   # at 1.5e5 steps after 13 min (~200 env-steps/s with two other jobs on the machine), the
   # orbit not yet held (31/32 episodes beyond 1000 km); stopped for the PPO runs.
   total_timesteps: !!float 5e5
-  # The agent-side maps that made the task learnable for PPO (configs/train/ppo.yaml's block,
-  # results/scouting/s8/-s12/) are properties of the task, not of PPO, so SAC gets them too.
-  # Scouted with them (seed 0, 4e5 steps, results/scouting/s14/): 0 % held-out, every episode
-  # slack at ~58 days, the policy's std down to 0.05; not tuned further for SAC.
-  action_frame: project     # here: only the thrust's part along the tether line is fired; in
-                            # the env's frame a thrust across the line scissors the pair
-  reel_action: delta        # here: reel actions as rate changes; with rate commands the
-                            # 5,000x faster reel-in turns zero-mean exploration into an inward
-                            # drift (tests/agents/test_reel_delta.py)
+  # The benchmark's SAC runs (results/benchmark/runs/) took PPO's agent-side maps
+  # (action_frame: project, reel_action: delta): 0 % held-out on every seed (the scouting
+  # run, results/scouting/s14/: every episode slack at ~58 days).  The maps were removed; this
+  # block is that recipe without them, not trained since.  The task's v2 recipe is
+  # configs/train/sac_v2.yaml.
   train_reward:
     potential_budget: 1.0   # here: 10x the task's shaping, in training only
 

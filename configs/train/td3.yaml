@@ -2,12 +2,11 @@
 # HaloDeployment, HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, Formation) on top
 # of `default`.  Keys: train.py's own (total_timesteps, n_envs, policy, norm_obs,
 # norm_reward, clip_obs, checkpoint_freq, keep_checkpoints, checkpoint_replay_buffer,
-# n_eval_episodes, eval_seed, val_freq, val_episodes, val_seed, save_best, action_frame,
-# reel_action, reel_delta_scale, reel_delta_inward, reel_in_pace, reel_frame,
-# reel_differential_scale, residual, residual_scale, device, env_overrides, train_reward) and
-# the arguments of SB3's TD3 constructor (action_noise as {type: normal |
-# ornstein_uhlenbeck, sigma: <number>}); anything else is an error.  Read with
-# yaml.safe_load: numbers with an exponent need a dot or the !!float tag.
+# n_eval_episodes, eval_seed, val_freq, val_episodes, val_seed, save_best, residual,
+# residual_scale, device, env_overrides, train_reward) and the arguments of SB3's TD3
+# constructor (action_noise as {type: normal | ornstein_uhlenbeck, sigma: <number>});
+# anything else is an error.  Read with yaml.safe_load: numbers with an exponent need a dot
+# or the !!float tag.
 #
 # Sources: "SB3" = the TD3 constructor's default in stable-baselines3 2.9; "zoo" =
 # rl-baselines3-zoo hyperparams/td3.yml, its pybullet entries; "here" = measured or reasoned

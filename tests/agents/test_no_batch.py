@@ -7,7 +7,6 @@ import pytest
 
 from tether_gym.agents import base
 from tether_gym.agents.classical import ClassicalController
-from tether_gym.agents.line_frame import LineFrameActions
 from tether_gym.envs import core, load_scenario
 
 
@@ -25,8 +24,6 @@ def test_policies_build_no_batch(scenario, monkeypatch):
     ctrl = ClassicalController(cfg)
     assert ctrl.dt_tau == p.dt and ctrl.total_mass == p.total_mass_kg
     assert ctrl.mu is p.nominal_mass_ratios
-    line = LineFrameActions(cfg)
-    assert line.dt_tau == p.dt
     obs = np.zeros((1, p.obs_size))
     obs[0, -1] = 1.0
     assert ctrl.predict(obs)[0].shape == (1, cfg.n_tethers + 3)

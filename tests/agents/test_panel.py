@@ -129,14 +129,12 @@ def test_success_and_return_rank_the_panel_alike(task):
 #: torch's kernels differ between CPUs, and a chaotic episode amplifies them.  Measured against
 #: the README's rows (made on another x86-64 machine) on an AMD EPYC without AVX-512: every law,
 #: controller and residual row kept its success count (returns moved by at most 0.004), while
-#: the from-scratch agents moved by 1 to 20 episodes (deployment 57 -> 37 %, retrieval
-#: 98 -> 92 %, station-keeping 100 -> 99 %, static round trip 98 -> 99 %).  They are marginal
-#: policies: where an episode ends on the edge of a success condition, a last-bit difference
-#: decides it.
+#: the from-scratch agents moved by 1 to 20 episodes (the retrieval's 98 -> 92 %).  They are
+#: marginal policies: where an episode ends on the edge of a success condition, a last-bit
+#: difference decides it.
 SPREAD_EPISODES = 3
 #: per from-scratch agent: the measured move plus a margin (about half of it, at least 4)
-SCRATCH_SPREAD_EPISODES = {"halo_deployment_ppo": 25, "halo_retrieval_ppo": 10,
-                           "halo_stationkeeping_ppo": 5, "l2_static_reconfiguration_ppo": 5}
+SCRATCH_SPREAD_EPISODES = {"halo_retrieval_ppo": 10}
 
 
 def _cells(table: str) -> dict[str, list[str]]:

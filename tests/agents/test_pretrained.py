@@ -55,11 +55,11 @@ def test_deployment_acceptance():
 
 
 
-#: the agents trained from scratch (no controller underneath), shipped by
-#: ``python -m tether_gym.training.benchmark ship RUN`` (the README's "Benchmark")
-SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo", "HaloStationkeeping": "halo_stationkeeping_ppo",
-           "L2StaticReconfiguration": "l2_static_reconfiguration_ppo",
-           "HaloDeployment": "halo_deployment_ppo"}
+#: the v1 agents trained from scratch (no controller underneath), shipped by
+#: ``python -m tether_gym.training.benchmark ship RUN`` (the README's "Benchmark"); those of
+#: the station-keeping, the deployment and the static round trip acted through agent-side
+#: action maps and were dropped with them
+SCRATCH = {"HaloRetrieval": "halo_retrieval_ppo"}
 
 
 @pytest.mark.parametrize("short, stem", SCRATCH.items())
@@ -88,10 +88,9 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
     cross-machine spread, and the episodes it wins pass every success condition, the 1 m final
     tolerance included.
 
-    The recorded rates were measured on the machine that trained the agents; on an AMD EPYC
-    without AVX-512 the same agents get 37 % (deployment, recorded 57 %), 92 % (retrieval,
-    98 %), 99 % (station-keeping, 100 %) and 99 % (static round trip, 98 %), with the laws and
-    the controller unchanged: these agents are marginal policies of a chaotic system, and the
+    The recorded rate was measured on the machine that trained the agent; on an AMD EPYC
+    without AVX-512 the retrieval agent gets 92 % (recorded 98 %), with the laws and the
+    controller unchanged: these agents are marginal policies of a chaotic system, and the
     last bits of libm and torch decide episodes that end on the edge of a success condition.
     So the rate is checked within the agent's ``SCRATCH_SPREAD_EPISODES`` (its measured move
     plus a margin); on one machine an evaluation repeats bit for bit
@@ -114,10 +113,10 @@ def test_from_scratch_agent_reproduces_its_held_out_row(short, stem):
 
 @pytest.mark.parametrize("zip_path", sorted(p for p in PRETRAINED.glob("*.zip")
                                              if "_v2_" not in p.stem), ids=lambda p: p.stem)
-def test_a_shipped_agent_that_needs_its_maps_refuses_plain_loading(zip_path):
-    """Every agent shipped for v1 acts through observation statistics or action maps kept
-    outside its network: plain ``PPO.load`` raises, naming the loader, instead of returning
-    a model that silently acts wrongly (it ran the station-keeping to a return of -0.001)."""
+def test_a_shipped_agent_that_needs_its_statistics_refuses_plain_loading(zip_path):
+    """Every agent shipped for v1 acts through observation statistics (and the residuals on
+    the classical controller) kept outside its network: plain ``PPO.load`` raises, naming the
+    loader, instead of returning a model that silently acts wrongly."""
     from stable_baselines3 import PPO
 
     from tether_gym.agents.sb3_policy import acts_on_the_env_alone

@@ -72,6 +72,27 @@ def test_sidecars_algo_json_and_directory_stats(trained, tmp_path):
         SB3Policy.load(tmp_path / "agent.zip")
 
 
+@pytest.mark.parametrize("field, value", [("action_frame", "project"), ("reel_action", "paced"),
+                                          ("reel_frame", "modes")])
+def test_a_sidecar_naming_a_removed_action_map_is_refused(trained, tmp_path, field, value):
+    """An old model trained through an agent-side action map (removed: the v2 tasks shape
+    their actions in the env) is refused with an error naming the field, not loaded to act
+    wrongly; the fields at their "no map" values (every sidecar trained before the removal
+    records them) or null load as before."""
+    d, model, venv, raw = trained
+    shutil.copy(d / "model.zip", tmp_path / "old.zip")
+    plain = {"algo": "ppo", "scenario": ENV_ID, "residual": None, "action_frame": "env",
+             "reel_action": "rate", "reel_frame": "tether", "reel_delta_scale": 1.0,
+             "reel_in_pace": None}
+    (tmp_path / "old.json").write_text(json.dumps(plain))
+    np.testing.assert_array_equal(SB3Policy.load(tmp_path / "old.zip").predict(raw)[0],
+                                  model.predict(raw, deterministic=True)[0])
+    (tmp_path / "old.json").write_text(json.dumps({**plain, field: value}))
+    with pytest.raises(ValueError, match=rf"old\.json: {field} = '{value}': the model acts "
+                                         r"through an agent-side action map"):
+        SB3Policy.load(tmp_path / "old.zip")
+
+
 def test_wrong_scenario_and_missing_file_are_clear_errors(trained, tmp_path):
     d, *_ = trained
     with pytest.raises(ValueError, match="observes 30 numbers"):

@@ -459,7 +459,11 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     import shutil
 
     from tether_gym.agents.evaluate import task_stem
-    from tether_gym.agents.sb3_policy import acts_on_the_env_alone, refuse_plain_loading
+    from tether_gym.agents.sb3_policy import (
+        acts_on_the_env_alone,
+        refuse_action_maps,
+        refuse_plain_loading,
+    )
     from tether_gym.io import atomic_path, atomic_write_json
     from tether_gym.training.weights import require_weights
 
@@ -473,6 +477,7 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     meta = json.loads((run.path / "model.json").read_text())
     if best:  # the run's sidecar (training config, times), with the best model's own fields
         meta.update(json.loads((run.path / "best_model.json").read_text()))
+    refuse_action_maps(meta, run.path / f"{name}.json")  # a model no loader can act with
     version = ""  # a preview id's agent is named with its version, beside the v1 agent
     scenario = str(meta.get("scenario") or "")
     if "/" in scenario and not scenario.startswith("TetherGym/"):

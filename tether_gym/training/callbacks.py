@@ -138,10 +138,8 @@ class ValidationCallback(BaseCallback):
     def __init__(self, path: Path, freq: int, episodes: int, seed: int, scenario: str,
                  overrides: Mapping[str, Any], residual: str, residual_scale: float,
                  rows: Sequence[dict] = (), time_offset: float = 0.0,
-                 best_dir: Path | None = None, policy_meta: Mapping[str, Any] | None = None,
-                 action_frame: str = "env"):
+                 best_dir: Path | None = None, policy_meta: Mapping[str, Any] | None = None):
         super().__init__()
-        self.action_frame = action_frame
         self.best_dir = None if best_dir is None else Path(best_dir)
         self.policy_meta = dict(policy_meta or {})
         self.path = Path(path)
@@ -195,15 +193,7 @@ class ValidationCallback(BaseCallback):
         if self.residual == "classical" and self._base is None:
             self._base = make_base_policy(self._env().config)
         return SB3Policy(self.model, base=self._base, residual_scale=self.residual_scale,
-                         cfg=self._env().config, action_frame=self.action_frame,
-                         reel_action=self.policy_meta.get("reel_action", "rate"),
-                         reel_delta_scale=self.policy_meta.get("reel_delta_scale", 1.0),
-                         reel_delta_inward=self.policy_meta.get("reel_delta_inward", 1.0),
-                         reel_in_pace=self.policy_meta.get("reel_in_pace", 0.5),
-                         reel_frame=self.policy_meta.get("reel_frame", "tether"),
-                         reel_differential_scale=self.policy_meta.get(
-                             "reel_differential_scale", 1.0),
-                         **stats)
+                         cfg=self._env().config, **stats)
 
     def _env(self):
         if self._venv is None:

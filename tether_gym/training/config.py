@@ -37,9 +37,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 
-from tether_gym.agents.line_frame import ACTION_FRAMES
-from tether_gym.agents.reel_delta import REEL_ACTIONS
-from tether_gym.agents.reel_modes import REEL_FRAMES
+from tether_gym.agents.sb3_policy import MAP_FIELDS, NO_MAP
 from tether_gym.envs.config import RewardConfig
 from tether_gym.overrides import parse_assignment, yaml_number
 from tether_gym.replay import short_name
@@ -53,9 +51,36 @@ RESIDUALS = ("none", "classical")
 #: keys of a resolved training config that describe the run rather than a setting
 _RUN_KEYS = ("algo", "scenario", "seed", "config_file")
 
+#: training keys of the agent-side action maps (action_frame, reel_action, reel_frame and
+#: their parameters), removed with the maps: the v2 tasks shape their actions in the env.  A
+#: training YAML or flag that sets one is refused with :func:`removed_key_message`.
+REMOVED_KEYS = MAP_FIELDS
+
 
 class TrainConfigError(ValueError):
     """A bad flag or training-config value (the message names it and what is allowed)."""
+
+
+def removed_key_message(key: str, where: str) -> str:
+    """What a config that sets the removed training key ``key`` is told."""
+    return (f"{where}: {key!r} is no longer a training key: it belonged to the agent-side "
+            "action maps, which were removed because the v2 tasks (TetherGymPreview/<Task>-v2, "
+            "trained with configs/train/ppo_v2.yaml) shape their actions in the env "
+            "themselves; delete the key")
+
+
+def drop_removed_keys(settings: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """A saved run's settings (its config.yaml) without the removed map keys, when they say
+    "no map" (runs trained before the removal record them all); a run trained through a map
+    is refused, naming the key, since its model cannot act right without it."""
+    for key, plain in NO_MAP.items():
+        if settings.get(key) not in (None, plain):
+            raise TrainConfigError(
+                f"{where}: {key} = {settings[key]!r}: the run was trained through an "
+                "agent-side action map, which tether-gym no longer has (the v2 tasks shape "
+                "their actions in the env); it cannot be resumed (allowed: "
+                f"{key} = {plain!r} or absent)")
+    return {k: v for k, v in settings.items() if k not in REMOVED_KEYS}
 
 
 # ------------------------------------------------------------------------------------------
@@ -187,42 +212,6 @@ class TrainSettings(BaseModel):
     save_best: _bool("with val_freq > 0: keep the model of the best validation point (success "
                      "rate, then return) as best_model.zip, and evaluate it beside the final "
                      "model") = False
-    action_frame: Literal[ACTION_FRAMES] = Field(
-        "env", description="env: the model commands the env's action; line: the reels and the "
-                           "thrust along the tether line only (N = 2; agents/line_frame.py); "
-                           "line_obs: the same, observing the halo deviation in the line's "
-                           "frame as well; project: the env's action, its thrust vector "
-                           "projected on the tether line; reels: the reels only, no thrust; "
-                           "reels_obs: the same, observing sin/cos of twice each tether's "
-                           "angle as well")
-    reel_action: Literal[REEL_ACTIONS] = Field(
-        "rate", description="rate: the model's reel actions are the env's rate commands; "
-                            "delta: they are changes of the observed rate, at most "
-                            "reel_delta_scale x the tension-safe acceleration x the control "
-                            "interval either way (agents/reel_delta.py), so that exploration "
-                            "cannot ratchet the tethers inward; paced: rate commands whose "
-                            "reel-in may speed up by at most reel_in_pace x that step per "
-                            "interval (the env's governor_reel_in_pace, on the agent's side)")
-    reel_delta_scale: _float("with reel_action delta: the outward reach of a +1 reel action "
-                             "per interval, in units of the tension-safe acceleration (the "
-                             "tension at l'' = 0 per unit mass) x the control interval",
-                             gt=0.0, le=10.0) = 1.0
-    reel_delta_inward: _float("with reel_action delta: the inward reach of a -1 reel action, "
-                              "in units of the outward one (1: symmetric, zero-mean noise "
-                              "leaves the rate a zero-mean random walk)", ge=1.0,
-                              le=1000.0) = 1.0
-    reel_in_pace: _float("with reel_action paced: the reel-in speed-up per interval, in "
-                         "units of the tension-safe acceleration x the control interval",
-                         gt=0.0, le=1000.0) = 0.5
-    reel_frame: Literal[REEL_FRAMES] = Field(
-        "tether", description="tether: one reel action per tether; modes: a common reel and "
-                              "N - 1 differential modes, each differential at most "
-                              "reel_differential_scale of the full scale "
-                              "(agents/reel_modes.py), so that exploration noise splits the "
-                              "tethers less")
-    reel_differential_scale: _float("with reel_frame modes: the reach of each differential "
-                                    "reel mode, in units of the full reel scale (0: every "
-                                    "reel takes the common action)", ge=0.0, le=1.0) = 1.0
     residual: Literal["none", "classical"] = Field(
         "none", description="none, or classical: the model's action is a residual on the "
                             "classical controller's")
@@ -343,19 +332,6 @@ def _check_policy_kwargs(self, info: ValidationInfo):
         if key == "activation_fn" and v not in ACTIVATIONS:
             raise TrainConfigError(f"policy_kwargs.activation_fn = {v!r}: allowed "
                                    f"{', '.join(ACTIVATIONS)}")
-    if self.action_frame != "env" and self.residual != "none":
-        raise TrainConfigError(f"action_frame = {self.action_frame!r} with residual = "
-                               f"{self.residual!r}: a residual acts in the env's frame (allowed "
-                               "action_frame 'env' with a residual)")
-    if self.reel_frame != "tether" and self.residual != "none":
-        raise TrainConfigError(f"reel_frame = {self.reel_frame!r} with residual = "
-                               f"{self.residual!r}: a residual corrects the controller's "
-                               "per-tether commands (allowed reel_frame 'tether' with a "
-                               "residual)")
-    if self.reel_action != "rate" and self.residual != "none":
-        raise TrainConfigError(f"reel_action = {self.reel_action!r} with residual = "
-                               f"{self.residual!r}: a residual corrects the controller's rate "
-                               "commands (allowed reel_action 'rate' with a residual)")
     if not (info.context or {}).get("partial") and self.val_seed + self.val_episodes > 10_000:
         raise TrainConfigError(f"val_seed = {self.val_seed!r} with val_episodes = "
                                f"{self.val_episodes!r}: allowed val_seed 0 .. 10000 - "
@@ -421,6 +397,8 @@ def _train_error(exc: ValidationError, model: type[TrainSettings], where: str
     value = err.get("input")
     kind = err["type"]
     allowed = list(model.model_fields)
+    if kind == "extra_forbidden" and key in REMOVED_KEYS:
+        return TrainConfigError(removed_key_message(key, where))
     if kind == "extra_forbidden":
         close = difflib.get_close_matches(key, allowed, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -582,17 +560,17 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
             else:
                 merged[key] = value
     merged = validate_config(merged, args.algo, _display_path(config_path))
-    _refuse_maps_on_env_actions(merged, env_id)
+    _refuse_residual_on_env_actions(merged, env_id)
     config_file = _display_path(config_path)
     return {"algo": args.algo, "scenario": env_id, "seed": args.seed,
             "config_file": config_file, **merged}
 
 
-def _refuse_maps_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
-    """A scenario whose env shapes its actions takes no agent-side map of the same actions on
-    top: with target reels (``reel_command: target``) no reel map (a rate map would drive the
-    targets silently wrong), with line thrust (``thrust_frame: tether_line``) no thrust
-    frame, and with either no residual on the controller's rate commands."""
+def _refuse_residual_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
+    """A scenario whose env shapes its actions (``reel_command: target`` or ``thrust_frame:
+    tether_line``) takes no residual on the classical controller's rate commands."""
+    if merged.get("residual", "none") == "none":
+        return
     from tether_gym.envs import ConfigError, load_scenario
     from tether_gym.registration import resolve_scenario
 
@@ -601,17 +579,11 @@ def _refuse_maps_on_env_actions(merged: Mapping[str, Any], env_id: str) -> None:
     except (ConfigError, ValueError):  # reported where the env is built, with its context
         return
     act = cfg.actuators
-    maps: dict[str, str] = {}
-    if act.reel_command == "target":
-        maps.update(reel_action="rate", reel_frame="tether", residual="none")
-    if act.thrust_frame == "tether_line":
-        maps.update(action_frame="env", residual="none")
-    for key, plain in maps.items():
-        if merged.get(key, plain) != plain:
-            raise TrainConfigError(
-                f"{key} = {merged[key]!r} on {env_id}: its env shapes these actions itself "
-                f"(actuators.reel_command = {act.reel_command!r}, thrust_frame = "
-                f"{act.thrust_frame!r}); allowed {key} = {plain!r}")
+    if act.reel_command == "target" or act.thrust_frame == "tether_line":
+        raise TrainConfigError(
+            f"residual = {merged['residual']!r} on {env_id}: its env shapes these actions "
+            f"itself (actuators.reel_command = {act.reel_command!r}, thrust_frame = "
+            f"{act.thrust_frame!r}); allowed residual = 'none'")
 
 
 def validate_config(merged: Mapping[str, Any], algo: str, where: str) -> dict[str, Any]:

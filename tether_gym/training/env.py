@@ -1,5 +1,5 @@
-"""The training env: SB3VecEnv over the native batch, the optional line-frame, rate-change
-and reel-mode actions or classical residual, and VecNormalize."""
+"""The training env: SB3VecEnv over the native batch, the optional classical residual, and
+VecNormalize."""
 
 from __future__ import annotations
 
@@ -9,9 +9,6 @@ from typing import Any
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from tether_gym.agents.classical import ClassicalController
-from tether_gym.agents.line_frame import LineFrameActions, LineFrameVecEnv
-from tether_gym.agents.reel_delta import ReelDeltaVecEnv, reel_actions
-from tether_gym.agents.reel_modes import ReelModeActions, ReelModeVecEnv
 from tether_gym.agents.residual import ResidualVecEnv
 from tether_gym.envs import ConfigError
 from tether_gym.envs.sb3 import SB3VecEnv
@@ -47,25 +44,6 @@ def make_env(cfg: Mapping[str, Any], seed: int) -> tuple[VecEnv, SB3VecEnv]:
                                ) from exc
     base.seed(seed)
     venv: VecEnv = base
-    frame = cfg.get("action_frame", "env")
-    if frame != "env":
-        try:
-            venv = LineFrameVecEnv(venv, LineFrameActions.for_frame(base.config, frame))
-        except ValueError as exc:
-            raise TrainConfigError(f"action_frame: {exc}") from None
-    if cfg.get("reel_action", "rate") != "rate":
-        try:
-            venv = ReelDeltaVecEnv(venv, reel_actions(
-                base.config, cfg["reel_action"], cfg.get("reel_delta_scale", 1.0),
-                cfg.get("reel_delta_inward", 1.0), cfg.get("reel_in_pace", 0.5)))
-        except ValueError as exc:
-            raise TrainConfigError(f"reel_action: {exc}") from None
-    if cfg.get("reel_frame", "tether") == "modes":
-        try:
-            venv = ReelModeVecEnv(venv, ReelModeActions(
-                base.config.n_tethers, cfg.get("reel_differential_scale", 1.0)))
-        except ValueError as exc:
-            raise TrainConfigError(f"reel_frame: {exc}") from None
     if cfg["residual"] == "classical":
         venv = ResidualVecEnv(venv, make_base_policy(base.config), cfg["residual_scale"])
     return venv, base

@@ -56,6 +56,7 @@ from tether_gym.training.config import (
     ALGOS,
     RESIDUALS,
     TrainConfigError,
+    drop_removed_keys,
     resolve_train_config,
     sb3_kwargs,
     validate_config,
@@ -144,8 +145,10 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         if not isinstance(cfg, dict) or cfg.get("algo") not in ALGOS or "scenario" not in cfg:
             raise TrainConfigError(f"--resume {args.resume}: {config_path} has no valid "
                                    "'train' section (algo, scenario, ...)")
-        settings = {k: v for k, v in cfg.items() if k not in _RUN_KEYS}
-        # validated whole: settings added since the run started take their defaults
+        settings = drop_removed_keys({k: v for k, v in cfg.items() if k not in _RUN_KEYS},
+                                     f"{config_path}: train")
+        # validated whole: settings added since the run started take their defaults, and
+        # the removed action-map keys of a run trained before go (drop_removed_keys)
         cfg = {**{k: cfg[k] for k in _RUN_KEYS if k in cfg},
                **validate_config(settings, cfg["algo"], f"{config_path}: train")}
         if args.total_timesteps is not None and args.total_timesteps != cfg["total_timesteps"]:
@@ -205,13 +208,6 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "residual": None if cfg["residual"] == "none" else cfg["residual"],
         "residual_scale": cfg["residual_scale"],
         "overrides": cfg["env_overrides"],  # scenario settings on top of "scenario"
-        "action_frame": cfg["action_frame"],
-        "reel_action": cfg["reel_action"],
-        "reel_delta_scale": cfg["reel_delta_scale"],
-        "reel_delta_inward": cfg["reel_delta_inward"],
-        "reel_in_pace": cfg["reel_in_pace"],
-        "reel_frame": cfg["reel_frame"],
-        "reel_differential_scale": cfg["reel_differential_scale"],
     }
     saver = AtomicCheckpointCallback(ckpt_dir, cfg["checkpoint_freq"], cfg["keep_checkpoints"],
                                      cfg["checkpoint_replay_buffer"], policy_meta)
@@ -223,7 +219,6 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         callbacks.insert(0, ValidationCallback(
             val_path, cfg["val_freq"], cfg["val_episodes"], cfg["val_seed"], cfg["scenario"],
             cfg["env_overrides"], cfg["residual"], cfg["residual_scale"], rows,
-            action_frame=cfg["action_frame"],
             time_offset=rows[-1]["time_s"] if rows else 0.0,
             best_dir=run_dir if cfg["save_best"] else None, policy_meta=policy_meta))
     progress = args.progress_bar and _progress_bar_available()
@@ -267,13 +262,6 @@ def train(args: Args, callbacks: Sequence[BaseCallback] = ()) -> Path:
         "residual_scale": policy_meta["residual_scale"],
         "vecnormalize": "model.vecnormalize.pkl" if vecnorm is not None else None,
         "overrides": policy_meta["overrides"],
-        "action_frame": policy_meta["action_frame"],
-        "reel_action": policy_meta["reel_action"],
-        "reel_delta_scale": policy_meta["reel_delta_scale"],
-        "reel_delta_inward": policy_meta["reel_delta_inward"],
-        "reel_in_pace": policy_meta["reel_in_pace"],
-        "reel_frame": policy_meta["reel_frame"],
-        "reel_differential_scale": policy_meta["reel_differential_scale"],
         "train_config": cfg,
         "sb3_version": stable_baselines3.__version__,
         # this session's wall time in model.learn, and the part of it spent on validation
