@@ -387,11 +387,11 @@ def test_the_payout_pace_admits_a_noisy_static_policy():
     """L2StaticReconfiguration-v2's first leg runs at the tension's outward limit (2e-9 m/s^2
     at 10 km: ~50 days to full speed), so each dip of a noisy payout command loses speed the
     reel takes days to regain; with ``governor_payout_pace: 1`` (an option the task does not
-    set) a payout toward a target ahead slows only at the pace it speeds up.  The controller with action noise of std 0.3 on 64
-    episodes (seeds 20000-20063): measured 42 % with the pace, 0 % without; the noiseless
-    controller 100 and 98 %.  (A 10-day servo at span 1.3 instead won 31 % of 16 at the
-    price of +7.1 % drift: docs/environments.md, "Actions that exploration cannot
-    steer".)"""
+    set) a payout toward a target ahead slows only at the pace it speeds up.  The controller
+    with action noise of std 0.3 on 64 episodes (seeds 20000-20063): measured 42 % with the
+    pace, 0 % without; the noiseless controller 100 and 98 %.  (A 10-day servo at span 1.3
+    instead won 31 % of 16 at the price of +7.1 % drift: docs/environments.md, "Actions that
+    exploration cannot steer".)"""
     from tether_gym.agents.runner import evaluate
 
     noisy = "classical:noise=0.3"
