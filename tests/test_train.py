@@ -31,18 +31,31 @@ SMALL = ["--scenario", "HaloRetrieval", "--set", "n_steps=64", "--set", "batch_s
 
 
 def test_default_job_is_station_keeping():
-    """`python train.py` with no flags: PPO from scratch on HaloStationkeeping-v1 with the
-    committed ppo.yaml block (gSDE, a KL target, 10x shaping in training, 1e7 steps), the
-    env's own actions (no agent-side action map: the maps were removed)."""
-    args = train.parse_args([])
-    assert args.scenario == "HaloStationkeeping" and args.algo == "ppo"
-    cfg = train.resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
-    assert cfg["use_sde"] is True and cfg["target_kl"] == 0.03
-    assert cfg["residual"] == "none" and cfg["total_timesteps"] == 10_000_000
-    assert cfg["train_reward"] == {"potential_budget": 1.0}
+    """`python train.py` with no flags: PPO from scratch on HaloStationkeeping-v2 with the
+    shared v2 recipe (configs/train/ppo_v2.yaml: 16 envs, no observation statistics, 1e6
+    steps on this task), nothing agent-side."""
+    from tether_gym.replay import resolve_env_id
     from tether_gym.training.config import REMOVED_KEYS
 
-    assert not set(REMOVED_KEYS) & set(cfg)
+    args = train.parse_args([])
+    env_id = resolve_env_id(args.scenario)
+    assert env_id == "TetherGymPreview/HaloStationkeeping-v2" and args.algo == "ppo"
+    cfg = train.resolve_train_config(args, env_id)
+    assert cfg["config_file"] == "configs/train/ppo_v2.yaml"
+    assert cfg["n_envs"] == 16 and cfg["norm_obs"] is False
+    assert cfg["residual"] == "none" and cfg["total_timesteps"] == 1_000_000
+    assert not cfg.get("train_reward") and not set(REMOVED_KEYS) & set(cfg)
+
+
+def test_a_v1_task_takes_the_v1_recipe_by_default():
+    """A v1 id with no --config: configs/train/ppo.yaml's block (gSDE, a KL target, 10x
+    shaping in training, 1e7 steps on HaloStationkeeping-v1)."""
+    args = train.parse_args(["--scenario", "HaloStationkeeping"])
+    cfg = train.resolve_train_config(args, "TetherGym/HaloStationkeeping-v1")
+    assert cfg["config_file"] == "configs/train/ppo.yaml"
+    assert cfg["use_sde"] is True and cfg["target_kl"] == 0.03
+    assert cfg["total_timesteps"] == 10_000_000
+    assert cfg["train_reward"] == {"potential_budget": 1.0}
 
 
 def small_args(out: Path, *extra: str, seed: int = 1) -> train.Args:

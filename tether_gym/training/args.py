@@ -29,13 +29,15 @@ class Args:
     """The flags of one training run (field name = flag name with ``-`` for ``_``)."""
 
     algo: str = _arg("ppo", "the SB3 algorithm", choices=tuple(sorted(ALGOS)))
-    scenario: str = _arg("HaloStationkeeping", "the env: a short name (HaloDeployment, "
-                         "HaloRetrieval, HaloStationkeeping, L2StaticReconfiguration, "
-                         "Formation), its id "
-                         "(TetherGym/HaloDeployment-v1) or scenario name", metavar="NAME")
+    scenario: str = _arg("halo_stationkeeping_v2", "the env: a scenario name "
+                         "(halo_retrieval_v2, ...: the v2 tasks), a short name of a v1 task "
+                         "(HaloDeployment, HaloRetrieval, HaloStationkeeping, "
+                         "L2StaticReconfiguration, Formation), its id "
+                         "(TetherGym/HaloDeployment-v1) or a scenario YAML", metavar="NAME")
     config: str | None = _arg(None, "training YAML keyed by scenario: a path, or the name of a "
                               "shipped one (ppo_residual) (default: the shipped "
-                              "configs/train/<algo>.yaml)", metavar="YAML")
+                              "configs/train/<algo>_v2.yaml for a v2 task where one exists, "
+                              "else <algo>.yaml)", metavar="YAML")
     total_timesteps: int | None = _arg(None, "env steps to train for, over all sub-envs "
                                        "(default: from the training YAML)", metavar="N")
     n_envs: int | None = _arg(None, "number of formations stepped together (default: from the "

@@ -496,10 +496,14 @@ def _assign(target: dict, path: list[str], value: Any) -> None:
     target[path[-1]] = value
 
 
-def train_config_path(config: str | None, algo: str) -> Path:
+def train_config_path(config: str | None, algo: str, env_id: str | None = None) -> Path:
     """``--config``: a file, else a shipped config by name (``ppo_residual`` or
-    ``ppo_residual.yaml``); without it the shipped ``<algo>.yaml``."""
+    ``ppo_residual.yaml``); without it the shipped ``<algo>_v2.yaml`` for a ``-v2`` id where
+    one exists (``ppo_v2``, ``sac_v2``), else ``<algo>.yaml``."""
     if config is None:
+        v2 = CONFIG_DIR / f"{algo}_v2.yaml"
+        if env_id is not None and env_id.endswith("-v2") and v2.is_file():
+            return v2
         return CONFIG_DIR / f"{algo}.yaml"
     path = Path(config)
     if path.is_file():
@@ -527,7 +531,7 @@ def resolve_train_config(args, env_id: str) -> dict[str, Any]:
 
     ``args`` is a :class:`tether_gym.training.args.Args` (which imports this module).
     """
-    config_path = train_config_path(args.config, args.algo)
+    config_path = train_config_path(args.config, args.algo, env_id)
     blocks = load_train_yaml(config_path, args.algo)
     merged: dict[str, Any] = {**TRAIN_KEYS, **sb3_defaults(args.algo)}
     merged["env_overrides"] = {}
