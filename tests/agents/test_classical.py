@@ -132,9 +132,10 @@ def test_the_controller_wins_every_v2_task(task):
 @pytest.mark.parametrize("task", V2_TASKS)
 def test_the_controller_wins_every_v2_task_on_100_episodes(task):
     """At least 99 of 100 held-out episodes, but 98 on the station-keeping: there the env's
-    loop flies the thrust (the controller adds none), and on 2 episodes (seeds 10024 and
-    10031, measured) the parent ends beyond the 1,000 km of the criterion under the
-    controller's reels; under the zero action's it stays within it on all 100."""
+    loop flies the thrust (the controller adds none), and on 1 episode (measured; 2, seeds
+    10024 and 10031, at the task's former reel-in pace of 0.5) the parent ends beyond the
+    1,000 km of the criterion under the controller's reels; under the zero action's it stays
+    within it on all 100."""
     result = evaluate(["classical"], task, n_episodes=100, seed=10_000)
     floor = 0.98 if task == "halo_stationkeeping_v2" else 0.99
     assert result.policies["classical"].success_rate >= floor
