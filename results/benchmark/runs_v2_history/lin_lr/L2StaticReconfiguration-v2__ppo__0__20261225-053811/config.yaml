@@ -1,7 +1,7 @@
 train:
   algo: ppo
   scenario: TetherGymPreview/L2StaticReconfiguration-v2
-  seed: 1
+  seed: 0
   config_file: configs/train/ppo_v2.yaml
   total_timesteps: 2000000
   n_envs: 16
