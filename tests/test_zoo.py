@@ -65,3 +65,46 @@ def test_the_zoo_trains_from_the_recipe_and_the_model_loads_the_standard_way(tmp
         if terminated or truncated:
             break
     assert truncated or terminated
+
+
+TQC_RECIPE = REPO / "hyperparams" / "tqc.yml"
+
+
+def test_the_tqc_recipe_is_one_block_for_every_task():
+    """hyperparams/tqc.yml: every v2 task's entry is the default itself (one budget for all,
+    about the PPO recipe's 30 minutes), the reward normalised and the observation not."""
+    recipe = yaml.safe_load(TQC_RECIPE.read_text())
+    default = recipe["default"]
+    tasks = {k: v for k, v in recipe.items() if k != "default"}
+    assert set(tasks) >= set(PREVIEW_SCENARIOS) - {"TetherGymPreview/HaloStationkeepingSRP-v2"}
+    for env_id, block in tasks.items():
+        assert env_id in gym.registry, env_id
+        assert block == default, env_id
+    assert "norm_obs=False" in default["normalize"].replace(" ", "")
+
+
+@pytest.mark.slow
+def test_the_zoo_trains_tqc_from_its_recipe_and_the_model_loads(tmp_path):
+    """``rl_zoo3.train --algo tqc`` with hyperparams/tqc.yml for 1,200 steps past a start of
+    1,000 (``learning_starts`` overridden by ``--hyperparams``, the zoo's own flag), then
+    ``TQC.load(zip)`` acts on ``gym.make(id)``."""
+    pytest.importorskip("rl_zoo3")
+    pytest.importorskip("sb3_contrib")
+    env_id = "TetherGymPreview/HaloStationkeeping-v2"
+    proc = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.train", "--algo", "tqc", "--env", env_id,
+         "--gym-packages", "tether_gym", "--conf-file", str(TQC_RECIPE), "-n", "2200",
+         "--seed", "0", "-f", str(tmp_path), "--eval-freq", "-1", "--vec-env", "dummy",
+         "--device", "cpu", "--hyperparams", "learning_starts:1000"],
+        capture_output=True, text=True, timeout=900, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    zips = sorted(tmp_path.rglob(f"{env_id.replace('/', '-')}.zip"))
+    assert zips
+    from sb3_contrib import TQC
+
+    model = TQC.load(zips[0], device="cpu")
+    assert model.num_timesteps >= 2200
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=10_000)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
