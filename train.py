@@ -1,6 +1,6 @@
 """Train a Stable-Baselines3 agent on a tether-gym scenario.
 
-    python train.py                        # PPO from scratch on HaloStationkeeping (ppo.yaml)
+    python train.py                        # PPO from scratch on HaloStationkeeping-v2 (ppo_v2.yaml)
     python train.py --algo sac --scenario HaloRetrieval --seed 3
     python train.py --total-timesteps 4096 --set n_steps=128 --env-override horizon_days=20
     python train.py --config configs/train/ppo_residual.yaml --scenario HaloDeployment

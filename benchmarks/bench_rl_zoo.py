@@ -11,8 +11,8 @@ Run as::
 What it measures: whether RL Zoo (``rl_zoo3``, installed from the package index, not part of
 this repository) trains our tasks with one hyperparameter file for every task,
 ``hyperparams/ppo.yml``, given nothing from this project but ``--gym-packages tether_gym``
-(which registers the ids); with ``--algo tqc`` (or ``sac``) the off-policy rows, from
-``hyperparams/tqc.yml`` (``sac.yml``), each task's budget sized to about 30 minutes here.
+(which registers the ids); with ``--algo tqc`` the off-policy rows, from
+``hyperparams/tqc.yml``, one budget for every task of about 30 minutes here.
 Per id (``--ids``, default the v2 tasks) and ``--seed`` it runs, as a subprocess in a
 scratch log folder (``--work``, default ``runs/rl_zoo``)::
 
@@ -22,7 +22,7 @@ scratch log folder (``--work``, default ``runs/rl_zoo``)::
 with the zoo's own defaults for everything else (its evaluation every 25,000 steps on 5
 episodes, which it uses to keep ``best_model.zip``).  ``--num-threads 1``: the machine is
 shared; the number of threads is not a hyperparameter.  Then it loads the zoo's final model
-and its best model with plain ``PPO.load`` (``TQC.load``, ``SAC.load``; no VecNormalize
+and its best model with plain ``PPO.load`` (``TQC.load``; no VecNormalize
 file: the recipes do not normalise observations) and runs each, deterministically, on
 ``gym.make(ID)`` for 100 episodes on held-out seeds 10000-10099, which no tuning touched.
 
@@ -60,8 +60,8 @@ from tether_gym.io import atomic_write_json, atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "hyperparams" / "ppo.yml"
-#: the algorithms this benchmark runs: PPO, and the off-policy SAC and TQC (sb3-contrib)
-ALGOS = ("ppo", "sac", "tqc")
+#: the algorithms this benchmark runs: PPO, and the off-policy TQC (sb3-contrib)
+ALGOS = ("ppo", "tqc")
 V2_IDS = ("TetherGymPreview/HaloStationkeeping-v2", "TetherGymPreview/HaloRetrieval-v2",
           "TetherGymPreview/L2StaticReconfiguration-v2", "TetherGymPreview/HaloDeployment-v2")
 #: the held-out seeds of the evaluation (the recipes' held-out seeds: no tuning touched them)
@@ -187,7 +187,8 @@ def run(env_id: str, seed: int, out: Path, work: Path, n_timesteps: int | None,
         "env_id": env_id, "seed": seed, "algo": algo,
         "hyperparams": hyperparams.relative_to(ROOT).as_posix()
         if hyperparams.is_relative_to(ROOT) else str(hyperparams),
-        "steps": trained_steps(proc.stdout), "episodes": len(rows), "wall_s": wall,
+        "steps": algo_class(algo).load(final, device="cpu").num_timesteps,
+        "episodes": len(rows), "wall_s": wall,
         "load_avg_end": list(load), "success_last_tenth": last_tenth_success(rows),
         "held_out_seeds": [seeds.start, seeds.stop - 1],
         "held_out_success_final": held_out_success(final, env_id, seeds, algo),

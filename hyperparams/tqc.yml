@@ -2,9 +2,8 @@
 #
 #   python benchmarks/bench_rl_zoo.py --algo tqc --ids TetherGymPreview/HaloStationkeeping-v2
 #
-# The zoo uses the entry of the env id, else `default`.  Each task's entry is the default with
-# only `n_timesteps` changed, sized to about 30 minutes of training on this 2-core machine (the
-# budget of the PPO recipe).  Sources: "zoo" = rl-baselines3-zoo's hyperparams/tqc.yml, its
+# The zoo uses the entry of the env id, else `default`.  Every task's entry is the default: one
+# budget, 2e5 steps, about 30 minutes of training on this 2-core machine (the PPO recipe's).  Sources: "zoo" = rl-baselines3-zoo's hyperparams/tqc.yml, its
 # tuned pybullet entries (HalfCheetahBulletEnv-v0 ...); "sac_v2" = configs/train/sac_v2.yaml,
 # this project's SAC recipe, whose reasons carry over; "here" = reasoned on this project's envs.
 default: &default

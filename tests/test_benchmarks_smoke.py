@@ -227,6 +227,31 @@ def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
         bench.run("TetherGymPreview/NoSuchTask-v2", 0, tmp_path, tmp_path, 1)
 
 
+def test_bench_rl_zoo_names_and_loads_each_algorithm(tmp_path):
+    """A PPO run keeps the ``<Task>_s<seed>`` folder, another algorithm's gets its name in
+    it; each loads with its own class; the table names the algorithm of every row."""
+    import json
+
+    bench = _script("bench_rl_zoo")
+    assert bench.run_dir_name("TetherGymPreview/HaloRetrieval-v2", 2) == "HaloRetrieval_s2"
+    assert bench.run_dir_name("TetherGymPreview/HaloRetrieval-v2", 0, "tqc") == \
+        "HaloRetrieval_tqc_s0"
+    from sb3_contrib import TQC
+    from stable_baselines3 import PPO
+
+    assert bench.algo_class("ppo") is PPO and bench.algo_class("tqc") is TQC
+    for name, algo in (("A_s0", "ppo"), ("A_tqc_s0", "tqc")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "summary.json").write_text(json.dumps(dict(
+            env_id="TetherGymPreview/HaloRetrieval-v2", seed=0, algo=algo, steps=1000,
+            wall_s=60.0, load_avg_end=[1.0, 1.0, 1.0], success_last_tenth=0.5,
+            held_out_success_final=1.0, held_out_success_best=None)))
+    rows = bench.table(tmp_path, tmp_path).splitlines()[2:]
+    assert [r.split(" | ")[1] for r in rows] == ["PPO", "TQC"]
+    with pytest.raises(SystemExit):
+        bench.main(["--algo", "sac", "--quick"])
+
+
 def test_readme_rl_zoo_table_is_the_runs_summaries():
     """The README's RL Zoo table is what ``bench_rl_zoo.py table --readme`` writes from the
     committed runs' summaries, and each summary's training success is its episodes CSV's

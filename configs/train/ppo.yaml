@@ -77,7 +77,7 @@ HaloRetrieval:
                             # before, 76 % and 9 % (best validation model 24 %) with this at
                             # 3e6 steps (results/scouting/s14/)
 HaloStationkeeping:
-  # `python train.py` with no arguments.  The v1 recipe with the agent-side maps
+  # `python train.py --scenario HaloStationkeeping`.  The v1 recipe with the agent-side maps
   # (action_frame: project, reel_action: delta: 95 +- 8 % held-out over three seeds,
   # results/benchmark/runs/) was removed with the maps; this block is that recipe without
   # them, not trained since.  The task's v2 recipe is configs/train/ppo_v2.yaml.  The numbers

@@ -129,7 +129,8 @@ def test_success_and_return_rank_the_panel_alike(task):
 #: torch's kernels differ between CPUs, and a chaotic episode amplifies them.  Measured against
 #: the README's rows (made on another x86-64 machine) on an AMD EPYC without AVX-512: every law,
 #: controller and residual row kept its success count (returns moved by at most 0.004), while
-#: the from-scratch agents moved by 1 to 20 episodes (the retrieval's 98 -> 92 %).  They are
+#: the from-scratch agents moved by 1 to 20 episodes (the one still shipped, the v1 retrieval's,
+#: 98 -> 92 %).  They are
 #: marginal policies: where an episode ends on the edge of a success condition, a last-bit
 #: difference decides it.
 SPREAD_EPISODES = 3

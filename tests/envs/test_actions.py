@@ -428,3 +428,20 @@ def test_a_payout_dip_costs_the_paced_reel_little_speed():
     lost_paced = paced[59] - paced[60:].min()
     lost_unpaced = unpaced[59] - unpaced[60:].min()
     assert lost_paced < 0.2 * lost_unpaced, (lost_paced, lost_unpaced)
+
+
+def test_the_payout_pace_keeps_the_spread_limit():
+    """HaloStationkeeping-v2 (``governor_max_length_ratio`` 1.5) with the payout pace on and
+    the pair asked apart and back (+1/-1, then -1/+1) every 40 steps, the widest targets
+    (250 m against 150 m, 1.67x): the spread limit still stops the payout, so the longer
+    tether stays within 1.5x the shorter (plus one interval's travel)."""
+    env = _venv("halo_stationkeeping_v2", governor_payout_pace=1.0)
+    env.reset(seed=6)
+    a = np.zeros((B, 5), np.float32)
+    worst = 0.0
+    for k in range(200):
+        a[:, 0], a[:, 1] = (1.0, -1.0) if (k // 40) % 2 == 0 else (-1.0, 1.0)
+        _, _, term, _, info = env.step(a)
+        lengths = info["tether_length_m"][~term]
+        worst = max(worst, float((lengths.max(axis=1) / lengths.min(axis=1)).max()))
+    assert worst <= 1.52, worst

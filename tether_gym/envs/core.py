@@ -778,6 +778,7 @@ def _step_member(b, actions, s, out, p, sc, task, model):
         if p.governor_max_ratio > 0.0:
             if s.l[b, i] >= p.governor_max_ratio * l_short:
                 c = min(c, 0.0)
+                ahead = False  # the spread limit stops the payout: no pace keeps it going
             if s.l[b, i] * p.governor_max_ratio <= l_long:
                 c = max(c, 0.0)
         room_in = max(li - lo_stop + 0.5 * ldi * dt, 0.0)
@@ -791,11 +792,13 @@ def _step_member(b, actions, s, out, p, sc, task, model):
             t0_i = max(s.tens[b, i] + s.ldd[b, i], 0.0)
             scale = min(1.0, p.lmin / li)
             a_safe = min(a_out, max(t0_i, 1e-3 * a_out))
-            if p.governor_payout_pace > 0.0 and ahead and ldi > 0.0:
+            if p.governor_payout_pace > 0.0 and ahead and ldi > 0.0 and not p.pump:
                 # the payout pace: while the command still asks for a payout, the payout
                 # slows by at most pace x the tension-safe outward acceleration over the
                 # interval, the pace at which it can speed up again (a stop at the target
-                # or a length limit still brakes at the hardware limit, below)
+                # or a length limit still brakes at the hardware limit, below; the spread
+                # limit stops it as before; with the spin pump, whose modulation reverses
+                # the rate twice a turn, the pace is not applied)
                 c = max(c, ldi - p.governor_payout_pace * a_safe * dt)
             if p.governor_reel_in_pace > 0.0:
                 # the reel-in pace: a reel-in speeds up by at most pace x the tension-safe

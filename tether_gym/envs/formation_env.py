@@ -336,10 +336,12 @@ class TetherFormationEnv(gym.Env):
       gains) and ignores the thrust action (``thrust_residual_share: 0``); that thrust is
       fired along the tether line only (``actuators.thrust_frame: tether_line``); every
       governor paces its reel-ins
-      (``governor_reel_in_pace``: 0.5 on the halo, 1 at L2).  The success criterion and the
-      observation are v1's, and so is the reward but on L2StaticReconfiguration (v2 prices
-      the schedule and the turnaround) and HaloDeployment (v2 prices the schedule and, in
-      its potential, the angular momentum the final spin still needs,
+      (``governor_reel_in_pace``: 0.4 on the station-keeping, where saturated actions
+      flipped every step then do not drift the length, 0.5 on the other halo tasks, 1 at
+      L2).  The success criterion and the observation are v1's, and so is the reward but on
+      L2StaticReconfiguration (v2 prices the schedule and the turnaround) and
+      HaloDeployment (v2 prices the schedule and, in its potential, the angular momentum
+      the final spin still needs,
       ``reward.momentum_weight``): ``reward`` in their scenario files.  The classical
       controller wins the four tasks' v2 (and keeps its 96 % on the SRP variant), and the
       zero action wins HaloStationkeeping v2 (its only v1 difficulty was the halo);

@@ -32,8 +32,9 @@ class Args:
     scenario: str = _arg("halo_stationkeeping_v2", "the env: a scenario name "
                          "(halo_retrieval_v2, ...: the v2 tasks), a short name of a v1 task "
                          "(HaloDeployment, HaloRetrieval, HaloStationkeeping, "
-                         "L2StaticReconfiguration, Formation), its id "
-                         "(TetherGym/HaloDeployment-v1) or a scenario YAML", metavar="NAME")
+                         "L2StaticReconfiguration, Formation) or an id "
+                         "(TetherGym/HaloDeployment-v1, TetherGymPreview/HaloDeployment-v2)",
+                         metavar="NAME")
     config: str | None = _arg(None, "training YAML keyed by scenario: a path, or the name of a "
                               "shipped one (ppo_residual) (default: the shipped "
                               "configs/train/<algo>_v2.yaml for a v2 task where one exists, "

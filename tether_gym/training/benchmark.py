@@ -478,6 +478,13 @@ def ship(run_dir: Path, dest: Path | None = None, best: bool = False) -> Path:
     if best:  # the run's sidecar (training config, times), with the best model's own fields
         meta.update(json.loads((run.path / "best_model.json").read_text()))
     refuse_action_maps(meta, run.path / f"{name}.json")  # a model no loader can act with
+    # a run from before the maps' removal records them at their "no map" values: dropped
+    from tether_gym.agents.sb3_policy import MAP_FIELDS
+
+    meta = {k: v for k, v in meta.items() if k not in MAP_FIELDS}
+    if isinstance(meta.get("train_config"), dict):
+        meta["train_config"] = {k: v for k, v in meta["train_config"].items()
+                                if k not in MAP_FIELDS}
     version = ""  # a preview id's agent is named with its version, beside the v1 agent
     scenario = str(meta.get("scenario") or "")
     if "/" in scenario and not scenario.startswith("TetherGym/"):

@@ -583,7 +583,7 @@ def _refuse_residual_on_env_actions(merged: Mapping[str, Any], env_id: str) -> N
     except (ConfigError, ValueError):  # reported where the env is built, with its context
         return
     act = cfg.actuators
-    if act.reel_command == "target" or act.thrust_frame == "tether_line":
+    if act.reel_command in ("target", "schedule") or act.thrust_frame == "tether_line":
         raise TrainConfigError(
             f"residual = {merged['residual']!r} on {env_id}: its env shapes these actions "
             f"itself (actuators.reel_command = {act.reel_command!r}, thrust_frame = "

@@ -49,6 +49,7 @@ from tether_gym.envs.config import LEAF_SECTION
 from tether_gym.io import atomic_write_text
 from tether_gym.overrides import parse_assignment, yaml_number, yaml_text
 from tether_gym.registration import resolve_env_id, short_name
+from tether_gym.training.args import Args
 
 __all__ = ["build_parser", "grid_points", "main", "run_sweep", "run_train_jobs",
            "search_space"]
@@ -348,15 +349,15 @@ def _write_best(out: Path, env_id: str, algo: str, best: dict, rows: list[dict],
               + f"; mean validation success {best['success_rate']:.0%}, return "
               f"{best['return_mean']:.3f} over {best['seeds']} seed(s).\n# Use: python train.py "
               + ("--backend rllib " if backend == "rllib" else "")
-              + f"--algo {algo} --scenario {short_name(env_id)} --config {out / 'best.yaml'}\n")
+              + f"--algo {algo} --scenario {env_id} --config {out / 'best.yaml'}\n")
     atomic_write_text(out / "best.yaml", header + yaml.safe_dump(
         {"default": {}, short_name(env_id): block}, sort_keys=False))
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tether-gym sweep", description=__doc__.split("\n\n")[0])
-    p.add_argument("--scenario", default="HaloStationkeeping",
-                   help="the env, as train.py takes it (default: train.py's, HaloStationkeeping)")
+    p.add_argument("--scenario", default=Args().scenario,
+                   help=f"the env, as train.py takes it (default train.py's, {Args().scenario})")
     p.add_argument("--algo", default="ppo", choices=("ppo", "sac", "td3"))
     p.add_argument("--backend", default="sb3", choices=("sb3", "rllib"),
                    help="the trials' trainer: SB3 (default) or RLlib PPO")
