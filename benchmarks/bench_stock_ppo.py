@@ -334,6 +334,7 @@ def best_tenth(rows: list[dict]) -> float:
 #: the runs the README's table shows (``table --readme README.md`` rewrites it), relative to
 #: the repository
 README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
+               "results/benchmark/stock_ppo_v2_pace/stationkeeping",
                "results/benchmark/stock_ppo_v2_schedule/retrieval",
                "results/benchmark/stock_ppo_v2_schedule/static_v1_reward",
                "results/benchmark/stock_ppo_v2_schedule/static",
