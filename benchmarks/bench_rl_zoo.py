@@ -46,7 +46,6 @@ import io
 import json
 import math
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -111,14 +110,6 @@ def last_tenth_success(rows: list[dict]) -> float | None:
     if not flags:
         return None
     return sum(str(f).lower() in ("true", "1", "1.0") for f in flags) / len(flags)
-
-
-def trained_steps(log: str) -> int:
-    """The last ``total_timesteps`` the zoo's logger printed: the steps it trained."""
-    found = re.findall(r"total_timesteps\s*\|\s*(\d+)", log)
-    if not found:
-        raise ValueError("the zoo's output names no total_timesteps")
-    return int(found[-1])
 
 
 def held_out_success(model_path: Path, env_id: str, seeds=HELD_OUT_SEEDS,

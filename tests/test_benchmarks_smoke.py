@@ -205,8 +205,7 @@ def test_bench_stock_ppo_quick_runs(tmp_path):
 
 def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
     """The zoo's monitor files (a JSON header line, then r, l, t and the recorded
-    ``is_success``) merge in time order; the last tenth rounds up (11 episodes: the last 2);
-    the steps are the last ``total_timesteps`` the zoo's logger printed."""
+    ``is_success``) merge in time order; the last tenth rounds up (11 episodes: the last 2)."""
     bench = _script("bench_rl_zoo")
     for env, rows in ((0, [(1.0, 360, 5.0, "True"), (2.0, 360, 1.0, "False")]),
                       (1, [(float(k), 360, 10.0 + k, "False") for k in range(8)]
@@ -219,10 +218,6 @@ def test_bench_rl_zoo_reads_the_zoos_monitor_files_and_log(tmp_path):
     assert rows[-1]["t"] == 30.0 and rows[-2]["t"] == 17.0
     assert bench.last_tenth_success(rows) == 0.5
     assert bench.last_tenth_success([]) is None
-    log = "| total_timesteps | 8192 |\n...\n|    total_timesteps      | 16384       |\n"
-    assert bench.trained_steps(log) == 16384
-    with pytest.raises(ValueError, match="total_timesteps"):
-        bench.trained_steps("nothing")
     with pytest.raises(ValueError, match="not a registered id"):
         bench.run("TetherGymPreview/NoSuchTask-v2", 0, tmp_path, tmp_path, 1)
 
