@@ -9,13 +9,19 @@ actuators:
   reel_command: schedule
   reel_target_span: 1.5   # the scheduled length x (1 + 0.5 a): the controller's turnaround needs more than 1.25 (0 % of episodes); with noise of std 0.1 it wins 100 %
   reel_target_scale: linear
-  reel_target_time_days: 15.0
+  reel_target_time_days: 13.5   # the servo: at 15 days no held action came closer to the 50 km turnaround than
+                                # -0.7 km (tolerance 1 km: a policy had to pay out at the limit all the way); at
+                                # 13.5 held actions from 0.6 to 1 make it, near 1 at +0.2 km; 0 misses it by 10 km
   thrust_frame: tether_line
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
-  governor_reel_in_pace: 1.0         # a reel-in speeds up at most at the tension's pace: at 0.5, zero-mean target noise slows the return leg, +7 % of the 40 km range by day 200 (+3 % at 1.0)
-  # no governor_payout_pace: at 1.0 the controller with action noise of std 0.3 wins 42 % of 64 episodes
-  # (0 % without), but the PPO recipe's seed 0 ended at 0 % held out (64 % its best validation model)
+  governor_reel_in_pace: 1.25        # a reel-in speeds up at most 1.25x the tension's pace: the faster servo's
+                                     # reversals drift zero-mean noise outward; uniform actions redrawn every step,
+                                     # by day 200: +5.6 % of the 40 km range at a pace of 1, +3.5 % at 1.25, +2.5 % at
+                                     # 1.35; saturated ones -2.1, -4.0 and -5.5 %
+  # no governor_payout_pace: at 1.0 the controller with action noise of std 0.3 wins 50 % of 64 episodes
+  # (0 % without), but with the 15-day servo the PPO recipe's seed 0 then ended at 0 % held out (64 % its
+  # best validation model)
 reward:
   # the training recipes' shaping, now the task's own reward (rank_margin 1.8 > 0: the success
   # bonus still outweighs every shaping term).  v1's terms hardly price the schedule: the

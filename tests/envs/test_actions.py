@@ -193,8 +193,8 @@ def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
 @pytest.mark.parametrize("tau", [3, 30])
 def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
     """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
-    within 1.5 % of the range on the station-keeping and the retrieval, +2.8 % on the
-    static round trip."""
+    within 1.5 % of the range on the station-keeping and the retrieval, +1.8 and +3.9 % on
+    the static round trip."""
     drift, ended = _drift_percent(scenario, days, tau, draw="ou")
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -204,7 +204,7 @@ def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
 @pytest.mark.parametrize("hold", [1, 5, 50])
 def test_saturated_exploration_does_not_drift_the_targets(scenario, days, hold):
     """Saturated reel actions (+-1, a saturated policy) redrawn every 1, 5 or 50 steps:
-    measured within 0.7 % of the retrieval's range, -4.8 to +1.6 % of the static round
+    measured within 0.7 % of the retrieval's range, -4.0 to +2.3 % of the static round
     trip's."""
     drift, ended = _drift_percent(scenario, days, hold, draw="bang")
     assert abs(drift) <= 5.0 and ended == 0, (drift, ended)
@@ -237,11 +237,40 @@ def test_held_zero_mean_targets_do_not_ratchet_the_retrieval(hold):
 
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_static_round_trip(hold):
-    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, a reel-in pace of 1), 200
-    days: measured -0.3 to +3.3 % of its 40 km range (with the v2 targets over the 1-60 km
-    limits, -22.7 % at hold 1)."""
+    """L2StaticReconfiguration-v2 (span 1.5 about the schedule, a 13.5-day servo, a
+    reel-in pace of 1.25), 200 days: measured -0.3 to +3.6 % of its 40 km range (+5.6 % at
+    hold 1 with a pace of 1; with the v2 targets over the 1-60 km limits, -22.7 %)."""
     drift, ended = _drift_percent("l2_static_reconfiguration_v2", 200, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
+
+
+def test_the_static_turnaround_is_won_with_a_margin():
+    """L2StaticReconfiguration-v2's first leg asks for 40 km in 52 days.  Each held action (on
+    both reels until the turnaround, then 0) from 0.6 to 1 makes the 50 km turnaround and wins
+    the episode, and near the bound the lengths reach the middle of its 1 km tolerance
+    (measured on seeds 10000-10004: -10.0, -1.6, -0.7, +0.2 and +0.2 km at 0, 0.5, 0.6, 0.8
+    and 1).  With the 15-day servo no held action came closer than -0.7 km (0.75 to 1: -0.96
+    to -0.67 km), so a winning policy had to pay out at nearly the reel's limit all the way,
+    within 0.3 km of failing, and the PPO recipe's final models won 75-99 %."""
+    held = np.array([0.0, 0.5, 0.6, 0.8, 1.0])
+    env = TetherFormationVectorEnv(len(held), scenario="l2_static_reconfiguration_v2",
+                                   autoreset_mode=AutoresetMode.DISABLED)
+    env.reset(seed=10_000)
+    a = np.zeros((len(held), 5), np.float32)
+    turnaround = None
+    for _ in range(env.horizon_steps):
+        a[:, :2] = held[:, None] if turnaround is None else 0.0
+        _, _, term, trunc, info = env.step(a)
+        assert not term.any()
+        if turnaround is None and info["time_days"][0] >= 52.0:
+            turnaround = info["tether_length_m"].mean(axis=1) - 50_000.0
+        if trunc.all():
+            break
+    assert trunc.all()
+    np.testing.assert_array_equal(info["is_success"], [False, False, True, True, True])
+    assert turnaround[0] < -9_000.0 and -2_000.0 < turnaround[1] < -1_000.0, turnaround
+    assert np.all(np.abs(turnaround[2:]) < 1_000.0), turnaround
+    assert np.all(np.abs(turnaround[3:]) < 500.0), turnaround
 
 
 @pytest.mark.xfail(strict=True, reason="HaloDeployment-v2 (the env's spin pump, span 2 "
@@ -388,10 +417,10 @@ def test_the_payout_pace_admits_a_noisy_static_policy():
     at 10 km: ~50 days to full speed), so each dip of a noisy payout command loses speed the
     reel takes days to regain; with ``governor_payout_pace: 1`` (an option the task does not
     set) a payout toward a target ahead slows only at the pace it speeds up.  The controller
-    with action noise of std 0.3 on 64 episodes (seeds 20000-20063): measured 42 % with the
-    pace, 0 % without; the noiseless controller 100 and 98 %.  (A 10-day servo at span 1.3
-    instead won 31 % of 16 at the price of +7.1 % drift: docs/environments.md, "Actions that
-    exploration cannot steer".)"""
+    with action noise of std 0.3 on 64 episodes (seeds 20000-20063): measured 50 % with the
+    pace, 0 % without; the noiseless controller 100 % both ways (with the 15-day servo: 42 %,
+    0 %, 100 and 98 %).  (A 10-day servo at span 1.3 instead won 31 % of 16 at the price of
+    +7.1 % drift: docs/environments.md, "Actions that exploration cannot steer".)"""
     from tether_gym.agents.runner import evaluate
 
     noisy = "classical:noise=0.3"

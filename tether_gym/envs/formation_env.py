@@ -324,29 +324,26 @@ class TetherFormationEnv(gym.Env):
 
     ## Version History
 
-    - v2 (in progress, registered as ``TetherGymPreview/<Task>-v2``, or
-      ``scenario="<task>_v2"``): the same tasks with actions an exploring agent cannot steer
-      by themselves, in the env: each reel action asks for a length relative to the task's
-      schedule (``actuators.reel_command: schedule``: the scheduled length x (1 + (span - 1)
-      a), or x span^a on the deployment; approached with a 15-day time constant, the target
-      a stop); on the deployment the env pumps the spin and damps the pair's spacing itself
-      and the action sets the mean length (``actuators.spin_pump``, the classical
-      controller's pumping and damper); the env holds the halo with its own periodic LQR
-      on the centre of mass (``actuators.thrust_command: hold``, the classical controller's
-      gains) and ignores the thrust action (``thrust_residual_share: 0``); that thrust is
-      fired along the tether line only (``actuators.thrust_frame: tether_line``); every
-      governor paces its reel-ins
-      (``governor_reel_in_pace``: 0.4 on the station-keeping, where saturated actions
-      flipped every step then do not drift the length, 0.5 on the other halo tasks, 1 at
-      L2).  The success criterion and the observation are v1's, and so is the reward but on
-      L2StaticReconfiguration (v2 prices the schedule and the turnaround) and
-      HaloDeployment (v2 prices the schedule and, in its potential, the angular momentum
-      the final spin still needs,
-      ``reward.momentum_weight``): ``reward`` in their scenario files.  The classical
-      controller wins the four tasks' v2 (and keeps its 96 % on the SRP variant), and the
-      zero action wins HaloStationkeeping v2 (its only v1 difficulty was the halo);
-      ``configs/train/ppo_v2.yaml`` trains them.  Every step's info, on every version,
-      carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
+    - v2 (in progress, registered as ``TetherGymPreview/<Task>-v2``, or ``scenario="<task>_v2"``):
+      the same tasks with actions an exploring agent cannot steer by themselves, in the env: each
+      reel action asks for a length relative to the task's schedule (``actuators.reel_command:
+      schedule``: the scheduled length x (1 + (span - 1) a), or x span^a on the deployment;
+      approached with a 15-day time constant, 13.5 days at L2, where the turnaround then has a
+      margin; the target a stop); on the deployment the env pumps the spin and damps the pair's
+      spacing itself and the action sets the mean length (``actuators.spin_pump``, the classical
+      controller's pumping and damper); the env holds the halo with its own periodic LQR on the
+      centre of mass (``actuators.thrust_command: hold``, the classical controller's gains) and
+      ignores the thrust action (``thrust_residual_share: 0``); that thrust is fired along the
+      tether line only (``actuators.thrust_frame: tether_line``); every governor paces its reel-ins
+      (``governor_reel_in_pace``: 0.4 on the station-keeping, where saturated actions flipped every
+      step then do not drift the length, 0.5 on the other halo tasks, 1.25 at L2).  The success
+      criterion and the observation are v1's, and so is the reward but on L2StaticReconfiguration
+      (v2 prices the schedule and the turnaround) and HaloDeployment (v2 prices the schedule and, in
+      its potential, the angular momentum the final spin still needs, ``reward.momentum_weight``):
+      ``reward`` in their scenario files.  The classical controller wins the four tasks' v2 (and
+      keeps its 96 % on the SRP variant), and the zero action wins HaloStationkeeping v2 (its only
+      v1 difficulty was the halo); ``configs/train/ppo_v2.yaml`` trains them.  Every step's info, on
+      every version, carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
       ``cost_halo``).
     - v1: a return that ranks by success (success bonus, bounded per-step quality,
       potential-based shaping, a final-length term; ``is_success`` and ``success_failures`` in
