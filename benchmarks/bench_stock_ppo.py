@@ -338,6 +338,7 @@ README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
                "results/benchmark/stock_ppo_v2_schedule/retrieval",
                "results/benchmark/stock_ppo_v2_schedule/static_v1_reward",
                "results/benchmark/stock_ppo_v2_schedule/static",
+               "results/benchmark/stock_ppo_v2_servo/static",
                "results/benchmark/stock_ppo_v2_schedule/deployment",
                "results/benchmark/stock_ppo_v2_pump/deployment")
 README_MARKERS = ("<!-- stock_ppo:table start -->", "<!-- stock_ppo:table end -->")
