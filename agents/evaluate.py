@@ -8,16 +8,17 @@ CLI (``python -m tether_gym.agents.evaluate`` is the same command)::
         --episodes 100 --seed 10000 --out results/ [--markdown FILE] [--csv FILE] \\
         [--readme README.md] [--wide] [--set horizon_days=100 ...]
 
-    tether-gym evaluate --panel [--tasks HaloDeployment ...] [--episodes 100] \\
-        [--readme README.md] [--out results/]
+    tether-gym evaluate --panel [--version 2] [--tasks HaloDeployment ...] \\
+        [--episodes 100] [--readme README.md] [--out results/]
 
 ``--out`` writes ``<scenario>.md``, ``<scenario>.csv`` (one row per policy) and
 ``<scenario>_episodes.csv`` (one row per episode), or for the panel ``panel.md``,
 ``panel.csv`` and ``panel_episodes.csv``; ``--readme`` replaces the text between
 ``<!-- eval:<scenario> start -->`` and ``<!-- eval:<scenario> end -->`` (``<scenario>`` the
 scenario name, e.g. ``halo_deployment``, or its short name ``HaloDeployment``), for the panel
-between ``<!-- panel:<Task> start -->`` and ``<!-- panel:<Task> end -->`` of every task.  The
-markers are checked before the run.  Markdown tables are compact (``--wide``: every column;
+between ``<!-- panel:<Task> start -->`` and ``<!-- panel:<Task> end -->`` of every task
+(``--version 2``, the panel of the v2 tasks and agents: ``<!-- panel_v2:<Task> start -->``).
+The markers are checked before the run.  Markdown tables are compact (``--wide``: every column;
 the CSV files always have every column).  Every file is written atomically (a temporary file
 in the same directory, then ``os.replace``).
 
@@ -52,11 +53,14 @@ from tether_gym.agents.base import resolve_scenario
 from tether_gym.agents.panel import (
     PANEL_NOISE,
     PANEL_TASKS,
+    PANEL_VERSIONS,
     PAPER_LAW,
     PRETRAINED_DIR,
     evaluate_panel,
     panel_markdown,
+    panel_marker_prefix,
     panel_policies,
+    panel_task_id,
     shipped_agents,
 )
 from tether_gym.agents.policies import POLICY_NAMES, make_policy
@@ -92,14 +96,14 @@ from tether_gym.overrides import parse_assignments
 from tether_gym.registration import task_stem
 
 __all__ = ["COMPACT_COLUMNS", "DEFAULT_SEED", "MISSION_COLUMNS", "PANEL_NOISE", "PANEL_TASKS",
-           "PAPER_LAW", "POLICY_NAMES", "PRETRAINED_DIR", "TABLE_COLUMNS", "EpisodeResult",
-           "EvaluationResult", "NoisyPolicy", "ObservationNoisePolicy", "PolicyEvaluation",
-           "RandomPolicy", "SuccessCriteria", "ZeroPolicy", "build_parser", "check_readme",
-           "describe_success", "evaluate", "evaluate_panel", "main", "make_policy",
-           "marker_keys", "panel_markdown", "panel_policies", "replace_between_markers",
-           "rewrite_between_markers", "run_policy_batch", "run_scalar_episode",
-           "seed_policy_episodes", "shipped_agents", "task_stem", "update_readme",
-           "update_readme_panel"]
+           "PANEL_VERSIONS", "PAPER_LAW", "POLICY_NAMES", "PRETRAINED_DIR", "TABLE_COLUMNS",
+           "EpisodeResult", "EvaluationResult", "NoisyPolicy", "ObservationNoisePolicy",
+           "PolicyEvaluation", "RandomPolicy", "SuccessCriteria", "ZeroPolicy", "build_parser",
+           "check_readme", "describe_success", "evaluate", "evaluate_panel", "main", "make_policy",
+           "marker_keys", "panel_marker_prefix", "panel_markdown", "panel_policies",
+           "panel_task_id", "replace_between_markers", "rewrite_between_markers",
+           "run_policy_batch", "run_scalar_episode", "seed_policy_episodes", "shipped_agents",
+           "task_stem", "update_readme", "update_readme_panel"]
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:
@@ -122,6 +126,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "on every task of --tasks")
     p.add_argument("--tasks", nargs="+", default=list(PANEL_TASKS), choices=PANEL_TASKS,
                    metavar="TASK", help=f"the panel's tasks ({' '.join(PANEL_TASKS)})")
+    p.add_argument("--version", type=int, default=1, choices=PANEL_VERSIONS,
+                   help="the panel's task version: 1 (TetherGym/<Task>-v1 and the v1 agents; "
+                        "README markers <!-- panel:<Task> ... -->) or 2 "
+                        "(TetherGymPreview/<Task>-v2 and the v2 agents; <!-- panel_v2:<Task> "
+                        "... -->)"),
     p.add_argument("--episodes", type=int, default=100, help="episodes per policy (100)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED,
                    help=f"first seed; episode i uses seed + i ({DEFAULT_SEED})")
@@ -148,15 +157,16 @@ def _progress(line: str) -> None:
 def _main_panel(parser: argparse.ArgumentParser, args: argparse.Namespace,
                 overrides: dict[str, Any]) -> int:
     if args.scenario or args.policies or args.markdown or args.csv or args.wide:
-        parser.error("--panel takes --tasks, --episodes, --seed, --out, --readme and --set, "
-                     "not --scenario, --policies, --markdown, --csv or --wide")
+        parser.error("--panel takes --version, --tasks, --episodes, --seed, --out, --readme "
+                     "and --set, not --scenario, --policies, --markdown, --csv or --wide")
     tasks = list(dict.fromkeys(args.tasks))
+    prefix = panel_marker_prefix(args.version)
     try:
         if args.readme is not None:
-            check_readme(args.readme, "panel", [[t] for t in tasks])
+            check_readme(args.readme, prefix, [[t] for t in tasks])
         t0 = time.perf_counter()
-        results = evaluate_panel(tasks, args.episodes, args.seed, progress=_progress,
-                                 **overrides)
+        results = evaluate_panel(tasks, args.episodes, args.seed, version=args.version,
+                                 progress=_progress, **overrides)
     except (ValueError, FileNotFoundError) as exc:
         parser.error(str(exc))
     print(f"panel: {len(tasks)} tasks x {args.episodes} episodes in "
@@ -173,7 +183,7 @@ def _main_panel(parser: argparse.ArgumentParser, args: argparse.Namespace,
         written.append(atomic_write_text(d / "panel_episodes.csv", "".join(
             r.episodes_csv(header=i == 0) for i, r in enumerate(res))))
     if args.readme is not None:
-        written.append(update_readme_panel(args.readme, results))
+        written.append(update_readme_panel(args.readme, results, prefix=prefix))
     for path in written:
         print(f"wrote {path}")
     return 0
@@ -188,6 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(str(exc))
     if args.panel:
         return _main_panel(parser, args, overrides)
+    if args.version != 1:
+        parser.error("--version chooses the panel's tasks: it needs --panel (for one "
+                     "scenario, give its id: --scenario TetherGymPreview/HaloRetrieval-v2)")
     if not args.scenario or not args.policies:
         parser.error("--scenario and --policies are required (or --panel)")
     try:

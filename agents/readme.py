@@ -73,17 +73,18 @@ def update_readme(path: str | os.PathLike, result: EvaluationResult, wide: bool 
 
 
 
-def update_readme_panel(path: str | os.PathLike, results: Mapping[str, EvaluationResult]
-                        ) -> Path:
-    """Replace each task's ``<!-- panel:<Task> start/end -->`` section of ``path`` with its
-    compact table, in one atomic write."""
+def update_readme_panel(path: str | os.PathLike, results: Mapping[str, EvaluationResult],
+                        prefix: str = "panel") -> Path:
+    """Replace each task's ``<!-- PREFIX:<Task> start/end -->`` section of ``path`` with its
+    compact table, in one atomic write (``prefix``: ``panel``, or ``panel_v2`` for the v2
+    panel)."""
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"--readme {str(path)!r} does not exist")
     text = p.read_text(encoding="utf-8")
     try:
         for task, result in results.items():
-            text = replace_between_markers(text, [task], result.to_markdown(), prefix="panel")
+            text = replace_between_markers(text, [task], result.to_markdown(), prefix=prefix)
     except ValueError as exc:
         raise ValueError(f"{p}: {exc}") from None
     return atomic_write_text(p, text)

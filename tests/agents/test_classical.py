@@ -143,7 +143,8 @@ def test_the_controller_wins_every_v2_task_on_100_episodes(task):
 
 @pytest.mark.slow
 def test_the_controller_keeps_its_srp_row_on_v2():
-    """HaloStationkeepingSRP: 96 % on v1's panel and on v2 (100 held-out episodes)."""
+    """HaloStationkeepingSRP: 96 % on v1's panel, 95 % on v2's (100 held-out episodes,
+    measured; 96 % at the station-keeping's former reel-in pace of 0.5)."""
     result = evaluate(["classical"], "halo_stationkeeping_srp_v2", n_episodes=100, seed=10_000)
     assert result.policies["classical"].success_rate >= 0.95
 

@@ -15,6 +15,7 @@ from tether_gym.agents.evaluate import (
     evaluate,
     main,
     panel_policies,
+    panel_task_id,
     task_stem,
     update_readme_panel,
 )
@@ -28,9 +29,9 @@ EPISODES = 100
 SEED = 10_000
 
 
-def _readme(tasks, filler="old table"):
-    return "# t\n\n" + "".join(f"<!-- panel:{t} start -->\n{filler}\n<!-- panel:{t} end -->\n\n"
-                               for t in tasks) + "after\n"
+def _readme(tasks, filler="old table", prefix="panel"):
+    return "# t\n\n" + "".join(f"<!-- {prefix}:{t} start -->\n{filler}\n<!-- {prefix}:{t} end -->"
+                               "\n\n" for t in tasks) + "after\n"
 
 
 def test_panel_policies_cover_every_task():
@@ -48,6 +49,47 @@ def test_panel_policies_cover_every_task():
     assert "constant" in panel_policies("HaloStationkeepingSRP")  # every registered task
     with pytest.raises(ValueError, match="unknown panel task"):
         panel_policies("Formation")
+
+
+def test_the_v2_panel_runs_the_v2_tasks_with_the_v2_agents():
+    for task in PANEL_TASKS:
+        assert panel_task_id(task, 2) == f"TetherGymPreview/{task}-v2"
+        assert panel_task_id(task) == f"TetherGym/{task}-v1"
+        v1, v2 = panel_policies(task), panel_policies(task, 2)
+        assert [k for k in v2 if not k.startswith("pretrained/")] \
+            == [k for k in v1 if not k.startswith("pretrained/")]
+        shipped = [f"pretrained/{p.stem}"
+                   for p in PRETRAINED_DIR.glob(f"{task_stem(task)}_v2_*.zip")]
+        assert sorted(k for k in v2 if k.startswith("pretrained/")) == sorted(shipped)
+    assert "pretrained/halo_retrieval_v2_ppo" in panel_policies("HaloRetrieval", 2)
+    assert "pretrained/halo_retrieval_ppo" not in panel_policies("HaloRetrieval", 2)
+    with pytest.raises(ValueError, match="panel version = 3: allowed 1, 2"):
+        panel_policies("HaloRetrieval", 3)
+
+
+def test_the_v2_panel_writes_its_own_markers(tmp_path, capsys):
+    """``--panel --version 2`` fills the ``panel_v2:<Task>`` sections from the v2 id and
+    leaves the v1 panel's alone (the static round trip, 2 episodes of 5 days)."""
+    readme = tmp_path / "README.md"
+    task = "L2StaticReconfiguration"
+    readme.write_text(_readme([task]) + _readme([task], prefix="panel_v2"))
+    argv = ["--panel", "--version", "2", "--tasks", task, "--episodes", "2", "--readme",
+            str(readme), "--set", "horizon_days=5"]
+    assert main(argv) == 0
+    text = readme.read_text()
+    v1 = re.search(rf"panel:{task} start -->\n(.*?)<!-- panel:{task} end", text, re.S).group(1)
+    v2 = re.search(rf"panel_v2:{task} start -->\n(.*?)<!-- panel_v2:{task} end", text,
+                   re.S).group(1)
+    assert v1 == "old table\n"
+    rows = [line.split("`")[1] for line in v2.splitlines() if line.startswith("| `")]
+    assert rows == list(panel_policies(task, 2))
+    assert f"`TetherGymPreview/{task}-v2`, 2 episodes per policy" in v2
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["--version", "2", "--scenario", task, "--policies", "zero"])
+    assert "--version chooses the panel's tasks: it needs --panel" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # the v2 markers are checked before the run
+        main(["--panel", "--version", "2", "--readme", str(tmp_path / "none.md")])
 
 
 @pytest.mark.slow  # default suite: about 2 minutes
@@ -98,19 +140,24 @@ def test_panel_checks_the_markers_before_running(tmp_path, capsys):
 _RESULTS: dict = {}
 
 
-def _panel(task):
-    if task not in _RESULTS:
-        _RESULTS[task] = evaluate(panel_policies(task), task, EPISODES, SEED)
-    return _RESULTS[task]
+def _panel(task, version=1):
+    if (task, version) not in _RESULTS:
+        _RESULTS[task, version] = evaluate(panel_policies(task, version),
+                                           task if version == 1 else panel_task_id(task, 2),
+                                           EPISODES, SEED)
+    return _RESULTS[task, version]
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("version", [1, 2])
 @pytest.mark.parametrize("task", PANEL_TASKS)
-def test_success_and_return_rank_the_panel_alike(task):
-    """On 100 held-out episodes: of two panel policies whose success rates differ by 10 points
-    or more, the more successful has the higher mean return; and doing nothing (``zero``)
-    returns less than every policy that succeeds at least half the time."""
-    result = _panel(task)
+def test_success_and_return_rank_the_panel_alike(task, version):
+    """On 100 held-out episodes of the task's v1 and v2: of two panel policies whose success
+    rates differ by 10 points or more, the more successful has the higher mean return; and
+    doing nothing (``zero``) returns less than every other policy that succeeds at least half
+    the time, where it does not itself (on the station-keeping v2, whose halo the env holds,
+    it wins)."""
+    result = _panel(task, version)
     print("\n" + result.to_markdown())
     rate = {n: p.success_rate for n, p in result.policies.items()}
     ret = {n: float(p.values("episode_return").mean()) for n, p in result.policies.items()}
@@ -119,8 +166,9 @@ def test_success_and_return_rank_the_panel_alike(task):
     assert not bad, f"{task}: more successful but not higher return: {bad} ({rate}, {ret})"
     strong = [n for n in rate if rate[n] >= 0.5]
     assert strong, f"{task}: no policy of the panel succeeds half the time ({rate})"
-    assert max(rate.values()) >= 0.95, f"{task}: no panel policy at 95 % ({rate})"  # issue 10
-    assert all(ret["zero"] < ret[n] for n in strong), (task, ret)
+    assert max(rate.values()) >= 0.95, f"{task}: no panel policy at 95 % ({rate})"
+    if rate["zero"] < 0.5:
+        assert all(ret["zero"] < ret[n] for n in strong), (task, ret)
 
 
 #: How far a row of the README's panel may move on another machine, in episodes of 100 (the
@@ -134,8 +182,11 @@ def test_success_and_return_rank_the_panel_alike(task):
 #: marginal policies: where an episode ends on the edge of a success condition, a last-bit
 #: difference decides it.
 SPREAD_EPISODES = 3
-#: per from-scratch agent: the measured move plus a margin (about half of it, at least 4)
-SCRATCH_SPREAD_EPISODES = {"halo_retrieval_ppo": 10}
+#: per from-scratch agent: the measured move plus a margin (about half of it, at least 4).  The
+#: v2 agents' moves are not yet measured on another machine: they take the v1 agent's.
+SCRATCH_SPREAD_EPISODES = {"halo_retrieval_ppo": 10, "halo_retrieval_v2_ppo": 10,
+                           "halo_stationkeeping_v2_ppo": 10, "halo_deployment_v2_ppo": 10,
+                           "l2_static_reconfiguration_v2_ppo": 10}
 
 
 def _cells(table: str) -> dict[str, list[str]]:
@@ -183,30 +234,33 @@ def assert_panel_rows_agree(expected: str, fresh: str, scratch: dict[str, int]) 
 
 
 def _scratch_rows() -> dict[str, int]:
-    """The panel's from-scratch agents (every shipped v1 agent but the residuals; the panel
-    runs the v1 tasks) and their spreads; a new one needs its spread measured first."""
+    """The panels' from-scratch agents (every shipped v1 and v2 agent but the residuals) and
+    their spreads; a new one needs its spread measured first."""
     from tether_gym.agents import panel
 
-    stems = {stem for task in PANEL_TASKS for stem in panel.shipped_agents(task)
-             if not stem.endswith("_residual")}
+    stems = {stem for task in PANEL_TASKS for version in (1, 2)
+             for stem in panel.shipped_agents(task, version) if not stem.endswith("_residual")}
     assert set(stems) == set(SCRATCH_SPREAD_EPISODES), stems
     return {f"pretrained/{stem}": SCRATCH_SPREAD_EPISODES[stem] for stem in stems}
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("version", [1, 2])
 @pytest.mark.parametrize("task", PANEL_TASKS)
-def test_readme_panel_is_regenerated_by_its_command(task, tmp_path):
-    """The README's panel table of ``task`` is what ``tether-gym evaluate --panel --readme
-    README.md`` writes: the same text, and every row within the cross-machine spread of
-    :data:`SPREAD_EPISODES` (:data:`SCRATCH_SPREAD_EPISODES` for the from-scratch agents).
-    On the machine that wrote the README the rows are equal bit for bit (the test of the
-    tiny panel above checks the regeneration itself)."""
+def test_readme_panel_is_regenerated_by_its_command(task, version, tmp_path):
+    """The README's panel table of ``task`` is what ``tether-gym evaluate --panel [--version
+    2] --readme README.md`` writes: the same text, and every row within the cross-machine
+    spread of :data:`SPREAD_EPISODES` (:data:`SCRATCH_SPREAD_EPISODES` for the from-scratch
+    agents).  On the machine that wrote the README the rows are equal bit for bit (the test
+    of the tiny panel above checks the regeneration itself)."""
+    prefix = "panel" if version == 1 else "panel_v2"
     text = README.read_text(encoding="utf-8")
-    assert f"<!-- panel:{task} start -->" in text, f"README.md has no panel:{task} markers"
+    assert f"<!-- {prefix}:{task} start -->" in text, f"README.md has no {prefix}:{task} markers"
     copy = tmp_path / "README.md"
     copy.write_text(text, encoding="utf-8")
-    update_readme_panel(copy, {task: _panel(task)})
-    section = re.compile(rf"<!-- panel:{task} start -->\n(.*?)<!-- panel:{task} end -->", re.S)
+    update_readme_panel(copy, {task: _panel(task, version)}, prefix=prefix)
+    section = re.compile(rf"<!-- {prefix}:{task} start -->\n(.*?)<!-- {prefix}:{task} end -->",
+                         re.S)
     assert section.sub("", copy.read_text(encoding="utf-8")) == section.sub("", text)
     assert_panel_rows_agree(section.search(text).group(1),
                             section.search(copy.read_text(encoding="utf-8")).group(1),

@@ -341,7 +341,7 @@ class TetherFormationEnv(gym.Env):
       (v2 prices the schedule and the turnaround) and HaloDeployment (v2 prices the schedule and, in
       its potential, the angular momentum the final spin still needs, ``reward.momentum_weight``):
       ``reward`` in their scenario files.  The classical controller wins the four tasks' v2 (and
-      keeps its 96 % on the SRP variant), and the zero action wins HaloStationkeeping v2 (its only
+      95 % of the SRP variant), and the zero action wins HaloStationkeeping v2 (its only
       v1 difficulty was the halo); ``configs/train/ppo_v2.yaml`` trains them.  Every step's info, on
       every version, carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
       ``cost_halo``).

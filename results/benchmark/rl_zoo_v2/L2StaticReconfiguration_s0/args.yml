@@ -20,7 +20,7 @@
   - - hyperparams
     - null
   - - log_folder
-    - /tmp/zoo_runs/s0
+    - /tmp/zoo_runs/st0/s0
   - - log_interval
     - -1
   - - max_total_trials

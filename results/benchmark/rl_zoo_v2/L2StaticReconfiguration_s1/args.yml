@@ -20,7 +20,7 @@
   - - hyperparams
     - null
   - - log_folder
-    - /tmp/zoo_runs/s1
+    - /tmp/zoo_runs/st1/s1
   - - log_interval
     - -1
   - - max_total_trials

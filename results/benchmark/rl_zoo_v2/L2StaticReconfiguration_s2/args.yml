@@ -20,7 +20,7 @@
   - - hyperparams
     - null
   - - log_folder
-    - /tmp/zoo_runs/s2
+    - /tmp/zoo_runs/st2/s2
   - - log_interval
     - -1
   - - max_total_trials

@@ -1,0 +1,33 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 256
+  - - clip_range
+    - 0.2
+  - - ent_coef
+    - 0.0
+  - - gae_lambda
+    - 0.95
+  - - gamma
+    - 0.995
+  - - learning_rate
+    - 0.0003
+  - - max_grad_norm
+    - 0.5
+  - - monitor_kwargs
+    - dict(info_keywords=('is_success',))
+  - - n_envs
+    - 16
+  - - n_epochs
+    - 10
+  - - n_steps
+    - 512
+  - - n_timesteps
+    - 2000000.0
+  - - normalize
+    - dict(norm_obs=False, norm_reward=True)
+  - - policy
+    - MlpPolicy
+  - - policy_kwargs
+    - dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+  - - vf_coef
+    - 0.5
