@@ -1,0 +1,33 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 256
+  - - buffer_size
+    - 300000
+  - - ent_coef
+    - auto
+  - - gamma
+    - 0.995
+  - - gradient_steps
+    - 8
+  - - learning_rate
+    - 0.00073
+  - - learning_starts
+    - 10000
+  - - monitor_kwargs
+    - dict(info_keywords=('is_success',))
+  - - n_envs
+    - 4
+  - - n_timesteps
+    - 200000.0
+  - - normalize
+    - dict(norm_obs=False, norm_reward=True)
+  - - policy
+    - MlpPolicy
+  - - policy_kwargs
+    - dict(log_std_init=-3, net_arch=[256, 256])
+  - - tau
+    - 0.02
+  - - train_freq
+    - 8
+  - - use_sde
+    - true
