@@ -43,12 +43,16 @@ PANEL_VERSIONS = (1, 2)
 PRETRAINED_DIR = pretrained_dir()
 
 
-def _check(task: str, version: int) -> None:
-    if task not in PAPER_LAW:
-        raise ValueError(f"unknown panel task {task!r}: allowed {', '.join(PANEL_TASKS)}")
+def _check_version(version: int) -> None:
     if version not in PANEL_VERSIONS:
         raise ValueError(f"panel version = {version!r}: allowed "
                          f"{', '.join(map(str, PANEL_VERSIONS))}")
+
+
+def _check(task: str, version: int) -> None:
+    if task not in PAPER_LAW:
+        raise ValueError(f"unknown panel task {task!r}: allowed {', '.join(PANEL_TASKS)}")
+    _check_version(version)
 
 
 def panel_task_id(task: str, version: int = 1) -> str:
@@ -61,7 +65,7 @@ def panel_task_id(task: str, version: int = 1) -> str:
 def panel_marker_prefix(version: int = 1) -> str:
     """The prefix of the README markers of a version's panel: ``<!-- panel:<Task> start -->``
     for version 1, ``<!-- panel_v2:<Task> start -->`` for version 2."""
-    _check(PANEL_TASKS[0], version)
+    _check_version(version)
     return "panel" if version == 1 else f"panel_v{version}"
 
 

@@ -12,7 +12,7 @@ import pytest
 from tether_gym.agents.evaluate import (
     PANEL_TASKS,
     PRETRAINED_DIR,
-    evaluate,
+    evaluate_panel,
     main,
     panel_policies,
     panel_task_id,
@@ -142,9 +142,7 @@ _RESULTS: dict = {}
 
 def _panel(task, version=1):
     if (task, version) not in _RESULTS:
-        _RESULTS[task, version] = evaluate(panel_policies(task, version),
-                                           task if version == 1 else panel_task_id(task, 2),
-                                           EPISODES, SEED)
+        _RESULTS[task, version] = evaluate_panel([task], EPISODES, SEED, version=version)[task]
     return _RESULTS[task, version]
 
 

@@ -256,14 +256,17 @@ def test_the_static_turnaround_is_won_with_a_margin():
     env = TetherFormationVectorEnv(len(held), scenario="l2_static_reconfiguration_v2",
                                    autoreset_mode=AutoresetMode.DISABLED)
     env.reset(seed=10_000)
-    a = np.zeros((len(held), 5), np.float32)
+    n = env.config.n_tethers
+    t_turn, l_turn = max(env.config.task.length_schedule, key=lambda w: max(w[1]))
+    assert max(l_turn) == 50_000.0  # the task's turnaround (Eq. 26), at day 51.79
+    a = np.zeros((len(held), n + 3), np.float32)
     turnaround = None
     for _ in range(env.horizon_steps):
-        a[:, :2] = held[:, None] if turnaround is None else 0.0
+        a[:, :n] = held[:, None] if turnaround is None else 0.0
         _, _, term, trunc, info = env.step(a)
         assert not term.any()
-        if turnaround is None and info["time_days"][0] >= 52.0:
-            turnaround = info["tether_length_m"].mean(axis=1) - 50_000.0
+        if turnaround is None and info["time_days"][0] >= t_turn:
+            turnaround = info["tether_length_m"].mean(axis=1) - max(l_turn)
         if trunc.all():
             break
     assert trunc.all()
