@@ -7,6 +7,8 @@ Run as::
     python benchmarks/bench_rl_zoo.py --quick          # 16,384 steps on the station-keeping
     python benchmarks/bench_rl_zoo.py table            # the table of the runs in --out
     python benchmarks/bench_rl_zoo.py table --readme README.md   # the README's table
+    python benchmarks/bench_rl_zoo.py reevaluate --work runs/rl_zoo \
+        results/benchmark/rl_zoo_v2/HaloRetrieval_s0   # the env revised: held out again
 
 What it measures: whether RL Zoo (``rl_zoo3``, installed from the package index, not part of
 this repository) trains our tasks with one hyperparameter file for every task,
@@ -191,6 +193,35 @@ def run(env_id: str, seed: int, out: Path, work: Path, n_timesteps: int | None,
     return summary
 
 
+def reevaluate(dest: Path, work: Path, seeds=HELD_OUT_SEEDS) -> dict:
+    """Run a finished run's final and best models (in ``work``, as :func:`run` left them)
+    again on the held-out seeds of its id as the env is now (after an env revision); the
+    summary gets the new held-out rates, the ones before (``*_before``) and the time
+    (``reevaluated``), written atomically."""
+    import datetime as dt
+
+    path = dest / "summary.json"
+    if not path.is_file():
+        raise ValueError(f"{dest}: no summary.json (not a finished run)")
+    s = json.loads(path.read_text(encoding="utf-8"))
+    algo, env_id = s.get("algo", "ppo"), s["env_id"]
+    log_dir = work / f"s{s['seed']}" / algo / f"{zoo_name(env_id)}_1"
+    final, best = log_dir / f"{zoo_name(env_id)}.zip", log_dir / "best_model.zip"
+    if not final.is_file():
+        raise FileNotFoundError(f"{dest}: its final model {final} is missing (--work is the "
+                                "folder the run was trained in)")
+    for key, model in (("held_out_success_final", final), ("held_out_success_best", best)):
+        s.setdefault(f"{key}_before", s[key])
+        s[key] = held_out_success(model, env_id, seeds, algo) if model.is_file() else None
+    s["reevaluated"] = dt.datetime.now().isoformat(timespec="seconds")
+    atomic_write_json(path, s)
+    print(f"{dest}: held out {_pct(s['held_out_success_final'])} final, "
+          f"{_pct(s['held_out_success_best'])} best (before "
+          f"{_pct(s['held_out_success_final_before'])}, "
+          f"{_pct(s['held_out_success_best_before'])})", flush=True)
+    return s
+
+
 def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.0f} %"
 
@@ -233,6 +264,17 @@ def main(argv=None) -> int:
             write_readme(a.readme, text)
         else:
             print(text, end="")
+        return 0
+    if argv[:1] == ["reevaluate"]:
+        rp = argparse.ArgumentParser(prog="bench_rl_zoo.py reevaluate",
+                                     description="held out again, on the env as it is now")
+        rp.add_argument("dirs", nargs="+", type=Path, help="run directories (<Task>_s<seed>)")
+        rp.add_argument("--work", type=Path, default=Path("runs/rl_zoo"),
+                        help="the zoo's log folder the runs were trained in (default "
+                             "runs/rl_zoo)")
+        a = rp.parse_args(argv[1:])
+        for d in a.dirs:
+            reevaluate(d, a.work)
         return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ids", nargs="+", default=list(V2_IDS), metavar="ID",

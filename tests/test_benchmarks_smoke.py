@@ -315,3 +315,21 @@ def test_readme_shield_table_is_the_searches_results():
                 want = res["episodes_per_search"] * (res["cem_iterations"] if name == "cem"
                                                       else 1)
                 assert r["episodes"] == want and 0 <= r["slack"] + r["collision"] <= want
+
+
+def test_the_readmes_shield_claims_are_the_results():
+    """The README says no search slackens or collides the retrieval or the station-keeping
+    with the shield on, and that the static round trip and the deployment each have a search
+    that does: the committed results of every search say the same."""
+    import json
+
+    out = _PATH.parents[1] / "results" / "benchmark" / "shield"
+    readme = (_PATH.parents[1] / "README.md").read_text(encoding="utf-8")
+    assert "no search slackens the retrieval or the station-keeping" in readme
+
+    def broken(task):
+        rows = json.loads((out / f"{task}.json").read_text(encoding="utf-8"))["searches"]["on"]
+        return sum(r["slack"] + r["collision"] for r in rows.values())
+
+    assert broken("halo_retrieval_v2") == 0 and broken("halo_stationkeeping_v2") == 0
+    assert broken("l2_static_reconfiguration_v2") > 0 and broken("halo_deployment_v2") > 0

@@ -14,3 +14,10 @@ actuators:
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
   governor_reel_in_pace: 0.5         # a reel-in speeds up at most at half the tension's pace
+physics:
+  # the retrieval spins up 100x (30 n -> ~3,000 n at 50 m), so its steps cost the most.  At rtol 1e-8
+  # what the success criterion reads stays within 1 % of each tolerance, the spin within 1e-3 relative
+  # and the return within 1e-4 of the success bonus of DOP853 at rtol 1e-12, under held, saturated and
+  # correlated actions (tests/envs/test_integration_budget.py); the speed: results/benchmark/training_speed_v2.md
+  rtol: 1.0e-8
+  atol: 1.0e-11

@@ -134,7 +134,9 @@ def test_a_schedule_target_is_relative_to_the_schedule(action):
     cfg = load_scenario("halo_stationkeeping_v2")
     expected_m = 200.0 * (1.0 + 0.25 * action)
     assert cfg.actuators.target_of_action(action, 200.0) == pytest.approx(expected_m)
-    lengths = _held_lengths("halo_stationkeeping_v2", action, 150)
+    # the map alone, without the shield's spacing damper (test_governor.py), which moves the
+    # pair's two targets apart about this mean
+    lengths = _held_lengths("halo_stationkeeping_v2", action, 150, governor_spacing_gain=0.0)
     np.testing.assert_allclose(lengths[-1], expected_m, atol=0.05)
     assert np.all((lengths - expected_m) * np.sign(200.0 - expected_m) >= -1e-3)
 
@@ -148,7 +150,7 @@ def test_a_log_schedule_target_follows_the_schedule():
     dep = load_scenario("halo_deployment_v2")
     assert dep.actuators.target_of_action([0.3, -0.5], 500.0) == pytest.approx(
         [600.0, 500.0 / 2.0 ** 0.5])
-    ov = dict(reel_target_scale="log", reel_target_span=1.5)
+    ov = dict(reel_target_scale="log", reel_target_span=1.5, governor_spacing_gain=0.0)
     for action in (0.5, -0.5):
         expected_m = 200.0 * 1.5 ** action
         lengths = _held_lengths("halo_stationkeeping_v2", action, 200, seed=5, **ov)

@@ -159,3 +159,53 @@ def test_pace_braking_curve_is_the_path_mean():
     assert path == pytest.approx(8.3e-3, rel=0.01) and at_floor == pytest.approx(2.6e-3, rel=0.02)
     assert rate(governor_reel_in_pace=1000.0) == pytest.approx([-path] * 2, rel=0.02)
     assert rate(governor_reel_in_pace=None) == pytest.approx([-at_floor] * 2, rel=0.02)
+
+
+def _held_saturated_slack(scenario: str, hold: int, seed: int, **overrides) -> int:
+    """Episodes of 64 that end slack under +-1 reels held ``hold`` steps (a saturated policy)."""
+    b = 64
+    venv = TetherFormationVectorEnv(b, scenario=scenario,
+                                    autoreset_mode=AutoresetMode.DISABLED, **overrides)
+    rng = np.random.default_rng(seed)
+    venv.reset(seed=seed)
+    n = venv.n_tethers
+    a = np.zeros((b, n + 3))
+    done = np.zeros(b, dtype=bool)
+    slack = np.zeros(b, dtype=bool)
+    k = 0
+    while not done.all():
+        if k % hold == 0:
+            a[:, :n] = rng.choice([-1.0, 1.0], (b, n))
+        _, _, term, trunc, info = venv.step(a)
+        slack |= ~done & (np.asarray(info["termination_reason"]) == "slack_tether")
+        done |= term | trunc
+        k += 1
+    return int(slack.sum())
+
+
+@pytest.mark.parametrize("seed", [200, pytest.param(300, marks=pytest.mark.slow)])
+def test_the_spacing_damper_keeps_held_saturated_reels_taut(seed):
+    """HaloStationkeeping-v2: saturated reels held 5 steps desynchronise the pair (one tether
+    spins up while the other counter-rotates, the spacing error swings past 100 deg) until a
+    tether slackens; the shield's spacing damper (``governor_spacing_gain``, 4 on this task)
+    keeps every episode taut.  Seeds not used to choose the gain."""
+    assert _held_saturated_slack("halo_stationkeeping_v2", 5, seed,
+                                 governor_spacing_gain=0.0) >= 1
+    assert _held_saturated_slack("halo_stationkeeping_v2", 5, seed) == 0
+
+
+def test_the_spacing_damper_moves_the_pair_apart_about_the_mean_target():
+    """The damper shifts the two targets of the pair by opposite amounts: a held action's mean
+    length still ends at the target, 200 x (1 + 0.25 x 0.6) = 230 m, within 5 cm, each tether
+    within 0.5 m of it."""
+    venv = TetherFormationVectorEnv(8, scenario="halo_stationkeeping_v2",
+                                    autoreset_mode=AutoresetMode.DISABLED)
+    venv.reset(seed=3)
+    a = np.zeros((8, 5))
+    a[:, :2] = 0.6
+    for _ in range(150):
+        _, _, term, _, info = venv.step(a)
+        assert not term.any()
+    lengths = np.asarray(info["tether_length_m"])
+    np.testing.assert_allclose(lengths.mean(axis=1), 230.0, atol=0.05)
+    np.testing.assert_allclose(lengths, 230.0, atol=0.5)

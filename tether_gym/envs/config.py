@@ -402,6 +402,11 @@ class ActuatorConfig(_Section):
                                              "action commands at |action| = 1, as a "
                                              "fraction of max_thrust_newton (0: the thrust "
                                              "action is ignored)")
+    governor_spacing_gain: float = _spec(0.0, "float", 0.0, 1e3,
+                                         doc="with reel_governor, N = 2 and no spin_pump: the "
+                                             "shield's damping rate [1/tau] of the pair's "
+                                             "spacing, a differential reel added to the "
+                                             "commands (the spin pump's damper; 0: off)")
     spin_pump: bool = _spec(False, "bool",
                             doc="with reel_command 'schedule': the env pumps the spin from "
                                 "the tidal field with the reels, and the reel action sets "

@@ -89,6 +89,7 @@ class Params(NamedTuple):
     pump_tension_share: float  # share of the worst-orientation tension l'' > 0 may take
     pump_fade_end: float  # [tau] the modulation is zero from this time on
     pump_fade_window: float  # [tau] ... and fades out linearly over this long before it
+    spacing_gain: float  # [1/tau] the shield's damping rate of a pair's spacing (0: off)
     srp_on: bool  # solar radiation pressure (BatchState.srp) applied
     period: float  # reference period [tau]
     has_phase: bool  # a halo (True) or the L2 point
@@ -701,6 +702,28 @@ def _pump_terms(b, s, p, t0, m0, dm, diff):
 
 
 @njit(cache=True)
+def _spacing_damper(b, s, gain, diff):
+    """The shield's spacing damper of a pair (N = 2): the differential reel rates (diff, (2,))
+    that ask delta'' = -gain delta' of the spacing delta = theta_2 - theta_1 - pi, from the
+    Coriolis terms delta'' = -2 (theta' + 1)(l_2' - l_1')/l (the spin pump's damper)."""
+    rate = np.empty(2)
+    spin = 0.0
+    for i in range(2):
+        o = 6 + 6 * i
+        ux = s.y[b, o]
+        uy = s.y[b, o + 1]
+        sp2 = max(ux * ux + uy * uy, 1e-24)
+        rate[i] = (ux * s.y[b, o + 4] - uy * s.y[b, o + 3]) / sp2
+        spin += 0.5 * rate[i]
+    w = spin + 1.0
+    if abs(w) < 1.0:
+        w = -1.0 if w < 0.0 else 1.0
+    d = gain * (rate[1] - rate[0]) * 0.5 * (s.l[b, 0] + s.l[b, 1]) / (2.0 * w)
+    diff[0] = -0.5 * d
+    diff[1] = 0.5 * d
+
+
+@njit(cache=True)
 def _step_member(b, actions, s, out, p, sc, task, model):
     n = s.l.shape[1]
     dim = s.y.shape[1]
@@ -731,6 +754,9 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     pump_up = math.inf
     if p.pump:
         pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff)
+    damp = np.zeros(n)
+    if p.spacing_gain > 0.0:
+        _spacing_damper(b, s, p.spacing_gain, damp)
     for i in range(n):
         ai = min(1.0, max(-1.0, a[i]))
         li = s.l[b, i]
@@ -762,6 +788,10 @@ def _step_member(b, actions, s, out, p, sc, task, model):
                 tgt = p.target_lo * (p.target_hi / p.target_lo) ** (0.5 * (ai + 1.0))
             else:
                 tgt = p.target_lo + 0.5 * (ai + 1.0) * (p.target_hi - p.target_lo)
+            if p.spacing_gain > 0.0:
+                # the shield's spacing damper moves the pair's targets apart by its
+                # differential rate x the servo's time constant (their mean stays)
+                tgt = min(p.lmax, max(p.lmin, tgt + damp[i] * p.target_time))
             c = min(p.vmax, max(-p.vmax, (tgt - li) / p.target_time))
             ahead = tgt > li
             if tgt < li:
@@ -1275,6 +1305,9 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         pump_fade_end=n_steps * dt - units.days_to_tau(act.spin_pump_settle_days),
         pump_fade_window=max(units.days_to_tau(act.spin_pump_closeout_days
                                                - act.spin_pump_settle_days), 1e-12),
+        spacing_gain=(float(act.governor_spacing_gain)
+                      if act.reel_governor and not act.spin_pump and cfg.n_tethers == 2
+                      else 0.0),
         srp_on=bool(cfg.srp.srp_enabled),
         period=float(reference.period), has_phase=bool(reference.has_phase),
         t_ref0=-cfg.orbit.start_phase * float(reference.period),

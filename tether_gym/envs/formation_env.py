@@ -336,13 +336,18 @@ class TetherFormationEnv(gym.Env):
       ignores the thrust action (``thrust_residual_share: 0``); that thrust is fired along the
       tether line only (``actuators.thrust_frame: tether_line``); every governor paces its reel-ins
       (``governor_reel_in_pace``: 0.4 on the station-keeping, where saturated actions flipped every
-      step then do not drift the length, 0.5 on the other halo tasks, 1.25 at L2).  The success
+      step then do not drift the length, 0.5 on the other halo tasks, 1.25 at L2), and on the
+      station-keeping the shield also damps the pair's spacing (``governor_spacing_gain``: held
+      saturated reels desynchronised the pair until a tether slackened).  The success
       criterion and the observation are v1's, and so is the reward but on L2StaticReconfiguration
       (v2 prices the schedule and the turnaround) and HaloDeployment (v2 prices the schedule and, in
       its potential, the angular momentum the final spin still needs, ``reward.momentum_weight``):
       ``reward`` in their scenario files.  The classical controller wins the four tasks' v2 (and
       95 % of the SRP variant), and the zero action wins HaloStationkeeping v2 (its only
-      v1 difficulty was the halo); ``configs/train/ppo_v2.yaml`` trains them.  Every step's info, on
+      v1 difficulty was the halo); ``configs/train/ppo_v2.yaml`` trains them.  HaloRetrieval
+      v2 integrates at ``physics.rtol`` 1e-8 (``atol`` 1e-11) instead of 1e-10: it spins up
+      100x, so its steps cost the most, and what its success criterion reads moves by under
+      1 % of each tolerance from an integration at 1e-12.  Every step's info, on
       every version, carries ``cost`` and its terms (``cost_tension``, ``cost_separation``,
       ``cost_halo``).
     - v1: a return that ranks by success (success bonus, bounded per-step quality,
