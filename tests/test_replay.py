@@ -23,7 +23,7 @@ class ZeroPolicy:
         return np.zeros(N_TETHERS + 3, dtype=np.float32), state
 
 
-INDEX_COLUMNS = ("step", "mission_time")
+INDEX_COLUMNS = ("day", "step", "mission_time")
 
 
 def read_series(path) -> dict[str, dict[str, list]]:
@@ -158,6 +158,9 @@ def test_series_equal_the_episode(recording):
     days = np.array(series["/series/tether_spin_nmean/mean"]["mission_time"],
                     dtype="timedelta64[ns]")
     np.testing.assert_allclose(days / np.timedelta64(86_400, "s"), np.arange(6.0))
+    # and the whole days on the day timeline, which the viewer opens on (1-day steps)
+    assert series["/series/tether_spin_nmean/mean"]["day"] == list(range(6))
+    assert series["/events/termination"]["day"] == [5, 5]
     text = [str(t[0]) for t in series["/events/termination"]["TextLog:text"]]
     assert text == ["reached the horizon at day 5 (step 5)", "failed: final length"]
 
@@ -241,14 +244,15 @@ def _blueprint_columns(path) -> dict[str, dict]:
     return out
 
 
-def test_blueprint_opens_on_the_step_timeline_over_the_whole_episode(recording):
-    """The default timeline is the control step (a person reads steps, not seconds), Play runs
+def test_blueprint_opens_on_the_day_timeline_over_the_whole_episode(recording):
+    """The default timeline is the mission day (a person reads days, not seconds; the task's
+    steps are whole days, so the plots' time axes count days), Play runs
     the episode in about 20 s (here 5 steps: the 1 frame/s floor), and every time-series
     view's x range is the whole episode (both boundaries the ``Infinite`` variant), not a
     sliver at the cursor."""
     path, _ = recording
     bp = _blueprint_columns(path)
-    assert bp["/time_panel"]["TimePanelBlueprint:timeline"].to_pylist() == [["step"]]
+    assert bp["/time_panel"]["TimePanelBlueprint:timeline"].to_pylist() == [["day"]]
     assert bp["/time_panel"]["TimePanelBlueprint:fps"].to_pylist() == [[1.0]]
     views = [e for e, cols in bp.items() if "ViewBlueprint:class_identifier" in cols
              and cols["ViewBlueprint:class_identifier"].to_pylist() == [["TimeSeries"]]]
@@ -525,3 +529,12 @@ def test_legends_go_where_the_data_is_not(recording):
 
     corner = legend["PlotLegend:corner"].to_pylist()[0][0]
     assert corner == Corner2D.LeftTop.value, corner
+
+
+def test_the_day_timeline_needs_whole_day_steps():
+    """``day_index``: whole days become the day sequence; a sample between days (a control
+    interval of half a day) leaves only the step and mission-time timelines."""
+    from tether_gym.replay import day_index
+
+    assert day_index([0.0, 1.0, 2.0]).tolist() == [0, 1, 2]
+    assert day_index([0.0, 0.5, 1.0]) is None

@@ -16,17 +16,19 @@ written to a temporary name beside the target and renamed over it only when comp
 (:func:`tether_gym.io.atomic_path`), and carries a blueprint, so ``rerun episode.rrd`` opens
 with the orbit, the formation, the events and a grid of the time series laid out.
 
-Timelines: ``step`` (the default in the viewer: a sequence, 0 for the state after ``reset``,
-k after the k-th action; Play runs an episode in about :data:`PLAY_SECONDS`) and
-``mission_time`` (a rerun *duration* timeline, stored in seconds from ``info["time_days"]``,
-rounded to whole microseconds).  The event texts give the time in days.  Only the panels
-that apply to the task are laid out (:func:`task_panels`: no spin panel for a static
-formation; at the L2 point the reference distance is titled as one from the equilibrium), and
-the orbit camera frames the reference and the parent's path together, at least 1 km across
-(:data:`ORBIT_FLOOR_KM`), in 1000 km on a halo and in km at the L2 point.  Every time series
-spans the whole episode; each tether is named "tether k" (1-based) and has one colour
-(:data:`TETHER_COLORS`) in every plot and both 3D views.  Series are in units that read as
-plain numbers; the unit is in the entity name and the plot title:
+Timelines: ``day`` (the default in the viewer when the control interval is a whole number of
+days, as on every shipped task: a sequence, the mission day of each sample, so the plots' time
+axes read in days; :func:`day_index`), ``step`` (the default otherwise: a sequence, 0 for the
+state after ``reset``, k after the k-th action; Play runs an episode in about
+:data:`PLAY_SECONDS`) and ``mission_time`` (a rerun *duration* timeline, stored in seconds
+from ``info["time_days"]``, rounded to whole microseconds). The event texts give the time in
+days. Only the panels that apply to the task are laid out (:func:`task_panels`: no spin panel
+for a static formation; at the L2 point the reference distance is titled as one from the
+equilibrium), and the orbit camera frames the reference and the parent's path together, at
+least 1 km across (:data:`ORBIT_FLOOR_KM`), in 1000 km on a halo and in km at the L2 point.
+Every time series spans the whole episode; each tether is named "tether k" (1-based) and has
+one colour (:data:`TETHER_COLORS`) in every plot and both 3D views. Series are in units that
+read as plain numbers; the unit is in the entity name and the plot title:
 
 ===========================================  ===============================================
 entity path                                  what
@@ -333,18 +335,30 @@ def episode_story(cfg, infos: list[dict], status: str
     return events, end
 
 
+def day_index(time_days) -> np.ndarray | None:
+    """The ``day`` timeline of samples at ``time_days``: their whole mission days (int64), or
+    None when a sample falls between days (a control interval that is not a whole number of
+    days), where only ``step`` and ``mission_time`` are written."""
+    t = np.asarray(time_days, dtype=float)
+    day = np.round(t)
+    if t.size == 0 or np.max(np.abs(t - day)) > 1e-6:
+        return None
+    return day.astype(np.int64)
+
+
 def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: float = 1.0,
               *, panels: dict[str, bool] | None = None, halo: str = "distance from the halo [km]",
               steps: int = 0, orbit_unit_km: float = ORBIT_UNIT_KM,
               limits: dict[str, str] | None = None,
               tension_range: tuple[float, float] | None = None,
-              corners: dict[str, str] | None = None):
+              corners: dict[str, str] | None = None, timeline: str = "step"):
     """The layout sent with every recording, for a 1600 x 1000 screen: the orbit and the
     formation (3D, with scale bars) on the left, a grid of time series on the right (one
     quantity per plot, over the whole episode; only the ``panels`` of :func:`task_panels`
-    that apply, the reference distance titled ``halo``), the time panel on the ``step``
-    timeline at ``steps``/:data:`PLAY_SECONDS` frames a second, so that Play runs the episode
-    in about 20 s.  The 3D cameras look at L2 and at the parent from above the x-z plane, at
+    that apply, the reference distance titled ``halo``), the time panel on ``timeline``
+    (``day`` or ``step``) at ``steps``/:data:`PLAY_SECONDS` frames a second, so that Play runs
+    the episode in about 20 s.  The 3D cameras look at L2 and at the parent from above the x-z
+    plane, at
     ``orbit_extent`` [``orbit_unit_km``] and ``formation_radius`` (the orbit's and the
     formation's sizes; the formation's entities are scaled to a unit radius).  ``limits``
     adds the success criterion's limit of a quantity (its info key) to its panel's title;
@@ -422,7 +436,7 @@ def blueprint(n_tethers: int = 2, orbit_extent: float = 1.0, formation_radius: f
                          rrb.TextLogView(name="events", origin="/events"),
                          row_shares=[4.5, 4.5, 2.5]),
             series, column_shares=[2, 3]),
-        rrb.TimePanel(timeline="step", fps=max(1.0, steps / PLAY_SECONDS),
+        rrb.TimePanel(timeline=timeline, fps=max(1.0, steps / PLAY_SECONDS),
                       state="collapsed"),
         rrb.BlueprintPanel(state="hidden"), rrb.SelectionPanel(state="hidden"))
 
@@ -497,6 +511,10 @@ class EpisodeRecorder:
                      rr.TimeColumn("mission_time", duration=seconds)]
         index_steps = [rr.TimeColumn("step", sequence=step_index[1:]),
                        rr.TimeColumn("mission_time", duration=seconds[1:])]
+        day = day_index(time_days)
+        if day is not None:  # whole-day steps: a day timeline, the one the viewer opens on
+            index_all.insert(0, rr.TimeColumn("day", sequence=day))
+            index_steps.insert(0, rr.TimeColumn("day", sequence=day[1:]))
 
         y = np.stack(self.states)                                     # (T+1, 6 + 6N)
         parent_km = y[:, :3] * (units.LENGTH_UNIT_M / 1000.0)
@@ -548,7 +566,7 @@ class EpisodeRecorder:
             rec.save(tmp, default_blueprint=blueprint(
                 n, extent, 1.0, panels=task_panels(cfg), halo=halo_title(cfg), steps=steps,
                 orbit_unit_km=unit_km, limits=limit_notes(cfg), tension_range=tension_range,
-                corners=corners))
+                corners=corners, timeline="step" if day is None else "day"))
             # --- time series: /series/<quantity_unit>/tether_<k>, in display units
             for key, (name, factor, _) in TETHER_SERIES.items():
                 values = np.stack([i[key] for i in infos]).astype(float, copy=False) * factor
@@ -720,8 +738,10 @@ class EpisodeRecorder:
                     continue
                 at = np.array([e[0] for e in part])
                 rec.send_columns(entity,
-                                 indexes=[rr.TimeColumn("step", sequence=at),
-                                          rr.TimeColumn("mission_time", duration=seconds[at])],
+                                 indexes=([] if day is None else
+                                          [rr.TimeColumn("day", sequence=day[at])])
+                                 + [rr.TimeColumn("step", sequence=at),
+                                    rr.TimeColumn("mission_time", duration=seconds[at])],
                                  columns=rr.TextLog.columns(text=[e[2] for e in part],
                                                             level=[levels[e[1]] for e in part]))
             rec.flush()
