@@ -5,7 +5,7 @@
 Serves ``FILE.rrd`` with the rerun web viewer (``rerun --serve-web``, which ships in the
 rerun-sdk wheel), opens it in headless Chromium with software WebGL (SwiftShader) at
 1600 x 1000 through Playwright, waits for the viewer to load and lays the cursor at the end of
-the episode (the recording's blueprint chooses the step timeline), then saves a PNG.
+the episode (the recording's blueprint chooses the timeline), then saves a PNG.
 Needs Chromium (Debian: ``apt-get install chromium``) and ``pip install playwright`` (its own
 browser download is not needed: ``--chromium`` names the executable).  Used to check the
 replay layout after each change; the README shows one such screenshot.
