@@ -339,6 +339,7 @@ README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
                "results/benchmark/stock_ppo_v2_schedule/static_v1_reward",
                "results/benchmark/stock_ppo_v2_schedule/static",
                "results/benchmark/stock_ppo_v2_servo/static",
+               "results/benchmark/stock_ppo_v2_servo/static_s2",
                "results/benchmark/stock_ppo_v2_schedule/deployment",
                "results/benchmark/stock_ppo_v2_pump/deployment")
 README_MARKERS = ("<!-- stock_ppo:table start -->", "<!-- stock_ppo:table end -->")
@@ -354,10 +355,11 @@ def readme_block(text: str) -> str:
 
 def table(run_dirs: list[Path], root: Path) -> str:
     """One markdown table over the summaries of several ``--out`` directories (the README's):
-    the id (a diagnostic's overrides named), steps, wall time, the load at the end, the
+    the id (a diagnostic's overrides named), the seed, steps, wall time, the load at the end, the
     episodes, the first successful episode's step and the last tenth's success rate."""
-    lines = ["| env id | steps | wall min (load at the end) | episodes | first success at step "
-             "| success, best tenth | success, last tenth |", "|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| env id | seed | steps | wall min (load at the end) | episodes | first success "
+             "at step | success, best tenth | success, last tenth |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for d in run_dirs:
         res = _summary_of(d)
         for r in res["runs"]:
@@ -374,7 +376,9 @@ def table(run_dirs: list[Path], root: Path) -> str:
             page = d / ("summary.md" if (d / "summary.md").is_file() else Path(r["csv"]).name)
             link = page.relative_to(root).as_posix()
             load = "-" if res.get("load_avg_end") is None else f"{res['load_avg_end'][0]:.1f}"
-            lines.append(f"| [{label}]({link}) | {r['steps']:,} | {r['wall_s'] / 60:.0f} "
+            seed = r.get("seed", res.get("seed"))
+            lines.append(f"| [{label}]({link}) | {'-' if seed is None else seed} | "
+                         f"{r['steps']:,} | {r['wall_s'] / 60:.0f} "
                          f"({load}) | {r['episodes']:,} | "
                          f"{'-' if first is None else f'{first:,}'} | "
                          f"{_pct(best_tenth(rows))} | "
