@@ -82,6 +82,21 @@ def test_bench_step_cost_quick_runs(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["cost.json"]  # no temp file left over
 
 
+def test_the_docs_speed_claim_is_the_committed_measurement():
+    """docs/environments.md says every v2 task trains at >= 0.8 of CartPole's speed with 16
+    envs and above 0.25 with one: the committed run of bench_training_speed.py, one row per
+    task and n_envs, says PASS on every row."""
+    repo = _PATH.parents[1]
+    doc = " ".join((repo / "docs" / "environments.md").read_text(encoding="utf-8").split())
+    assert "with 16 envs every v2 task trains at 0.8 of CartPole's speed or faster" in doc
+    text = (repo / "results" / "benchmark" / "training_speed_v2.md").read_text(encoding="utf-8")
+    rows = [line for line in text.splitlines() if line.startswith("| TetherGymPreview/")]
+    tasks = {"HaloStationkeeping", "HaloDeployment", "HaloRetrieval", "L2StaticReconfiguration"}
+    seen = {(r.split("|")[1].strip(), int(r.split("|")[2])) for r in rows}
+    assert seen == {(f"TetherGymPreview/{t}-v2", n) for t in tasks for n in (16, 1)}
+    assert all(r.rstrip(" |").endswith("PASS") for r in rows), rows
+
+
 @pytest.mark.slow
 def test_bench_training_speed_quick_runs(tmp_path):
     """benchmarks/bench_training_speed.py --quick on one id with 2 envs: PPO learns on it and on
