@@ -82,10 +82,13 @@ def test_bench_step_cost_quick_runs(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["cost.json"]  # no temp file left over
 
 
-def test_the_docs_speed_claim_is_the_committed_measurement():
-    """docs/environments.md says every v2 task trains at >= 0.8 of CartPole's speed with 16
-    envs and above 0.25 with one: the committed run of bench_training_speed.py, one row per
-    task and n_envs, says PASS on every row."""
+def test_the_docs_speed_claims_are_the_committed_measurements():
+    """docs/environments.md says that in the committed run of bench_training_speed.py every
+    v2 task trains at >= 0.8 of CartPole's speed with 16 envs and above 0.25 with one (PASS on
+    every row, one row per task and n_envs), and that a repeat measured the retrieval below
+    0.8, faster at its own rtol 1e-8 than at the default 1e-10 (training_speed_v2_rtol.json)."""
+    import json
+
     repo = _PATH.parents[1]
     doc = " ".join((repo / "docs" / "environments.md").read_text(encoding="utf-8").split())
     assert "with 16 envs every v2 task trains at 0.8 of CartPole's speed or faster" in doc
@@ -95,6 +98,10 @@ def test_the_docs_speed_claim_is_the_committed_measurement():
     seen = {(r.split("|")[1].strip(), int(r.split("|")[2])) for r in rows}
     assert seen == {(f"TetherGymPreview/{t}-v2", n) for t in tasks for n in (16, 1)}
     assert all(r.rstrip(" |").endswith("PASS") for r in rows), rows
+    assert "measured the retrieval below 0.8 of CartPole's speed" in doc
+    rep = json.loads((repo / "results" / "benchmark" / "training_speed_v2_rtol.json")
+                     .read_text(encoding="utf-8"))["ratio_to_cartpole"]
+    assert rep["retrieval_rtol_1e-10"] < rep["retrieval_rtol_1e-8"] < 0.8
 
 
 @pytest.mark.slow
