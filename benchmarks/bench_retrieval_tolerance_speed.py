@@ -42,6 +42,7 @@ def retrieval_speed(rtol: float, atol: float, n_envs: int = 16, seed: int = 0) -
     venv = SB3VecEnv("TetherGymPreview/HaloRetrieval-v2", n_envs,
                      physics={"rtol": rtol, "atol": atol})
     venv.seed(seed)
+    venv.action_space.seed(seed)
     venv.reset()
     for _ in range(b.WARMUP_STEPS):
         venv.step(np.stack([venv.action_space.sample() for _ in range(n_envs)]))

@@ -335,6 +335,7 @@ def best_tenth(rows: list[dict]) -> float:
 #: the repository
 README_RUNS = ("results/benchmark/stock_ppo_v2_hold/stationkeeping",
                "results/benchmark/stock_ppo_v2_pace/stationkeeping",
+               "results/benchmark/stock_ppo_v2_damper/stationkeeping",
                "results/benchmark/stock_ppo_v2_schedule/retrieval",
                "results/benchmark/stock_ppo_v2_schedule/static_v1_reward",
                "results/benchmark/stock_ppo_v2_schedule/static",

@@ -104,6 +104,24 @@ def test_the_docs_speed_claims_are_the_committed_measurements():
     assert rep["retrieval_rtol_1e-10"] < rep["retrieval_rtol_1e-8"] < 0.8
 
 
+def test_the_docs_tolerance_outcomes_are_the_committed_measurement():
+    """docs/environments.md's success rates of the seed-1 retrieval agent at four tolerances,
+    and the count of episodes that change outcome, are bench_tolerance_outcomes.py's file."""
+    import json
+
+    repo = _PATH.parents[1]
+    doc = " ".join((repo / "docs" / "environments.md").read_text(encoding="utf-8").split())
+    res = json.loads((repo / "results" / "benchmark" / "tolerance_outcomes_retrieval_s1.json")
+                     .read_text(encoding="utf-8"))
+    rates = {k: round(100 * v["success_rate"]) for k, v in res["tolerances"].items()}
+    assert (f"wins {rates['1e-12']} % at rtol 1e-12, {rates['1e-10']} % at 1e-10, "
+            f"{rates['1e-09']} % at 1e-9 and {rates['1e-08']} % at 1e-8") in doc
+    n = len(res["episodes_whose_outcome_differs"])
+    move = res["largest_move_of_their_final_length_error_m"]
+    assert f"{n} of the 100 episodes change outcome" in doc
+    assert f"moving by up to {move:.1f} m" in doc
+
+
 @pytest.mark.slow
 def test_bench_training_speed_quick_runs(tmp_path):
     """benchmarks/bench_training_speed.py --quick on one id with 2 envs: PPO learns on it and on

@@ -17,7 +17,7 @@ written to a temporary name beside the target and renamed over it only when comp
 with the orbit, the formation, the events and a grid of the time series laid out.
 
 Timelines: ``day`` (the default in the viewer when the control interval is a whole number of
-days, as on every shipped task: a sequence, the mission day of each sample, so the plots' time
+days, as on the halo tasks: a sequence, the mission day of each sample, so the plots' time
 axes read in days; :func:`day_index`), ``step`` (the default otherwise: a sequence, 0 for the
 state after ``reset``, k after the k-th action; Play runs an episode in about
 :data:`PLAY_SECONDS`) and ``mission_time`` (a rerun *duration* timeline, stored in seconds

@@ -79,7 +79,7 @@ actuators:
   thrust_command: direct
   # with thrust_command 'hold': the thrust the action commands at |action| = 1, as a fraction of max_thrust_newton (0: the thrust action is ignored)
   thrust_residual_share: 0.1
-  # with reel_governor, N = 2 and no spin_pump: the shield's damping rate [1/tau] of the pair's spacing, a differential reel added to the commands (the spin pump's damper; 0: off)
+  # with reel_governor, N = 2, reel_command 'target' or 'schedule' and no spin_pump: the shield's damping rate [1/tau] of the pair's spacing; its differential reel rate x the servo's time constant moves the two targets apart (the spin pump's damper; within the rate and length limits, so a saturated common command leaves it no room; 0: off)
   governor_spacing_gain: 0.0
   # with reel_command 'schedule': the env pumps the spin from the tidal field with the reels, and the reel action sets the mean length.  Each interval it aims every tether at L (1 - e sin 2 theta), L the mean length the action's target is approached by (the servo of reel_target_time_days), e = spin_pump_depth x clip(2 (target_spin - spin)/target_spin, 0, 1) (the two tethers of a pair share sin 2 theta); damps a pair's spacing by differential reeling (spin_pump_spacing_gain); and keeps every reel's outward acceleration below spin_pump_tension_share of the worst-orientation tension and its inward one at max_reel_accel_m_s2 (the pumping assumes a symmetric ramp). The modulation and the damper fade out over spin_pump_closeout_days before the horizon, ending spin_pump_settle_days before it.  The classical controller's laws, in the env: an exploring agent cannot keep the phase-locked modulation the pumping needs
   spin_pump: false

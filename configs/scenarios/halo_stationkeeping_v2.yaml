@@ -14,9 +14,9 @@ actuators:
   thrust_command: hold               # the env's periodic LQR holds the centre of mass on the reference
   thrust_residual_share: 0.0         # the thrust action is ignored: random thrust of even 10 % loses the deployment's halo
   governor_reel_in_pace: 0.4         # a reel-in speeds up at most at 0.4 x the tension's pace: saturated
-                                     # actions flipped every step then drift the mean length +2.3 % of the
-                                     # range (at 0.5: -9.1 %, 0.3: +20.5 %; tests/envs/test_actions.py)
+                                     # actions flipped every step then drift the mean length +1.6 % of the
+                                     # range (at 0.5: -8.3 %, 0.3: +18.3 %; tests/envs/test_actions.py)
   governor_spacing_gain: 4.0         # the shield damps the pair's spacing: saturated actions held 5 steps
                                      # desynchronise the pair (one tether spins up while the other counter-
-                                     # rotates) and slackened 3 and 7 of 64 episodes on two sets of seeds,
-                                     # none with the damper (tests/envs/test_governor.py)
+                                     # rotates) until a tether slackens, and with the damper do not
+                                     # (tests/envs/test_governor.py)

@@ -184,7 +184,7 @@ def test_the_rate_to_action_map_inverts_the_target_maps():
 @pytest.mark.parametrize("hold", HOLDS)
 def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
     """HaloStationkeeping-v2 (span 1.25 about 200 m, a reel-in pace of 0.4), 120 days:
-    measured +0.4 to +2.5 % of its 100 m range; rate commands lose 48 % at hold 1 (below)."""
+    measured +0.2 to +2.5 % of its 100 m range; rate commands lose 48 % at hold 1 (below)."""
     drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold)
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
 
@@ -195,7 +195,7 @@ def test_held_zero_mean_targets_do_not_ratchet_the_stationkeeping(hold):
 @pytest.mark.parametrize("tau", [3, 30])
 def test_correlated_exploration_does_not_drift_the_targets(scenario, days, tau):
     """Ornstein-Uhlenbeck reel actions (time constants 3 and 30 steps, std 0.6): measured
-    within 1.5 % of the range on the station-keeping and the retrieval, +1.8 and +3.9 % on
+    within 1.7 % of the range on the station-keeping and the retrieval, +1.8 and +3.9 % on
     the static round trip."""
     drift, ended = _drift_percent(scenario, days, tau, draw="ou")
     assert abs(drift) <= 4.0 and ended == 0, (drift, ended)
@@ -214,11 +214,11 @@ def test_saturated_exploration_does_not_drift_the_targets(scenario, days, hold):
 
 def test_saturated_exploration_does_not_drift_the_stationkeeping():
     """HaloStationkeeping-v2, saturated reel actions (+-1, 150 or 250 m) redrawn every 1, 5 or
-    50 steps, 120 days: measured +2.3, +0.5 and +1.4 % of the 100 m range.  Each flip asks
+    50 steps, 120 days: measured +1.6, +0.3 and +1.0 % of the 100 m range.  Each flip asks
     for the rate limit both ways, and the reel brakes a payout at the hardware's inward limit
     but a reel-in only at the tension's outward one: the reel-in pace of 0.4 (a reel-in
-    speeds up at 0.4 x the tension's pace) balances the two (measured at hold 1: -9.1 % at
-    0.5, +20.5 % at 0.3)."""
+    speeds up at 0.4 x the tension's pace) balances the two (measured at hold 1: -8.3 % at
+    0.5, +18.3 % at 0.3)."""
     for hold in (1, 5, 50):
         drift, ended = _drift_percent("halo_stationkeeping_v2", 120, hold, draw="bang")
         assert abs(drift) <= 4.0 and ended == 0, (hold, drift, ended)
@@ -399,14 +399,16 @@ def test_exploration_without_thrust_keeps_the_retrieval_orbit():
 
 
 def test_the_stationkeeping_schedule_map_is_its_former_target_range():
-    """HaloStationkeeping-v2's reels (span 1.25 about its constant 200 m) ask for what its
+    """HaloStationkeeping-v2's reel map (span 1.25 about its constant 200 m) asks for what its
     first v2 design asked for (targets over 150-250 m): the same episode under random
-    actions, within float rounding (the two maps round differently), so results measured
-    with that design (the stock PPO row) hold for this one."""
+    actions, within float rounding (the two maps round differently).  The map alone: both
+    without the spacing damper, which that design did not have either."""
     rng = np.random.default_rng(7)
     actions = rng.uniform(-1.0, 1.0, (60, B, 5)).astype(np.float32)
     lengths = []
-    for ov in ({}, dict(reel_command="target", reel_target_range_m=[150.0, 250.0])):
+    for ov in (dict(governor_spacing_gain=0.0),
+               dict(reel_command="target", reel_target_range_m=[150.0, 250.0],
+                    governor_spacing_gain=0.0)):
         env = _venv("halo_stationkeeping_v2", **ov)
         env.reset(seed=11)
         for a in actions:

@@ -194,18 +194,36 @@ def test_the_spacing_damper_keeps_held_saturated_reels_taut(seed):
     assert _held_saturated_slack("halo_stationkeeping_v2", 5, seed) == 0
 
 
-def test_the_spacing_damper_moves_the_pair_apart_about_the_mean_target():
-    """The damper shifts the two targets of the pair by opposite amounts: a held action's mean
-    length still ends at the target, 200 x (1 + 0.25 x 0.6) = 230 m, within 5 cm, each tether
-    within 0.5 m of it."""
+def _held_pair_lengths(**overrides) -> np.ndarray:
     venv = TetherFormationVectorEnv(8, scenario="halo_stationkeeping_v2",
-                                    autoreset_mode=AutoresetMode.DISABLED)
+                                    autoreset_mode=AutoresetMode.DISABLED, **overrides)
     venv.reset(seed=3)
     a = np.zeros((8, 5))
     a[:, :2] = 0.6
     for _ in range(150):
         _, _, term, _, info = venv.step(a)
         assert not term.any()
-    lengths = np.asarray(info["tether_length_m"])
+    return np.asarray(info["tether_length_m"])
+
+
+def test_the_spacing_damper_moves_the_pair_apart_about_the_mean_target():
+    """The damper shifts the two targets of the pair by opposite amounts: a held action's mean
+    length still ends at the target, 200 x (1 + 0.25 x 0.6) = 230 m, within 5 cm, each tether
+    within 0.5 m of it, and the two apart (without the damper they end together)."""
+    lengths = _held_pair_lengths()
     np.testing.assert_allclose(lengths.mean(axis=1), 230.0, atol=0.05)
     np.testing.assert_allclose(lengths, 230.0, atol=0.5)
+    assert np.ptp(lengths, axis=1).max() > 0.05
+    assert np.ptp(_held_pair_lengths(governor_spacing_gain=0.0), axis=1).max() < 0.01
+
+
+def test_a_spacing_gain_where_it_cannot_act_is_refused():
+    """``governor_spacing_gain`` acts on a pair's reel targets: with the spin pump (its own
+    damper), with rate commands (no targets) or without a pair it is refused by name."""
+    from tether_gym.envs import ConfigError, load_scenario
+
+    for ov, why in ((dict(spin_pump=True), "own damper"), (dict(reel_command="rate"), "rate")):
+        with pytest.raises(ConfigError, match=rf"governor_spacing_gain = 4.0 .*{why}"):
+            load_scenario("halo_stationkeeping_v2", **ov)
+    assert load_scenario("halo_stationkeeping_v2", reel_governor=False).actuators \
+        .governor_spacing_gain == 4.0  # the shield off: kept, and off with the governor

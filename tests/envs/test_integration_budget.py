@@ -59,7 +59,11 @@ def _episodes(scenario: str, actions: np.ndarray, **physics) -> dict:
         ret[live] += r[live]
         for key in KEYS:
             v = np.asarray(info[key], dtype=float)
-            rec[key][k, live] = (v.mean(axis=1) if v.ndim == 2 else v)[live]
+            if v.ndim == 2:  # per tether: the criterion reads each; keep the worst difference
+                rec.setdefault(f"{key}_per_tether", np.full((len(actions),) + v.shape, np.nan))
+                rec[f"{key}_per_tether"][k, live] = v[live]
+                v = v.mean(axis=1)
+            rec[key][k, live] = v[live]
         ended = live & (term | trunc)
         end_step[ended] = k
         success[ended] = np.asarray(info["is_success"])[ended]
@@ -94,7 +98,8 @@ def test_the_retrievals_tolerance_keeps_the_success_quantities_within_budget(see
     checks = [(int(np.ceil(t / dt - 1e-9)) - 1, length_tol(np.asarray(ls, dtype=float)))
               for t, ls in schedule[1:-1]]
     final_tol = length_tol(np.asarray(schedule[-1][1], dtype=float))
-    length = np.abs(task["rec"]["tether_length_m"] - tight["rec"]["tether_length_m"])
+    length = np.max(np.abs(task["rec"]["tether_length_m_per_tether"]
+                           - tight["rec"]["tether_length_m_per_tether"]), axis=-1)
     for step, tol in checks:
         err = np.nanmax(length[step])
         assert err <= 0.01 * tol, f"waypoint length on step {step} differs by {err:.3g} m"

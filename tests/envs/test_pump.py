@@ -18,7 +18,8 @@ _AT_L2 = dict(reference="l2_point", target_spin_nmean=1000.0, spin_range_nmean=N
               theta_noise_deg=0.0, phi_noise_deg=0.0, theta_rate_noise_nmean=0.0,
               phi_rate_noise_nmean=0.0, injection_position_km=0.0,
               injection_velocity_m_s=0.0, horizon_days=240.0, spin_pump=True,
-              spin_pump_closeout_days=50.0, spin_pump_settle_days=40.0)
+              spin_pump_closeout_days=50.0, spin_pump_settle_days=40.0,
+              governor_spacing_gain=0.0)  # the pump has its own damper
 
 
 def _gain(depth: float, spin_nmean: float, days: int = 180) -> float:

@@ -403,10 +403,14 @@ class ActuatorConfig(_Section):
                                              "fraction of max_thrust_newton (0: the thrust "
                                              "action is ignored)")
     governor_spacing_gain: float = _spec(0.0, "float", 0.0, 1e3,
-                                         doc="with reel_governor, N = 2 and no spin_pump: the "
+                                         doc="with reel_governor, N = 2, reel_command "
+                                             "'target' or 'schedule' and no spin_pump: the "
                                              "shield's damping rate [1/tau] of the pair's "
-                                             "spacing, a differential reel added to the "
-                                             "commands (the spin pump's damper; 0: off)")
+                                             "spacing; its differential reel rate x the "
+                                             "servo's time constant moves the two targets "
+                                             "apart (the spin pump's damper; within the rate "
+                                             "and length limits, so a saturated common "
+                                             "command leaves it no room; 0: off)")
     spin_pump: bool = _spec(False, "bool",
                             doc="with reel_command 'schedule': the env pumps the spin from "
                                 "the tidal field with the reels, and the reel action sets "
@@ -967,6 +971,16 @@ class ScenarioConfig(BaseModel):
                               "range for reel_target_scale 'linear': allowed (1, 2] (action "
                               "-1 asks for (2 - span) x the schedule); a larger span needs "
                               "reel_target_scale 'log'")
+        if a.governor_spacing_gain > 0.0:
+            why = ("the spin pump has its own damper" if a.spin_pump else
+                   f"it damps a pair, and the formation has {n} tethers" if n != 2 else
+                   "it shifts reel targets, and reel_command 'rate' has none"
+                   if a.reel_command == "rate" else "")
+            if why:
+                raise ConfigError(f"actuators.governor_spacing_gain = "
+                                  f"{a.governor_spacing_gain!r} needs N = 2 tethers, "
+                                  "reel_command 'target' or 'schedule' and no spin_pump: "
+                                  f"{why}; set it to 0")
         if a.spin_pump and a.reel_command != "schedule":
             raise ConfigError(f"actuators.spin_pump = true needs actuators.reel_command = "
                               f"'schedule' (the action sets the mean length relative to the "

@@ -790,7 +790,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
                 tgt = p.target_lo + 0.5 * (ai + 1.0) * (p.target_hi - p.target_lo)
             if p.spacing_gain > 0.0:
                 # the shield's spacing damper moves the pair's targets apart by its
-                # differential rate x the servo's time constant (their mean stays)
+                # differential rate x the servo's time constant (their mean stays, away
+                # from the length limits; the rate limit below may clip it)
                 tgt = min(p.lmax, max(p.lmin, tgt + damp[i] * p.target_time))
             c = min(p.vmax, max(-p.vmax, (tgt - li) / p.target_time))
             ahead = tgt > li
