@@ -19,10 +19,7 @@ import argparse
 import datetime as dt
 import os
 import sys
-import time
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -31,27 +28,12 @@ import bench_training_speed as b  # noqa: E402  (this folder's benchmark: its se
 from tether_gym.io import atomic_write_json  # noqa: E402
 
 STEPS = 100_000
+RETRIEVAL_ID = "TetherGymPreview/HaloRetrieval-v2"
 
 
-def retrieval_speed(rtol: float, atol: float, n_envs: int = 16, seed: int = 0) -> float:
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from tether_gym.envs.sb3 import SB3VecEnv
-
-    venv = SB3VecEnv("TetherGymPreview/HaloRetrieval-v2", n_envs,
-                     physics={"rtol": rtol, "atol": atol})
-    venv.seed(seed)
-    venv.action_space.seed(seed)
-    venv.reset()
-    for _ in range(b.WARMUP_STEPS):
-        venv.step(np.stack([venv.action_space.sample() for _ in range(n_envs)]))
-    venv.seed(seed)
-    venv = VecNormalize(venv, norm_obs=True, norm_reward=True)
-    model = PPO("MlpPolicy", venv, n_steps=b.n_steps_for(n_envs), seed=seed, device="cpu")
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=STEPS)
-    return model.num_timesteps / (time.perf_counter() - t0)
+def retrieval_speed(rtol: float, atol: float) -> float:
+    return b.time_learn(RETRIEVAL_ID, 16, STEPS, 0, True,
+                        physics={"rtol": rtol, "atol": atol})["steps_per_s"]
 
 
 def main(argv=None) -> int:

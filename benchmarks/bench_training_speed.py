@@ -86,12 +86,13 @@ def n_steps_for(n_envs: int) -> int:
     return max(MIN_N_STEPS, ROLLOUT // n_envs)
 
 
-def make_venv(env_id: str, n_envs: int, seed: int, normalize: bool) -> VecEnv:
-    """The VecEnv PPO trains on (see the module docstring), warmed up with sampled actions."""
+def make_venv(env_id: str, n_envs: int, seed: int, normalize: bool, **overrides) -> VecEnv:
+    """The VecEnv PPO trains on (see the module docstring), warmed up with sampled actions;
+    ``overrides``: scenario settings of a tether-gym id."""
     if env_id == CARTPOLE_ID:
         venv = make_vec_env(CARTPOLE_ID, n_envs=n_envs, seed=seed)
     else:
-        venv = SB3VecEnv(env_id, n_envs)
+        venv = SB3VecEnv(env_id, n_envs, **overrides)
         venv.seed(seed)
     venv.action_space.seed(seed)
     venv.reset()
@@ -104,10 +105,12 @@ def make_venv(env_id: str, n_envs: int, seed: int, normalize: bool) -> VecEnv:
     return venv
 
 
-def time_learn(env_id: str, n_envs: int, steps: int, seed: int, normalize: bool) -> dict:
-    """Wall and CPU time of ``PPO.learn(steps)`` from an untrained policy."""
+def time_learn(env_id: str, n_envs: int, steps: int, seed: int, normalize: bool,
+               **overrides) -> dict:
+    """Wall and CPU time of ``PPO.learn(steps)`` from an untrained policy (``overrides``: the
+    scenario settings of a tether-gym id)."""
     c0 = time.perf_counter()
-    venv = make_venv(env_id, n_envs, seed, normalize)
+    venv = make_venv(env_id, n_envs, seed, normalize, **overrides)
     n_steps = n_steps_for(n_envs)
     model = PPO("MlpPolicy", venv, n_steps=n_steps, seed=seed, device="cpu", verbose=0)
     setup = time.perf_counter() - c0

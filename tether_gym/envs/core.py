@@ -685,15 +685,7 @@ def _pump_terms(b, s, p, t0, m0, dm, diff):
         dm[i] *= depth
         diff[i] = 0.0
     if n == 2 and p.pump_spacing_gain > 0.0:
-        # delta'' = -2 (theta' + 1)(l_2' - l_1')/l from the Coriolis terms: ask for
-        # delta'' = -c delta' (inertial spin theta' + 1, its sign kept, at least 1 in size)
-        w = spin + 1.0
-        if abs(w) < 1.0:
-            w = -1.0 if w < 0.0 else 1.0
-        d = p.pump_spacing_gain * fade * (rate[1] - rate[0]) * 0.5 * (s.l[b, 0] + s.l[b, 1]) \
-            / (2.0 * w)
-        diff[0] = -0.5 * d
-        diff[1] = 0.5 * d
+        _spacing_damper(b, s, p.pump_spacing_gain * fade, diff)
     up = math.inf
     for i in range(n):
         up = min(up, p.pump_tension_share * s.l[b, i]
@@ -703,9 +695,10 @@ def _pump_terms(b, s, p, t0, m0, dm, diff):
 
 @njit(cache=True)
 def _spacing_damper(b, s, gain, diff):
-    """The shield's spacing damper of a pair (N = 2): the differential reel rates (diff, (2,))
-    that ask delta'' = -gain delta' of the spacing delta = theta_2 - theta_1 - pi, from the
-    Coriolis terms delta'' = -2 (theta' + 1)(l_2' - l_1')/l (the spin pump's damper)."""
+    """A pair's spacing damper (N = 2), the spin pump's and the shield's: the differential reel
+    rates (diff, (2,)) that ask delta'' = -gain delta' of the spacing delta = theta_2 -
+    theta_1 - pi, from the Coriolis terms delta'' = -2 (theta' + 1)(l_2' - l_1')/l (the
+    inertial spin theta' + 1 with its sign kept, at least 1 in size)."""
     rate = np.empty(2)
     spin = 0.0
     for i in range(2):
@@ -714,7 +707,8 @@ def _spacing_damper(b, s, gain, diff):
         uy = s.y[b, o + 1]
         sp2 = max(ux * ux + uy * uy, 1e-24)
         rate[i] = (ux * s.y[b, o + 4] - uy * s.y[b, o + 3]) / sp2
-        spin += 0.5 * rate[i]
+        spin += rate[i]
+    spin /= 2.0
     w = spin + 1.0
     if abs(w) < 1.0:
         w = -1.0 if w < 0.0 else 1.0
