@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -21,10 +22,45 @@ import numpy as np
 from tether_gym.envs import core
 from tether_gym.envs.config import ScenarioConfig
 from tether_gym.envs.observation import DecodedObservation, ObservationDecoder
+from tether_gym.physics import units
 from tether_gym.registration import resolve_scenario
 
 __all__ = ["DecodedObservation", "ObservationDecoder", "Policy", "SupportsPredict",
-           "decode_observation", "observation_decoder", "resolve_scenario"]
+           "decode_observation", "flatten_goal_observation", "observation_decoder", "policy_sizes",
+           "resolve_scenario"]
+
+
+def policy_sizes(cfg: ScenarioConfig) -> tuple[int, int]:
+    """(D, A): the sizes of the observation a :class:`Policy` acts on and of its action:
+    D = 10 + 10 N, plus the goal's 2 N + 2 on goal-conditioned scenarios (the flat variant's
+    layout; :meth:`Policy.predict` flattens a goal dict, :func:`flatten_goal_observation`);
+    A = N + 3, plus the pump's component with spin_pump_command 'action'."""
+    from tether_gym.envs import goal as goal_mod
+
+    ep = core.env_params(cfg)
+    d = ep.obs_size
+    if cfg.goal.goal_enabled:
+        d += goal_mod.flat_size(cfg.n_tethers)
+    return d, ep.action_size
+
+
+def flatten_goal_observation(obs, cfg: ScenarioConfig) -> np.ndarray:
+    """A goal dict observation (one, or a batch of (B, ...) arrays) in the flat variant's
+    layout: the observation, then :func:`tether_gym.envs.goal.encode_flat`."""
+    from tether_gym.envs import goal as goal_mod
+    from tether_gym.envs import observation as ob
+
+    o = np.asarray(obs["observation"], dtype=np.float64)
+    ag = np.asarray(obs["achieved_goal"], dtype=np.float64)
+    n = cfg.n_tethers
+    # the start: the length less its error against the episode's schedule (the start)
+    lscale_m = units.nd_to_m(np.asarray(core.env_params(cfg).obs_scales.lscale))
+    cols = [ob.TETHER_BASE + ob.OBS_PER_TETHER * i + ob.T_ERR_SCHED for i in range(n)]
+    small = ob.OBS_LENGTH_SMALL_M
+    err = small * np.sinh(o[..., cols] * np.arcsinh(lscale_m / small))
+    start = ag[..., :n] - err
+    return np.concatenate([o, goal_mod.encode_flat(ag, obs["desired_goal"], start,
+                                                   cfg).astype(np.float64)], axis=-1)
 
 
 @runtime_checkable
@@ -45,8 +81,7 @@ class Policy(ABC):
     def __init__(self, cfg: ScenarioConfig):
         self.cfg = cfg
         self.n_tethers = cfg.n_tethers
-        self.obs_size = core.observation_size(cfg.n_tethers)
-        self.action_size = cfg.n_tethers + 3
+        self.obs_size, self.action_size = policy_sizes(cfg)
 
     @abstractmethod
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
@@ -59,6 +94,8 @@ class Policy(ABC):
         ``state`` and ``episode_start`` are passed through unchanged (the laws are stateless);
         actions are float32 in [-1, 1].
         """
+        if isinstance(obs, Mapping):  # a goal dict: the flat variant's layout
+            obs = flatten_goal_observation(obs, self.cfg)
         x = np.asarray(obs, dtype=np.float64)
         single = x.ndim == 1
         if single:

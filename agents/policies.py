@@ -75,6 +75,18 @@ def make_policy(spec: str | os.PathLike, cfg: ScenarioConfig) -> SupportsPredict
 
 
 def _base_policy(name: str, kwargs: dict[str, Any], cfg: ScenarioConfig) -> SupportsPredict:
+    if cfg.goal.goal_enabled and name in (*LAWS, "classical"):
+        # the goal-conditioned scenarios: the classical controller and the exponential law
+        # generalised to any goal (agents.goal)
+        from tether_gym.agents.goal import GoalController, GoalExponentialLaw
+
+        if name == "classical":
+            return GoalController(cfg, **kwargs)
+        if name == "exponential":
+            return GoalExponentialLaw(cfg, **kwargs)
+        raise ValueError(f"policy {name!r} does not apply to the goal-conditioned scenario "
+                         f"{cfg.name!r}: allowed exponential, classical, zero, random or an "
+                         "SB3 model")
     if name in LAWS:
         return LAWS[name](cfg, **kwargs)
     if name == "zero":

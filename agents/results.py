@@ -43,6 +43,15 @@ def describe_success(success: SuccessConfig, cfg: ScenarioConfig | None = None) 
     With the scenario ``cfg``, the conditions it does not check are left out (the spin of a
     scenario without target spin, the intermediate waypoints of a schedule without any).
     """
+    if cfg is not None and cfg.goal.goal_enabled:
+        return ("success = the env's `is_success`: at the end of the goal's budget (no slack, "
+                f"collision or halo exit before it) every length within "
+                f"max({success.length_tolerance_m:g} m, "
+                f"{100 * success.length_tolerance_fraction:g} %) of the goal's and the "
+                f"inertial spin θ'+1 within {100 * cfg.goal.goal_spin_tolerance:g} % of the "
+                f"goal's, max |φ−90°| ≤ {success.max_phi_deviation_deg:g}°, max spacing error "
+                f"≤ {success.max_spacing_error_deg:g}°, max halo deviation ≤ "
+                f"{success.halo_tolerance_km:g} km")
     spin = cfg is None or cfg.task.target_spin_nmean > 0.0
     waypoints = cfg is None or len(cfg.task.length_schedule) > 2
     text = ("success = the env's `is_success`: reached the horizon (no slack, collision or "
@@ -86,6 +95,9 @@ class EpisodeResult:
         failures: the conditions that failed, ``info["success_failures"]`` split at commas.
         min_separation_m: the smallest subsatellite separation of the episode [m].
         governed_steps: steps on which the tension governor engaged.
+        goal_kind: goal-conditioned scenarios: the kind of the episode's goal
+            (``info["goal_kind"]``: deploy, retrieve, asymmetric, spin change); else "".
+            There the final errors are against the goal's lengths.
     """
 
     seed: int
@@ -107,6 +119,7 @@ class EpisodeResult:
     failures: tuple[str, ...] = ()
     min_separation_m: float = float("inf")
     governed_steps: int = 0
+    goal_kind: str = ""
 
 
 
@@ -133,6 +146,14 @@ class PolicyEvaluation:
     def success_rate(self) -> float:
         """Fraction of successful episodes (the env's ``is_success``)."""
         return float(self.values("success").mean())
+
+    def success_by_kind(self) -> dict[str, tuple[int, int]]:
+        """Goal-conditioned scenarios: (successes, episodes) per kind of goal."""
+        out: dict[str, tuple[int, int]] = {}
+        for e in self.episodes:
+            k, n = out.get(e.goal_kind, (0, 0))
+            out[e.goal_kind] = (k + int(e.success), n + 1)
+        return out
 
     @property
     def end_reasons(self) -> collections.Counter:
@@ -313,7 +334,28 @@ class EvaluationResult:
         text = "\n".join(rows) + "\n"
         if caption:
             text += "\n" + self.caption(wide or mission) + "\n"
+        if self.config is not None and self.config.goal.goal_enabled:
+            text += "\n" + self.kind_markdown()
         return text
+
+    def kind_markdown(self) -> str:
+        """Goal-conditioned scenarios: success by kind of goal, one row per policy (the
+        episodes of each kind among the evaluated goals in the header)."""
+        from tether_gym.envs.goal import GOAL_KINDS
+
+        counts = {k: 0 for k in GOAL_KINDS}
+        for ev in self.policies.values():
+            for kind, (_, n) in ev.success_by_kind().items():
+                counts[kind] = max(counts.get(kind, 0), n)
+        kinds = [k for k in GOAL_KINDS if counts[k]]
+        rows = ["| policy | all | " + " | ".join(f"{k} ({counts[k]})" for k in kinds) + " |",
+                "|" + "---|" * (len(kinds) + 2)]
+        for name, ev in self.policies.items():
+            by = ev.success_by_kind()
+            cells = [f"{100 * by[k][0] / by[k][1]:.0f} %" if k in by else "–" for k in kinds]
+            rows.append(f"| `{name}` | {100 * ev.success_rate:.0f} % | " + " | ".join(cells)
+                        + " |")
+        return "\n".join(rows) + "\n\nSuccess by kind of goal (`info[\"goal_kind\"]`).\n"
 
     def to_csv(self, header: bool = True) -> str:
         """One row per policy (full precision)."""

@@ -54,6 +54,10 @@ def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, r
     lengths = np.asarray(get("tether_length_m"), dtype=float)
     sched = np.asarray(get("scheduled_length_m"), dtype=float)
     final_wp = np.asarray(cfg.task.length_schedule[-1][1], dtype=float)
+    kind = ""
+    if cfg.goal.goal_enabled:  # the goal is the schedule's end and the target
+        sched = final_wp = np.asarray(get("goal_lengths_m"), dtype=float)
+        kind = str(get("goal_kind"))
     return EpisodeResult(
         seed=int(seed), episode_return=float(ret), steps=int(steps),
         end_reason=str(get("termination_reason")) if terminated else "truncated",
@@ -73,7 +77,7 @@ def _episode_result(get: Callable[[str], Any], cfg: ScenarioConfig, seed: int, r
         success=bool(get("is_success")),
         failures=_split_failures(get("success_failures")),
         min_separation_m=float(get("episode_min_separation_m")),
-        governed_steps=int(governed),
+        governed_steps=int(governed), goal_kind=kind,
     )
 
 

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from tether_gym.agents.base import Policy, resolve_scenario
+from tether_gym.agents.base import Policy, policy_sizes, resolve_scenario
 from tether_gym.envs.config import ScenarioConfig, load_scenario
 from tether_gym.envs.observation import (
     OBS_HALO_MODE,
@@ -224,14 +224,15 @@ class SB3Policy(Policy):
         self.cfg = cfg  # type: ignore[assignment]
         self.obs_size = int(np.prod(model.observation_space.shape))
         self.action_size = int(np.prod(model.action_space.shape))
-        self.n_tethers = self.action_size - 3
+        self.n_tethers = cfg.n_tethers if cfg is not None else self.action_size - 3
         #: a model trained on the observation before the unstable-mode coordinate (the v0
         #: agents: 9 + 10 N numbers) sees the observation without that component
         self.legacy_layout = self.obs_size == observation_size(self.n_tethers) - 1
         if cfg is not None:
-            if observation_size(cfg.n_tethers) - self.legacy_layout != self.obs_size:
+            want, _ = policy_sizes(cfg)
+            if want - self.legacy_layout != self.obs_size:
                 raise ValueError(f"the model {path} observes {self.obs_size} numbers but the "
-                                 f"{cfg.name!r} scenario has {observation_size(cfg.n_tethers)} "
+                                 f"{cfg.name!r} scenario has {want} "
                                  f"(N = {cfg.n_tethers}): it was trained on another formation")
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
         self.obs_var = None if obs_var is None else np.asarray(obs_var, dtype=np.float64)

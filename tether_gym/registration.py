@@ -18,7 +18,7 @@ import sys
 
 from tether_gym.resources import scenario_dir
 
-__all__ = ["PREVIEW_NAMESPACE", "PREVIEW_SCENARIOS", "SCENARIOS", "register_envs",
+__all__ = ["GOAL_SCENARIOS", "PREVIEW_NAMESPACE", "PREVIEW_SCENARIOS", "SCENARIOS", "register_envs",
            "register_on_gymnasium_import", "resolve_env_id", "resolve_scenario", "scenario_names",
            "short_name", "task_stem"]
 
@@ -45,6 +45,14 @@ PREVIEW_SCENARIOS: dict[str, str] = {
     f"{PREVIEW_NAMESPACE}/HaloRetrieval-v2": "halo_retrieval_v2",
     f"{PREVIEW_NAMESPACE}/L2StaticReconfiguration-v2": "l2_static_reconfiguration_v2",
     f"{PREVIEW_NAMESPACE}/HaloStationkeepingSRP-v2": "halo_stationkeeping_srp_v2",
+}
+
+#: The goal-conditioned tasks (configs/scenarios/halo_reconfiguration*.yaml, the goal
+#: section): Gymnasium's goal dict observation for HER, and its flat form for on-policy
+#: algorithms.  In the preview namespace until their agents are final.
+GOAL_SCENARIOS: dict[str, str] = {
+    f"{PREVIEW_NAMESPACE}/HaloReconfiguration-v1": "halo_reconfiguration",
+    f"{PREVIEW_NAMESPACE}/HaloReconfigurationFlat-v1": "halo_reconfiguration_flat",
 }
 
 
@@ -99,12 +107,14 @@ def resolve_scenario(name: str | os.PathLike) -> tuple[str | None, str]:
         return s, SCENARIOS[s]
     if s in PREVIEW_SCENARIOS:
         return s, PREVIEW_SCENARIOS[s]
+    if s in GOAL_SCENARIOS:
+        return s, GOAL_SCENARIOS[s]
     if s.startswith("TetherGym/") and s.endswith("-v0") and s[:-3] + "-v1" in SCENARIOS:
         return s[:-3] + "-v1", SCENARIOS[s[:-3] + "-v1"]
     for candidate in (f"TetherGym/{s}", f"TetherGym/{s}-v1"):
         if candidate in SCENARIOS:
             return candidate, SCENARIOS[candidate]
-    ids = {v: k for k, v in {**PREVIEW_SCENARIOS, **SCENARIOS}.items()}
+    ids = {v: k for k, v in {**GOAL_SCENARIOS, **PREVIEW_SCENARIOS, **SCENARIOS}.items()}
     names = scenario_names()
     if s in names:
         return ids.get(s), s
@@ -133,7 +143,7 @@ def register_envs() -> None:
     """Register every id with Gymnasium (idempotent)."""
     import gymnasium as gym
 
-    for env_id, scenario in {**SCENARIOS, **PREVIEW_SCENARIOS}.items():
+    for env_id, scenario in {**SCENARIOS, **PREVIEW_SCENARIOS, **GOAL_SCENARIOS}.items():
         if env_id in gym.registry:
             continue
         gym.register(

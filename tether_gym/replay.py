@@ -46,7 +46,10 @@ entity path                                  what
                                              the view's units: the longest length now is 1)
 ``/series/tether_length_m/tether_k``         length of tether k [m]
 ``/series/tether_length_m/schedule``         the task's scheduled length [m] (per tether,
-                                             ``schedule_k``, if they differ)
+                                             ``schedule_k``, if they differ); goal-
+                                             conditioned tasks: ``goal_k``, the goal's
+``/series/tether_spin_nmean/goal``            goal-conditioned tasks: the goal spin [n] and
+                                             its band (``goal_band_upper``/``_lower``)
 ``/series/<quantity>/success_limit*``        the success criterion's limits as lines (plane,
                                              spacing, reference distance, spin at the end)
 ``/series/reel_rate_m_per_day/tether_k``     reel rate of tether k [m/day]
@@ -575,9 +578,22 @@ class EpisodeRecorder:
                             names[k], colors[k])
             scalars("/series/tether_spin_nmean/mean", [i["spin_nmean"] for i in infos],
                     index_all, "mean", MEAN_COLOR)
-            # the schedule beside the lengths, and the success limits as lines
+            # the schedule beside the lengths (goal-conditioned tasks: the goal, read from the
+            # info, and its spin band), and the success limits as lines
             sched = np.stack([np.asarray(i["scheduled_length_m"], dtype=float) for i in infos])
-            if np.allclose(sched, sched[:, :1]):
+            if "goal_lengths_m" in infos[0]:
+                goal = np.stack([np.asarray(i["goal_lengths_m"], dtype=float) for i in infos])
+                for k in range(n):
+                    scalars(f"/series/tether_length_m/goal_{k + 1}", goal[:, k], index_all,
+                            f"goal, {names[k]}", colors[k])
+                spin = np.array([float(i["goal_spin_nmean"]) for i in infos])
+                band = 1.0 + cfg.goal.goal_spin_tolerance
+                scalars("/series/tether_spin_nmean/goal", spin, index_all, "goal", MEAN_COLOR)
+                for leaf, om in (("goal_band_upper", (spin + 1.0) * band),
+                                 ("goal_band_lower", (spin + 1.0) / band)):
+                    scalars(f"/series/tether_spin_nmean/{leaf}", om - 1.0, index_all,
+                            f"goal ±{100 * cfg.goal.goal_spin_tolerance:g} %", LIMIT_COLOR)
+            elif np.allclose(sched, sched[:, :1]):
                 scalars("/series/tether_length_m/schedule", sched[:, 0], index_all,
                         "schedule", SCHEDULE_COLOR)
             else:

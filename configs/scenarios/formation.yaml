@@ -83,6 +83,8 @@ actuators:
   governor_spacing_gain: 0.0
   # with reel_command 'schedule': the env pumps the spin from the tidal field with the reels, and the reel action sets the mean length.  Each interval it aims every tether at L (1 - e sin 2 theta), L the mean length the action's target is approached by (the servo of reel_target_time_days), e = spin_pump_depth x clip(2 (target_spin - spin)/target_spin, 0, 1) (the two tethers of a pair share sin 2 theta); damps a pair's spacing by differential reeling (spin_pump_spacing_gain); and keeps every reel's outward acceleration below spin_pump_tension_share of the worst-orientation tension and its inward one at max_reel_accel_m_s2 (the pumping assumes a symmetric ramp). The modulation and the damper fade out over spin_pump_closeout_days before the horizon, ending spin_pump_settle_days before it.  The classical controller's laws, in the env: an exploring agent cannot keep the phase-locked modulation the pumping needs
   spin_pump: false
+  # with spin_pump: what sets the modulation's depth: 'spin', the shortfall below task.target_spin_nmean (above), faded out before the horizon; 'action', one more action component (the last, after the thrust) in [-1, 1]: e = spin_pump_depth x it, a negative one modulating in anti-phase (the pumping then spends angular momentum), never faded, so the dynamics do not depend on any goal
+  spin_pump_command: spin
   # with spin_pump: the relative length modulation e at a full spin shortfall (target_spin_nmean - spin >= target_spin_nmean/2)
   spin_pump_depth: 0.15
   # with spin_pump and N = 2: the damping rate [1/tau] the differential reel asks of the spacing error (0: off)
@@ -192,6 +194,37 @@ srp:
   parent_reflectivity: 1.3
   # each subsatellite's C_r
   sub_reflectivity: 1.3
+goal:
+  # goal-conditioned episodes (needs N = 2, spin_pump with spin_pump_command 'action' and reel_command 'schedule')
+  goal_enabled: false
+  # 'dict': {observation, achieved_goal, desired_goal} (HER, Gymnasium-Robotics' convention); 'flat': the observation followed by the goal's encoded errors, for on-policy algorithms
+  goal_observation: dict
+  # every start and goal length lies in [lo, hi] [m]
+  goal_length_range_m: [50.0, 500.0]
+  # each goal length within this factor of its start, either way
+  goal_max_length_factor: 4.0
+  # longest / shortest tether of a start or a goal (keep it below actuators.governor_max_length_ratio)
+  goal_max_length_ratio: 1.4
+  # the goal spin theta' (the tethers' mean) lies in [lo, hi]: below ~4 n a tether no longer turns through the tidal axis, above the cap the steps cost more [n]
+  goal_spin_range_nmean: [8.0, 200.0]
+  # the goal's inertial spin theta'+1 is reached within this relative band (|ln((s+1)/(s*+1))| <= ln(1 + tol)); the tidal field swings a slow tether's spin by ~(g/2)/(theta'+1)^2, 7 % at 8 n
+  goal_spin_tolerance: 0.15
+  # the goal's change of angular momentum, as a fraction of what the pumping supplies in the drawn pumping time (negative: spin removed)
+  goal_momentum_fraction_range: [-1.0, 1.0]
+  # pumping times are drawn in [0, this] [days]
+  goal_max_pump_days: 150.0
+  # the share of the first-order pumping rate (physics.pumping, with the halo's mean gravity gradient) at the deepest modulation the reel allows that the goal distribution assumes
+  goal_pump_efficiency: 0.5
+  # the budget is this many times the reeling plus the pumping time, plus settle_days
+  goal_budget_margin: 1.5
+  # added to every budget [days]
+  goal_settle_days: 20.0
+  # the goal potential's range: the reward's shaping term pays its change toward the goal
+  goal_potential_budget: 2.0
+  # paid over a whole budget for steps at the goal (each step within the tolerances and the constraints pays this / the budget's steps)
+  goal_reached_budget: 1.0
+  # paid on the last step of a successful episode: at the goal at the end of the budget, every constraint held
+  goal_success_bonus: 150.0
 physics:
   # 'corrected' (default), or Eq. 12 with Appendix A exactly as printed ('paper'); see docs/physics.md
   equations: corrected

@@ -45,3 +45,6 @@ L2StaticReconfiguration:
 HaloDeployment:
   total_timesteps: !!float 4e6   # here: seed 0 went from 3 % of its validation episodes at
                                  # 7.5e5 steps to 50 % at 1e6
+HaloReconfigurationFlat:
+  total_timesteps: !!float 3e6   # here: the goal-conditioned task, flat observation; 60 minutes
+                                 # of training on this machine is the goal's budget

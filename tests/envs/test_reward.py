@@ -246,5 +246,5 @@ def test_every_shipped_task_ranks_by_success():
     from tether_gym.envs import load_scenario
     from tether_gym.registration import scenario_names
 
-    margins = {n: load_scenario(n).reward.rank_margin for n in scenario_names()}
+    margins = {n: load_scenario(n).rank_margin for n in scenario_names()}
     assert all(m > 0 for m in margins.values()), margins

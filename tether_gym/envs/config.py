@@ -429,6 +429,15 @@ class ActuatorConfig(_Section):
                                 "spin_pump_settle_days before it.  The classical "
                                 "controller's laws, in the env: an exploring agent cannot "
                                 "keep the phase-locked modulation the pumping needs")
+    spin_pump_command: str = _spec("spin", "str", choices=("spin", "action"),
+                                   doc="with spin_pump: what sets the modulation's depth: "
+                                       "'spin', the shortfall below task.target_spin_nmean "
+                                       "(above), faded out before the horizon; 'action', one "
+                                       "more action component (the last, after the thrust) in "
+                                       "[-1, 1]: e = spin_pump_depth x it, a negative one "
+                                       "modulating in anti-phase (the pumping then spends "
+                                       "angular momentum), never faded, so the dynamics do "
+                                       "not depend on any goal")
     spin_pump_depth: float = _spec(0.15, "float", 0.0, 0.5,
                                    doc="with spin_pump: the relative length modulation e at a "
                                        "full spin shortfall (target_spin_nmean - spin >= "
@@ -733,6 +742,79 @@ class PhysicsConfig(_Section):
                                             "before the step fails (numerical failure)")
 
 
+class GoalConfig(_Section):
+    """Goal-conditioned reconfiguration (``goal_enabled``): each episode draws a taut start and a
+    goal (per-tether lengths and a spin) from the physics of reeling and tidal pumping, and a
+    time budget for it; the observation becomes Gymnasium's goal dict (or its flat form).
+
+    The start: a mean length log-uniform in ``goal_length_range_m``, each tether within
+    ``goal_max_length_ratio`` of the other(s), the spin from ``randomization.spin_range_nmean``.
+    The goal: a mean-length factor log-uniform in [1/max_length_factor, max_length_factor],
+    each tether within the same factor of its start, the same spread and range; the angular
+    momentum h = l^2 (theta'+1) of the natural (reeling-only) spin, changed by a fraction in
+    ``goal_momentum_fraction_range`` of what pumping supplies over a pumping time drawn in
+    [0, ``goal_max_pump_days``], at the longer of the start and goal lengths, at depth
+    ``goal_pump_efficiency`` x the smaller of spin_pump_depth and what the outward reel
+    acceleration bound allows there (goal.pump_depth_limit).  A goal whose spin falls
+    outside ``goal_spin_range_nmean`` is drawn again.  The budget: (reeling time + pumping
+    time) x ``goal_budget_margin`` + ``goal_settle_days``, at most task.horizon_days
+    (docs/environments.md, "Goal-conditioned reconfiguration").
+    """
+
+    goal_enabled: bool = _spec(False, "bool",
+                               doc="goal-conditioned episodes (needs N = 2, spin_pump with "
+                                   "spin_pump_command 'action' and reel_command 'schedule')")
+    goal_observation: str = _spec("dict", "str", choices=("dict", "flat"),
+                             doc="'dict': {observation, achieved_goal, desired_goal} "
+                                 "(HER, Gymnasium-Robotics' convention); 'flat': the "
+                                 "observation followed by the goal's encoded errors, for "
+                                 "on-policy algorithms")
+    goal_length_range_m: tuple = _spec((50.0, 500.0), "range", 0.0, 1e9, lo_open=True, unit="m",
+                                  doc="every start and goal length lies in [lo, hi]")
+    goal_max_length_factor: float = _spec(4.0, "float", 1.0, 100.0, lo_open=True,
+                                     doc="each goal length within this factor of its start, "
+                                         "either way")
+    goal_max_length_ratio: float = _spec(1.4, "float", 1.0, 10.0,
+                                    doc="longest / shortest tether of a start or a goal (keep "
+                                        "it below actuators.governor_max_length_ratio)")
+    goal_spin_range_nmean: tuple = _spec((8.0, 200.0), "range", -1e4, 1e4, unit="n",
+                                    doc="the goal spin theta' (the tethers' mean) lies in "
+                                        "[lo, hi]: below ~4 n a tether no longer turns "
+                                        "through the tidal axis, above the cap the steps cost "
+                                        "more")
+    goal_spin_tolerance: float = _spec(0.15, "float", 0.0, 10.0, lo_open=True,
+                                  doc="the goal's inertial spin theta'+1 is reached within "
+                                      "this relative band (|ln((s+1)/(s*+1))| <= "
+                                      "ln(1 + tol)); the tidal field swings a slow tether's "
+                                      "spin by ~(g/2)/(theta'+1)^2, 7 % at 8 n")
+    goal_momentum_fraction_range: tuple = _spec((-1.0, 1.0), "range", -1.0, 1.0,
+                                           doc="the goal's change of angular momentum, as a "
+                                               "fraction of what the pumping supplies in the "
+                                               "drawn pumping time (negative: spin removed)")
+    goal_max_pump_days: float = _spec(150.0, "float", 0.0, 1e5, unit="days",
+                                 doc="pumping times are drawn in [0, this]")
+    goal_pump_efficiency: float = _spec(0.5, "float", 0.0, 1.0, lo_open=True,
+                                   doc="the share of the first-order pumping rate "
+                                       "(physics.pumping, with the halo's mean gravity "
+                                       "gradient) at the deepest modulation the reel allows "
+                                       "that the goal distribution assumes")
+    goal_budget_margin: float = _spec(1.5, "float", 1.0, 100.0,
+                                 doc="the budget is this many times the reeling plus the "
+                                     "pumping time, plus settle_days")
+    goal_settle_days: float = _spec(20.0, "float", 0.0, 1e5, unit="days",
+                               doc="added to every budget")
+    goal_potential_budget: float = _spec(2.0, "float", 0.0, 1e6,
+                                    doc="the goal potential's range: the reward's shaping "
+                                        "term pays its change toward the goal")
+    goal_reached_budget: float = _spec(1.0, "float", 0.0, 1e6,
+                                  doc="paid over a whole budget for steps at the goal (each "
+                                      "step within the tolerances and the constraints pays "
+                                      "this / the budget's steps)")
+    goal_success_bonus: float = _spec(150.0, "float", 0.0, 1e6,
+                                 doc="paid on the last step of a successful episode: at the "
+                                     "goal at the end of the budget, every constraint held")
+
+
 SECTIONS: dict[str, type[_Section]] = {
     "formation": FormationConfig,
     "orbit": OrbitConfig,
@@ -743,6 +825,7 @@ SECTIONS: dict[str, type[_Section]] = {
     "termination": TerminationConfig,
     "randomization": RandomizationConfig,
     "srp": SRPConfig,
+    "goal": GoalConfig,
     "physics": PhysicsConfig,
 }
 #: Top-level keys allowed besides the sections.
@@ -900,6 +983,7 @@ class ScenarioConfig(BaseModel):
     termination: TerminationConfig = Field(default_factory=TerminationConfig)
     randomization: RandomizationConfig = Field(default_factory=RandomizationConfig)
     srp: SRPConfig = Field(default_factory=SRPConfig)
+    goal: GoalConfig = Field(default_factory=GoalConfig)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
 
     @model_validator(mode="before")
@@ -989,6 +1073,39 @@ class ScenarioConfig(BaseModel):
             raise ConfigError(f"actuators.spin_pump_settle_days = {a.spin_pump_settle_days!r} "
                               "is out of range: allowed below actuators.spin_pump_closeout_days "
                               f"= {a.spin_pump_closeout_days!r}")
+        g = self.goal
+        if g.goal_enabled:
+            need = []
+            if n != 2:
+                need.append(f"N = 2 tethers (this formation has {n})")
+            if a.reel_command != "schedule":
+                need.append(f"actuators.reel_command 'schedule' (not {a.reel_command!r}): "
+                            "the actions are relative to the start lengths")
+            if not (a.spin_pump and a.spin_pump_command == "action"):
+                need.append("actuators.spin_pump true with spin_pump_command 'action' (the "
+                            "dynamics must not depend on the goal, which HER relabels)")
+            sched = self.task.length_schedule
+            if len(sched) != 1:
+                need.append("a constant task.length_schedule (one waypoint, the reference the "
+                            "start lengths scale)")
+            if need:
+                raise ConfigError("goal.goal_enabled = true needs " + "; ".join(need))
+            lo, hi = g.goal_length_range_m
+            if not (a.min_tether_length_m <= lo < hi <= a.max_tether_length_m):
+                raise ConfigError(f"goal.goal_length_range_m = {list(g.goal_length_range_m)!r} "
+                                  f"is out of range: allowed lo < hi within {lim}")
+            ratio = a.governor_max_length_ratio
+            if a.reel_governor and ratio is not None and g.goal_max_length_ratio >= ratio:
+                raise ConfigError(f"goal.goal_max_length_ratio = {g.goal_max_length_ratio!r} is "
+                                  "out of range: allowed below "
+                                  "actuators.governor_max_length_ratio = "
+                                  f"{ratio!r} (the shield's spread limit)")
+            if g.goal_spin_range_nmean[0] <= -1.0:
+                raise ConfigError(f"goal.goal_spin_range_nmean = "
+                                  f"{list(g.goal_spin_range_nmean)!r} is out of range: allowed "
+                                  "lo > -1 n (a positive inertial spin)")
+            if self.randomization.spin_range_nmean is None and self.formation.spin_nmean <= -1:
+                raise ConfigError("goal.goal_enabled needs a positive inertial start spin")
         if a.thrust_frame == "tether_line" and n != 2:
             raise ConfigError(f"actuators.thrust_frame = 'tether_line' needs a pair of "
                               f"tethers (N = 2), this formation has N = {n}: allowed "
@@ -1011,6 +1128,21 @@ class ScenarioConfig(BaseModel):
     @property
     def n_tethers(self) -> int:
         return len(self.formation.sub_masses_kg)
+
+    @property
+    def rank_margin(self) -> float:
+        """The scenario's ranking margin: :attr:`RewardConfig.rank_margin`, and with goal-
+        conditioned episodes the same with the goal's budgets (its success bonus, twice its
+        potential's range, its pay at the goal) in place of the reward section's (which the
+        goal scenarios set to 0).  Positive: a policy with a success rate 10 points higher
+        always has the higher mean return."""
+        rw, g = self.reward, self.goal
+        if not g.goal_enabled:
+            return rw.rank_margin
+        spread = (rw.quality_budget + 2.0 * (rw.potential_budget + g.goal_potential_budget)
+                  + rw.final_length_budget + rw.waypoint_budget + g.goal_reached_budget
+                  + rw.termination_penalty)
+        return 0.1 * (rw.success_bonus + g.goal_success_bonus) - spread
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (lists, floats, strings) that :func:`load_scenario` reads back."""

@@ -49,6 +49,7 @@ from tether_gym.physics import eom, halo, srp, statics, stationkeeping, units
 from tether_gym.physics.integrate import dop853_interval, init_geometry
 from tether_gym.physics.laws import SEG_POLY, eval_segments, waypoint_lengths
 
+from . import goal as goal_mod
 from . import observation as ob
 from .config import RandomizationConfig, ScenarioConfig, with_options
 
@@ -84,6 +85,7 @@ class Params(NamedTuple):
     thrust_hold: bool  # the env's station-keeping loop flies the thrust (thrust_command hold)
     residual_share: float  # with thrust_hold: the action's thrust at |action| = 1, / fmax
     pump: bool  # the env pumps the spin and damps the spacing (actuators.spin_pump)
+    pump_command: bool  # the modulation's depth is the action's last component (spin_pump_command)
     pump_depth: float  # relative modulation at a full spin shortfall
     pump_spacing_gain: float  # [1/tau] damping rate of the pair's spacing
     pump_tension_share: float  # share of the worst-orientation tension l'' > 0 may take
@@ -167,6 +169,8 @@ class BatchState(NamedTuple):
     governed: np.ndarray  # (B,) bool: the governor changed the last interval
     srp: np.ndarray  # (B, N+1) SRP forces along +x as the RHS takes them (physics.srp): on
     #                  the parent's coordinate per unit total mass, then on each tether's
+    lfac: np.ndarray  # (B, N) each formation's scale of the schedule's lengths (1: the task's;
+    #                   goal-conditioned episodes: start length / the schedule's constant)
 
 
 class BatchOutput(NamedTuple):
@@ -337,6 +341,9 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
     sched = np.empty(n)
     target = np.empty(n)
     waypoint_lengths(task.wt, task.wl, p.interp, t, sched, target)
+    for i in range(n):
+        sched[i] *= s.lfac[b, i]
+        target[i] *= s.lfac[b, i]
     u = np.empty((n, 3))
     ud = np.empty((n, 3))
     theta = np.empty(n)
@@ -409,7 +416,7 @@ def _observe(b, s, out, p, sc, task, thrust_frac, geo):
 
 
 @njit(cache=True)
-def _potential(b, out, p, sc, task, n):
+def _potential(b, s, out, p, sc, task, n):
     """Shaping potential Phi in [-potential_budget, 0]: the mean schedule badness
     (:func:`_length_badness`) and the halo badness (:func:`_halo_badness`) at weight 1/2
     each, and with ``reward.momentum_weight`` w > 0 the angular momentum still missing
@@ -420,13 +427,13 @@ def _potential(b, out, p, sc, task, n):
         length += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
     bad = 0.5 * length / n + 0.5 * _halo_badness(b, out, p)
     if p.w_momentum > 0.0:
-        bad = (bad + p.w_momentum * _momentum_missing(b, out, p, task, n)) \
+        bad = (bad + p.w_momentum * _momentum_missing(b, s, out, p, task, n)) \
             / (1.0 + p.w_momentum)
     return -p.potential_budget * bad
 
 
 @njit(cache=True)
-def _momentum_missing(b, out, p, task, n):
+def _momentum_missing(b, s, out, p, task, n):
     """In [0, 1]: the share of the angular momentum the final spin criterion needs that the
     formation lacks, 1 - mean_i (l_i/l_f,i)^2 (theta_i' + 1)/(s_min + 1), clipped (l_f,i the
     last waypoint's length, s_min the success section's min_final_spin_nmean).  Reeling
@@ -436,7 +443,7 @@ def _momentum_missing(b, out, p, task, n):
     potential, which still telescopes)."""
     h = 0.0
     for i in range(n):
-        lf = task.wl[task.wl.shape[0] - 1, i] * units.LENGTH_UNIT_M
+        lf = task.wl[task.wl.shape[0] - 1, i] * s.lfac[b, i] * units.LENGTH_UNIT_M
         h += (out.tm[b, T_LENGTH, i] / lf) ** 2 * (out.tm[b, T_SPIN, i] + 1.0)
     return min(1.0, max(0.0, 1.0 - h / n / (p.min_final_spin_nmean + 1.0)))
 
@@ -481,9 +488,10 @@ def _check_waypoints(b, s, p, task, t_check, sc):
         ok = True
         bad = 0.0
         for i in range(n):
-            if not _length_ok(s.l[b, i], task.wl[k, i], p):
+            wl_i = task.wl[k, i] * s.lfac[b, i]
+            if not _length_ok(s.l[b, i], wl_i, p):
                 ok = False
-            err_m = abs(s.l[b, i] - task.wl[k, i]) * units.LENGTH_UNIT_M
+            err_m = abs(s.l[b, i] - wl_i) * units.LENGTH_UNIT_M
             bad += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
         if not ok:
             s.wp_fail[b] += 1
@@ -502,7 +510,7 @@ def _failures(b, s, out, p, task, reason):
         mask |= FAIL_ENDED
     k_last = task.wt.shape[0] - 1
     for i in range(n):
-        if not _length_ok(s.l[b, i], task.wl[k_last, i], p):
+        if not _length_ok(s.l[b, i], task.wl[k_last, i] * s.lfac[b, i], p):
             mask |= FAIL_FINAL
     # waypoints the episode ended before (within the horizon) are missed
     t_last = p.horizon * p.dt
@@ -531,7 +539,7 @@ def _reward(b, s, out, p, task, thrust_frac, limited, waypoint_close, reason, at
     terms = out.terms
     for k in range(terms.shape[1]):
         terms[b, k] = 0.0
-    phi_new = _potential(b, out, p, sc, task, n)
+    phi_new = _potential(b, s, out, p, sc, task, n)
     terms[b, R_POTENTIAL] = phi_new - s.potential[b]
     s.potential[b] = phi_new
     if reason != REASON_NONE:
@@ -575,7 +583,7 @@ def _reward(b, s, out, p, task, thrust_frac, limited, waypoint_close, reason, at
             k_last = task.wt.shape[0] - 1
             final = 0.0
             for i in range(n):
-                err_m = abs(s.l[b, i] - task.wl[k_last, i]) * units.LENGTH_UNIT_M
+                err_m = abs(s.l[b, i] - task.wl[k_last, i] * s.lfac[b, i]) * units.LENGTH_UNIT_M
                 final += _length_badness(err_m, sc.lscale[i] * units.LENGTH_UNIT_M, p)
             terms[b, R_FINAL] += p.final_length_budget * (1.0 - final / n)
     ended = at_end or reason != REASON_NONE
@@ -645,7 +653,7 @@ def _hold_tension_cap(b, s, fp):
 
 
 @njit(cache=True)
-def _pump_terms(b, s, p, t0, m0, dm, diff):
+def _pump_terms(b, s, p, t0, m0, dm, diff, command):
     """actuators.spin_pump: the modulation of the aim l = L (1 - m), m = e sin 2 theta, and
     the pair's spacing damper, for formation b at time t0 (classical.ClassicalController's
     laws 2 and 5).  Fills m0 (N,) with m now, dm with m(1.5 dt) - m(0.5 dt) (the change of
@@ -667,9 +675,14 @@ def _pump_terms(b, s, p, t0, m0, dm, diff):
         spin += rate[i]
     spin /= n
     need = 0.0
-    if p.target_spin_nmean > 0.0:
-        need = min(1.0, max(0.0, 2.0 * (p.target_spin_nmean - spin) / p.target_spin_nmean))
-    fade = min(1.0, max(0.0, (p.pump_fade_end - t0) / p.pump_fade_window))
+    if p.pump_command:
+        # spin_pump_command 'action': the action's depth, either sign, never faded
+        need = min(1.0, max(-1.0, command))
+        fade = 1.0
+    else:
+        if p.target_spin_nmean > 0.0:
+            need = min(1.0, max(0.0, 2.0 * (p.target_spin_nmean - spin) / p.target_spin_nmean))
+        fade = min(1.0, max(0.0, (p.pump_fade_end - t0) / p.pump_fade_window))
     depth = p.pump_depth * need * fade
     for i in range(n):
         m0[i] = math.sin(2.0 * theta[i])
@@ -736,6 +749,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     if p.target_schedule:
         nxt = np.empty(n)
         waypoint_lengths(task.wt, task.wl, p.interp, t1, sched1, nxt)
+        for i in range(n):
+            sched1[i] *= s.lfac[b, i]
     limited = 0.0
     l_short = s.l[b, 0]
     l_long = s.l[b, 0]
@@ -747,7 +762,8 @@ def _step_member(b, actions, s, out, p, sc, task, model):
     pump_diff = np.zeros(n)
     pump_up = math.inf
     if p.pump:
-        pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff)
+        pump_up = _pump_terms(b, s, p, t0, pump_m0, pump_dm, pump_diff,
+                              a[n + 3] if p.pump_command else 0.0)
     damp = np.zeros(n)
     if p.spacing_gain > 0.0:
         _spacing_damper(b, s, p.spacing_gain, damp)
@@ -1072,7 +1088,7 @@ def observe_member(b, s, out, p, sc, task):
     geo = np.empty(n + 2)
     init_geometry(s.y[b], s.l[b], geo)
     _observe(b, s, out, p, sc, task, 0.0, geo)
-    s.potential[b] = _potential(b, out, p, sc, task, n)
+    s.potential[b] = _potential(b, s, out, p, sc, task, n)
     _check_waypoints(b, s, p, task, 0.0, sc)
     for k in range(out.terms.shape[1]):
         out.terms[b, k] = 0.0
@@ -1169,6 +1185,8 @@ class EnvParams:
         task: the kernel's :class:`TaskArrays` (the schedule and the reference's samples).
         obs_scales: the observation's :class:`~.observation.ObsScales`.
         obs_size: D; obs_low, obs_high: (D,) float32 bounds of every observation.
+        action_size: A = N + 3 (reels, thrust), plus 1 with spin_pump_command 'action' (the
+            pump's depth, last).
     """
 
     n_tethers: int
@@ -1187,6 +1205,7 @@ class EnvParams:
     obs_size: int
     obs_low: np.ndarray
     obs_high: np.ndarray
+    action_size: int
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, EnvParams):
@@ -1294,7 +1313,9 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         thrust_line=act.thrust_frame == "tether_line",
         thrust_hold=act.thrust_command == "hold",
         residual_share=float(act.thrust_residual_share),
-        pump=bool(act.spin_pump), pump_depth=float(act.spin_pump_depth),
+        pump=bool(act.spin_pump), pump_command=bool(act.spin_pump and
+                                                     act.spin_pump_command == "action"),
+        pump_depth=float(act.spin_pump_depth),
         pump_spacing_gain=float(act.spin_pump_spacing_gain),
         pump_tension_share=float(act.spin_pump_tension_share),
         pump_fade_end=n_steps * dt - units.days_to_tau(act.spin_pump_settle_days),
@@ -1347,7 +1368,7 @@ def env_params(cfg: ScenarioConfig) -> EnvParams:
         control_interval_days=float(task.control_interval_days), dt=dt, horizon_steps=n_steps,
         params=params, task=task_arrays, obs_scales=obs_scales,
         obs_size=ob.observation_size(n), obs_low=_read_only(obs_low),
-        obs_high=_read_only(obs_high))
+        obs_high=_read_only(obs_high), action_size=n + 3 + (1 if params.pump_command else 0))
 
 
 class FormationBatch:
@@ -1388,6 +1409,7 @@ class FormationBatch:
         self.obs_scales = ep.obs_scales
         self.obs_size = ep.obs_size
         self.obs_low, self.obs_high = ep.obs_low, ep.obs_high
+        self.action_size = ep.action_size
         B = self.num
         self.state = BatchState(
             y=np.zeros((B, 6 + 6 * n)), l=np.tile(self.l0, (B, 1)), ld=np.zeros((B, n)),
@@ -1396,7 +1418,7 @@ class FormationBatch:
             tens=np.zeros((B, n)), tens_min=np.zeros((B, n)), ep=np.zeros((B, EP_SIZE)),
             potential=np.zeros(B), wp_next=np.ones(B, dtype=np.int64),
             wp_fail=np.zeros(B, dtype=np.int64), governed=np.zeros(B, dtype=np.bool_),
-            srp=np.zeros((B, n + 1)))
+            srp=np.zeros((B, n + 1)), lfac=np.ones((B, n)))
         self.output = BatchOutput(
             obs=np.zeros((B, self.obs_size), dtype=np.float32),
             terms=np.zeros((B, len(REWARD_TERMS))), metrics=np.zeros((B, len(METRICS))),
@@ -1404,6 +1426,18 @@ class FormationBatch:
             success=np.zeros(B, dtype=np.bool_), failures=np.zeros(B, dtype=np.int64))
         self._active = np.ones(B, dtype=np.bool_)
         self._kernel = step_batch if self.parallel else step_batch_serial
+        # goal-conditioned episodes (cfg.goal): the members' goals, budgets and the goal
+        # reward's memory, kept here in SI (tether_gym.envs.goal)
+        self.goal_on = bool(cfg.goal.goal_enabled)
+        self.goal_dim = n + 1
+        self.goal_desired = np.zeros((B, n + 1))
+        self.goal_achieved = np.zeros((B, n + 1))
+        self.goal_previous = np.zeros((B, n + 1))
+        self.goal_steps = np.full(B, self.horizon_steps, dtype=np.int64)
+        self.goal_held = np.ones(B, dtype=np.bool_)
+        self.goal_at_end = np.zeros(B, dtype=np.bool_)
+        self.goals: list = [None] * B
+        self._g_factor = _mean_g_factor(self.reference) if self.goal_on else 1.0
         self._entry = None  # the kernel's compiled entry point, once known
 
     def __getstate__(self) -> dict:
@@ -1470,6 +1504,8 @@ class FormationBatch:
     def randomization_for(self, options: Mapping | None) -> RandomizationConfig:
         """The scenario's randomisation with one episode's ``options`` applied (validated)."""
         base = self.cfg.randomization
+        if options and isinstance(options, Mapping):  # the goal's (goal.check_options)
+            options = {k: v for k, v in options.items() if k not in goal_mod.GOAL_OPTIONS}
         if not options:
             return base
         if not isinstance(options, Mapping):
@@ -1522,6 +1558,16 @@ class FormationBatch:
         theta_dot = spin + rz.theta_rate_noise_nmean * u_thd
         phi_dot = np.asarray(f.phi_rate_nmean) + rz.phi_rate_noise_nmean * u_phd
         l = self.l0.copy()
+        lfac = np.ones(n)
+        goal = None
+        if self.goal_on:
+            # drawn last, so the stream of the draws above is the scenario's
+            if options and "goal_lengths_m" in options:
+                goal = goal_mod.from_options(options, cfg, float(spin), self._g_factor)
+            else:
+                goal = goal_mod.draw(rng, cfg, float(spin), self._g_factor)
+            l = units.m_to_nd(goal.start_m)
+            lfac = l / self.task.wl[0]
         ld = np.zeros(n)
         u, ud = eom.unit_vectors(theta, phi, theta_dot, phi_dot)
         # the formation's centre of mass starts on the reference (plus the injection error)
@@ -1566,13 +1612,33 @@ class FormationBatch:
         st.governed[b] = False
         st.srp[b, 0] = fp0[0]
         st.srp[b, 1:] = fsub0[:, 0]
+        st.lfac[b] = lfac
         self.output.reason[b] = REASON_NONE
         observe_member(b, st, self.output, self.params, self.obs_scales, self.task)
+        if goal is not None:
+            self.goals[b] = goal
+            self.goal_desired[b, :n] = goal.lengths_m
+            self.goal_desired[b, n] = goal.spin_nmean
+            self.goal_steps[b] = max(1, int(round(goal.budget_days
+                                                  / cfg.task.control_interval_days)))
+            ag = _f32(self._achieved(np.array([b])))
+            self.goal_achieved[b] = ag[0]
+            self.goal_previous[b] = ag[0]
+            self.goal_held[b] = True
+            self.goal_at_end[b] = False
+            self.output.obs[b, -1] = 1.0
 
     # -- step ----------------------------------------------------------------------------
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
-        """Advance the active formations one control interval (actions (B, N+3) float64)."""
-        args = (self._active if active is None else active, actions, self.state, self.output,
+        """Advance the active formations one control interval (actions (B, A) float64,
+        A = :attr:`EnvParams.action_size`)."""
+        act = self._active if active is None else active
+        self._step_kernel(actions, act)
+        if self.goal_on:
+            self._after_step(act)
+
+    def _step_kernel(self, actions: np.ndarray, active: np.ndarray) -> None:
+        args = (active, actions, self.state, self.output,
                 self.params, self.obs_scales, self.task, self.model)
         if self._entry is not None and actions.dtype == np.float64 \
                 and actions.flags.c_contiguous and args[0].dtype == np.bool_ \
@@ -1587,8 +1653,64 @@ class FormationBatch:
             cres = self._kernel.overloads.get(sig)
             self._entry = cres.entry_point if cres is not None else None
 
+    def _after_step(self, active: np.ndarray) -> None:
+        """Goal-conditioned episodes: the goal's reward terms, success and time left of the
+        formations just stepped (:mod:`tether_gym.envs.goal`)."""
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            return
+        out = self.output
+        c = self.cfg
+        n = self.n_tethers
+        # the goals as the observation gives them (float32): compute_reward, fed the
+        # observation's goals and this info, then repeats these operations exactly
+        ag = _f32(self._achieved(idx))
+        prev = self.goal_achieved[idx].copy()
+        ok = out.reason[idx] == REASON_NONE
+        m = out.metrics[idx]
+        held = (ok & (m[:, M_EP_PHI] <= c.success.max_phi_deviation_deg)
+                & (m[:, M_EP_SPACING] <= c.success.max_spacing_error_deg)
+                & (m[:, M_EP_HALO] <= c.success.halo_tolerance_km))
+        steps = self.state.steps[idx]
+        at_end = ok & (steps >= self.goal_steps[idx])
+        dg = _f32(self.goal_desired[idx])
+        shaping, final, bonus = goal_mod.goal_terms(ag, dg, prev, held, at_end,
+                                                    self.goal_steps[idx], c)
+        out.terms[idx, R_POTENTIAL] = shaping
+        out.terms[idx, R_FINAL] = final
+        out.terms[idx, R_SUCCESS] = bonus
+        reached = goal_mod.in_tolerance(ag, dg, c)
+        ended = at_end | ~ok
+        lengths_ok = np.all(np.abs(ag[:, :n] - dg[:, :n]) <= goal_mod.length_tolerance_m(
+            dg[:, :n], c.success.length_tolerance_m, c.success.length_tolerance_fraction),
+            axis=1)
+        mask = np.zeros(idx.size, dtype=np.int64)
+        mask |= np.where(ok, 0, FAIL_ENDED)
+        mask |= np.where(lengths_ok, 0, FAIL_FINAL)
+        mask |= np.where(reached | ~lengths_ok, 0, FAIL_SPIN)
+        mask |= np.where(m[:, M_EP_PHI] <= c.success.max_phi_deviation_deg, 0, FAIL_PLANE)
+        mask |= np.where(m[:, M_EP_SPACING] <= c.success.max_spacing_error_deg, 0,
+                         FAIL_SPACING)
+        mask |= np.where(m[:, M_EP_HALO] <= c.success.halo_tolerance_km, 0, FAIL_HALO)
+        out.failures[idx] = np.where(ended, mask, 0)
+        out.success[idx] = ended & (mask == 0)
+        self.goal_previous[idx] = prev
+        self.goal_achieved[idx] = ag
+        self.goal_held[idx] = held
+        self.goal_at_end[idx] = at_end
+        out.obs[idx, -1] = np.maximum(0.0, 1.0 - steps / self.goal_steps[idx]).astype(
+            np.float32)
+
+    def _achieved(self, idx: np.ndarray) -> np.ndarray:
+        """The achieved goals (len(idx), N+1) [m, n]: the tether lengths and the mean spin."""
+        out = self.output
+        return np.concatenate([out.tm[idx, T_LENGTH, :], out.metrics[idx, M_SPIN][:, None]],
+                              axis=1)
+
     @property
     def truncated(self) -> np.ndarray:
+        if self.goal_on:
+            return self.state.steps >= self.goal_steps
         return self.state.steps >= self.horizon_steps
 
     def costs(self, metrics: np.ndarray) -> np.ndarray:
@@ -1613,7 +1735,50 @@ class FormationBatch:
         info["termination_reason"] = reason
         info["is_success"] = bool(out.success[b])
         info["success_failures"] = failure_text(int(out.failures[b]), reason)
+        if self.goal_on:
+            info.update(self.goal_info(np.array([b]), scalar=True))
         return info
+
+    def goal_info(self, idx: np.ndarray, scalar: bool = False) -> dict:
+        """The goal's info keys of members idx: what compute_reward needs
+        (:data:`goal.GOAL_INFO_KEYS`) and the goal in SI for replays and evaluations."""
+        n = self.n_tethers
+        dt_days = self.cfg.task.control_interval_days
+        d = {
+            "previous_achieved_goal": self.goal_previous[idx].copy(),
+            "goal_constraints_held": self.goal_held[idx].copy(),
+            "goal_at_end": self.goal_at_end[idx].copy(),
+            "goal_budget_steps": self.goal_steps[idx].copy(),
+            "goal_reached": goal_mod.in_tolerance(self.goal_achieved[idx],
+                                                  self.goal_desired[idx], self.cfg),
+            "goal_lengths_m": self.goal_desired[idx, :n].copy(),
+            "goal_spin_nmean": self.goal_desired[idx, n].copy(),
+            "goal_budget_days": self.goal_steps[idx] * dt_days,
+            "goal_kind": np.array([self.goals[i].kind if self.goals[i] is not None else ""
+                                   for i in idx.tolist()], dtype=object),
+        }
+        if scalar:
+            d = {k: (v[0] if v.ndim == 1 else v[0]) for k, v in d.items()}
+            for k in ("goal_constraints_held", "goal_at_end", "goal_reached"):
+                d[k] = bool(d[k])
+            for k in ("goal_budget_steps",):
+                d[k] = int(d[k])
+            for k in ("goal_spin_nmean", "goal_budget_days"):
+                d[k] = float(d[k])
+            d["goal_kind"] = str(d["goal_kind"])
+        return d
+
+    def goal_observation(self, idx: np.ndarray, flat: bool):
+        """The goal-conditioned observation of members idx: Gymnasium's goal dict (each
+        (len(idx), ...)) or the flat array (the observation, then goal.encode_flat)."""
+        obs = self.output.obs[idx]
+        ag = self.goal_achieved[idx]
+        dg = self.goal_desired[idx]
+        if flat:
+            start = np.array([self.goals[i].start_m for i in idx.tolist()])
+            return np.concatenate([obs, goal_mod.encode_flat(ag, dg, start, self.cfg)], axis=1)
+        return {"observation": obs.copy(), "achieved_goal": ag.astype(np.float32),
+                "desired_goal": dg.astype(np.float32)}
 
     def thrust_action(self, force_newton) -> np.ndarray:
         """Action components for a parent thrust [N] (3,) in the rotating frame."""
@@ -1626,6 +1791,22 @@ class FormationBatch:
         t_days = float(units.tau_to_days(self.state.steps[0] * self.dt))
         return reel_actions(self.cfg, np.asarray(rate_m_s, dtype=float)[None],
                             units.nd_to_m(self.state.l[:1]), np.array([t_days]))[0]
+
+
+def _f32(x: np.ndarray) -> np.ndarray:
+    """x rounded to float32, as float64."""
+    return np.asarray(x, dtype=np.float32).astype(np.float64)
+
+
+def _mean_g_factor(reference: Reference) -> float:
+    """The time mean of (U_xx - U_yy)/12 along the reference (1 at the L2 point's): the
+    factor on the tidal pumping's gain (physics.pumping.orbit_g_factor)."""
+    states = reference.states[:-1] if reference.has_phase else reference.states[:1]
+    g = np.empty(len(states))
+    for k, r in enumerate(states):
+        grad = halo.hill_jacobian(np.r_[r[:3], 0.0, 0.0, 0.0])[3:6, 0:3]
+        g[k] = grad[0, 0] - grad[1, 1]
+    return float(g.mean() / 12.0)
 
 
 def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days) -> np.ndarray:

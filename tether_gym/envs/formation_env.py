@@ -15,6 +15,7 @@ from gymnasium import spaces
 from tether_gym.physics import units
 
 from . import core
+from . import goal as goal_mod
 from .config import ConfigError, ScenarioConfig, load_scenario
 
 _ACTION_DTYPES = ("real numbers: float16/32/64 or integer arrays, or (nested) lists of numbers")
@@ -23,6 +24,28 @@ _REJECTED_KINDS = {
     "c": "complex values would lose their imaginary part",
     "O": "object arrays are not numeric",
 }
+
+
+def observation_space(batch: core.FormationBatch) -> spaces.Space:
+    """One formation's observation space: the Box of the observation, or with goal-conditioned
+    scenarios Gymnasium's goal Dict (``observation``, ``achieved_goal``, ``desired_goal``;
+    lengths [m] within [0, 2 max_tether_length_m], spin [n] within +-1e4) or its flat Box."""
+    box = spaces.Box(batch.obs_low, batch.obs_high, dtype=np.float32)
+    if not batch.goal_on:
+        return box
+    cfg = batch.cfg
+    n = batch.n_tethers
+    if cfg.goal.goal_observation == "flat":
+        k = goal_mod.flat_size(n)
+        bound = goal_mod.flat_bound(cfg)
+        return spaces.Box(np.concatenate([batch.obs_low, np.full(k, -bound, np.float32)]),
+                          np.concatenate([batch.obs_high, np.full(k, bound, np.float32)]),
+                          dtype=np.float32)
+    lmax = 2.0 * cfg.actuators.max_tether_length_m
+    goal_box = spaces.Box(np.array([0.0] * n + [-1e4], np.float32),
+                          np.array([lmax] * n + [1e4], np.float32), dtype=np.float32)
+    return spaces.Dict({"observation": box, "achieved_goal": goal_box,
+                        "desired_goal": goal_box})
 
 
 def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
@@ -98,6 +121,10 @@ def resolve_config(scenario, config, max_episode_steps, overrides: Mapping) -> S
 
 def check_reset_options(batch: core.FormationBatch, options) -> None:
     """Validate one episode's reset ``options`` without drawing anything (call before seeding)."""
+    try:
+        goal_mod.check_options(options, batch.cfg)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     rz = batch.randomization_for(options)
     mrr = rz.mass_ratio_range
     if options and "mass_ratio_range" in options and mrr is not None \
@@ -393,11 +420,11 @@ class TetherFormationEnv(gym.Env):
         self._batch = core.FormationBatch(self.config, 1, parallel=False)
         n = self.config.n_tethers
         self.n_tethers = n
-        self.action_space = spaces.Box(-1.0, 1.0, (n + 3,), np.float32)
-        self.observation_space = spaces.Box(self._batch.obs_low, self._batch.obs_high,
-                                            dtype=np.float32)
-        self._action_shape = (n + 3,)
-        self._actions = np.zeros((1, n + 3))
+        a = self._batch.action_size
+        self.action_space = spaces.Box(-1.0, 1.0, (a,), np.float32)
+        self.observation_space = observation_space(self._batch)
+        self._action_shape = (a,)
+        self._actions = np.zeros((1, a))
         self._done_reason: str | None = None
         self._trail: deque = deque(maxlen=200)
         self._reset_called = False
@@ -426,7 +453,7 @@ class TetherFormationEnv(gym.Env):
         self._trail.clear()
         if self.render_mode is not None:
             self._trail.append(self.parent_position_km)
-        return self._batch.obs[0].copy(), self._batch.info(0)
+        return self._observation(), self._batch.info(0)
 
     def step(self, action):
         if not self._reset_called:
@@ -441,14 +468,40 @@ class TetherFormationEnv(gym.Env):
         for key in core.REWARD_KEYS:  # the same sum, in the same order, as the info terms
             reward += info[key]
         terminated = bool(batch.reason[0] != core.REASON_NONE)
-        truncated = bool(batch.steps[0] >= batch.horizon_steps) and not terminated
+        truncated = bool(batch.truncated[0]) and not terminated
         if terminated:
             self._done_reason = info["termination_reason"]
         elif truncated:
             self._done_reason = "truncated at the horizon"
         if self.render_mode is not None:
             self._trail.append(self.parent_position_km)
-        return batch.obs[0].copy(), reward, terminated, truncated, info
+        return self._observation(), reward, terminated, truncated, info
+
+    def _observation(self):
+        b = self._batch
+        if not b.goal_on:
+            return b.obs[0].copy()
+        o = b.goal_observation(np.array([0]), self.config.goal.goal_observation == "flat")
+        return o[0] if isinstance(o, np.ndarray) else {k: v[0] for k, v in o.items()}
+
+    @property
+    def compute_reward(self):
+        """Goal-conditioned scenarios: the reward of transitions that reached
+        ``achieved_goal`` while asked for ``desired_goal``, from the info the env returned
+        with each (Gymnasium-Robotics' convention, vectorised over leading axes: HER's
+        ``HerReplayBuffer`` relabels goals with it); equal to the env's reward for the goal
+        it was given (:func:`tether_gym.envs.goal.compute_reward`)."""
+        if not (self._batch.goal_on and self.config.goal.goal_observation == "dict"):
+            # an AttributeError, so that hasattr() (SB3's and Gymnasium's checks of a goal
+            # env) sees none on the other scenarios and on the flat variant
+            raise AttributeError(f"compute_reward: the scenario {self.config.name!r} has no "
+                                 "goal dict (goal.goal_enabled false, or goal_observation "
+                                 "'flat')")
+        return self._compute_reward
+
+    def _compute_reward(self, achieved_goal, desired_goal, info):
+        return goal_mod.compute_reward(achieved_goal, desired_goal, info, self.config,
+                                       core.REWARD_KEYS)
 
     # ---------------------------------------------------------------------------------------
     @property

@@ -21,7 +21,8 @@ Sub-envs are rows of one batch, not separate env objects.  ``get_attr`` returns 
 for the scalar env's state attributes (``state``, ``tether_length_m``, ``tether_rate_m_s``,
 ``time_days``, ``parent_position_km``) and the batch's shared value for anything else (the
 config, spaces, ``render_mode``...).  ``env_method`` acts once per index on its row for
-``render``, ``reel_action``, ``thrust_action`` and Monitor's accessors, and raises otherwise;
+``render``, ``reel_action``, ``thrust_action``, ``compute_reward`` (goal-conditioned
+scenarios; what ``HerReplayBuffer`` calls) and Monitor's accessors, and raises otherwise;
 ``set_attr`` always raises: settings are shared by the batch and fixed at construction.
 """
 
@@ -48,8 +49,13 @@ _ROW_ATTRS = {"state": "states", "tether_length_m": "tether_length_m",
               "tether_rate_m_s": "tether_rate_m_s", "time_days": "time_days",
               "parent_position_km": "parent_position_km"}
 #: methods that env_method calls once per index; the others act on the whole batch
-_ROW_METHODS = ("render", "reel_action", "thrust_action", "get_episode_rewards",
-                "get_episode_lengths", "get_episode_times", "get_total_steps")
+_ROW_METHODS = ("render", "reel_action", "thrust_action", "compute_reward",
+                "get_episode_rewards", "get_episode_lengths", "get_episode_times",
+                "get_total_steps")
+#: goal-conditioned scenarios: the vector env's goal info keys copied into each sub-env's info
+_GOAL_KEYS = ("previous_achieved_goal", "goal_constraints_held", "goal_at_end",
+              "goal_budget_steps", "goal_reached", "goal_lengths_m", "goal_spin_nmean",
+              "goal_budget_days", "goal_kind")
 
 
 class SB3VecEnv(VecEnv):
@@ -122,10 +128,15 @@ class SB3VecEnv(VecEnv):
                 mask = src.get(f"_{key}")
                 optional.append((key, [cast(v) for v in np.asarray(src[key]).tolist()],
                                  None if mask is None or np.all(mask) else mask))
+        goal = [(k, src[k]) for k in _GOAL_KEYS if k in src]
         out: list[dict] = []
         for i in range(self.num_envs):
             d = dict(zip(_SCALAR_KEYS, table[i], strict=True))
             d["termination_reason"] = reasons[i]
+            for key, values in goal:
+                v = values[i]
+                d[key] = v.copy() if isinstance(v, np.ndarray) else v.item() \
+                    if isinstance(v, np.generic) else v
             for key, values, mask in optional:
                 if mask is None or mask[i]:
                     d[key] = values[i]
@@ -191,7 +202,7 @@ class SB3VecEnv(VecEnv):
                 raise TypeError("render() takes no arguments")
             frames = self.venv.render()
             return [None if frames is None else frames[i] for i in idx]
-        if method_name in ("reel_action", "thrust_action"):
+        if method_name in ("reel_action", "thrust_action", "compute_reward"):
             # a pure function of the shared config: the same answer for every row
             method = getattr(self.venv, method_name)
             return [method(*method_args, **method_kwargs) for _ in idx]

@@ -14,8 +14,15 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import core
+from . import goal as goal_mod
 from .config import ScenarioConfig
-from .formation_env import check_reset_options, resolve_config, spec_with_horizon, validate_actions
+from .formation_env import (
+    check_reset_options,
+    observation_space,
+    resolve_config,
+    spec_with_horizon,
+    validate_actions,
+)
 
 _REASONS = np.array(core.TERMINATION_REASONS, dtype=object)
 
@@ -85,9 +92,9 @@ class TetherFormationVectorEnv(VectorEnv):
         self._batch = core.FormationBatch(self.config, self.num_envs, parallel=parallel)
         n = self.config.n_tethers
         self.n_tethers = n
-        self.single_action_space = spaces.Box(-1.0, 1.0, (n + 3,), np.float32)
-        self.single_observation_space = spaces.Box(
-            self._batch.obs_low, self._batch.obs_high, dtype=np.float32)
+        a = self._batch.action_size
+        self.single_action_space = spaces.Box(-1.0, 1.0, (a,), np.float32)
+        self.single_observation_space = observation_space(self._batch)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator] = [seeding.np_random()[0]
@@ -96,7 +103,7 @@ class TetherFormationVectorEnv(VectorEnv):
         self._ones = np.ones(self.num_envs, dtype=bool)
         self._ones.setflags(write=False)
         self._reset_done = False
-        self._action_shape = (self.num_envs, n + 3)
+        self._action_shape = (self.num_envs, a)
         self._last_options: list[Mapping | None] = [None] * self.num_envs
 
     @property
@@ -161,7 +168,7 @@ class TetherFormationVectorEnv(VectorEnv):
             self._np_random_seed = seeds[0]
         self._reset_done = True
         self._autoreset[mask] = False
-        return self._batch.obs.copy(), self._infos()
+        return self._observations(), self._infos()
 
     def step(self, actions):
         if not self._reset_done:
@@ -193,18 +200,19 @@ class TetherFormationVectorEnv(VectorEnv):
                 rewards[resetting] = 0.0
                 infos = self._infos()
             self._autoreset = done
-            obs = batch.obs.copy()
+            obs = self._observations()
         elif self.autoreset_mode == AutoresetMode.SAME_STEP:
-            obs = batch.obs.copy()
+            obs = self._observations()
             if done.any():
                 final_obs = np.empty(self.num_envs, dtype=object)
                 final_obs[:] = [None] * self.num_envs
                 for i in np.flatnonzero(done):
-                    final_obs[i] = obs[i].copy()
+                    final_obs[i] = (obs[i].copy() if isinstance(obs, np.ndarray)
+                                    else {k: v[i].copy() for k, v in obs.items()})
                 final_info = infos
                 for i in np.flatnonzero(done):
                     batch.reset_member(int(i), self._rngs[i], self._last_options[i])
-                obs = batch.obs.copy()
+                obs = self._observations()
                 infos = self._infos()
                 infos["final_obs"] = final_obs
                 infos["_final_obs"] = done.copy()
@@ -213,8 +221,31 @@ class TetherFormationVectorEnv(VectorEnv):
         else:
             self._autoreset |= done
             rewards[~active] = 0.0
-            obs = batch.obs.copy()
+            obs = self._observations()
         return obs, rewards, terminated, truncated, infos
+
+    def _observations(self):
+        b = self._batch
+        if not b.goal_on:
+            return b.obs.copy()
+        return b.goal_observation(np.arange(self.num_envs),
+                                  self.config.goal.goal_observation == "flat")
+
+    @property
+    def compute_reward(self):
+        """Goal-conditioned scenarios: the reward of transitions (vectorised;
+        :func:`tether_gym.envs.goal.compute_reward`), equal to the env's for its goal."""
+        if not (self._batch.goal_on and self.config.goal.goal_observation == "dict"):
+            # an AttributeError, so that hasattr() (SB3's and Gymnasium's checks of a goal
+            # env) sees none on the other scenarios and on the flat variant
+            raise AttributeError(f"compute_reward: the scenario {self.config.name!r} has no "
+                                 "goal dict (goal.goal_enabled false, or goal_observation "
+                                 "'flat')")
+        return self._compute_reward
+
+    def _compute_reward(self, achieved_goal, desired_goal, info):
+        return goal_mod.compute_reward(achieved_goal, desired_goal, info, self.config,
+                                       core.REWARD_KEYS)
 
     def _infos(self) -> dict[str, Any]:
         b = self._batch
@@ -248,6 +279,10 @@ class TetherFormationVectorEnv(VectorEnv):
             failures[i] = core.failure_text(int(out.failures[i]), str(_REASONS[out.reason[i]]))
         info["success_failures"] = failures
         info["_success_failures"] = ones
+        if b.goal_on:
+            for key, value in b.goal_info(np.arange(self.num_envs)).items():
+                info[key] = value
+                info[f"_{key}"] = ones
         return info
 
     def render(self):

@@ -466,8 +466,9 @@ def load_train_yaml(path: Path, algo: str) -> dict[str, dict]:
     if not isinstance(data, Mapping):
         raise TrainConfigError(f"{path}: expected a mapping of scenario blocks, got {data!r}")
     from tether_gym.envs import SCENARIOS
+    from tether_gym.registration import GOAL_SCENARIOS
 
-    allowed = ["default"] + [short_name(i) for i in SCENARIOS]
+    allowed = ["default"] + [short_name(i) for i in (*SCENARIOS, *GOAL_SCENARIOS)]
     blocks = {}
     for name, block in data.items():
         if name not in allowed:
@@ -642,7 +643,9 @@ def json_schema(algo: str) -> str:
     block = train_model(algo).model_json_schema(mode="validation")
     defs = block.pop("$defs", {})
     defs["block"] = block
-    blocks = ["default"] + [short_name(i) for i in SCENARIOS]
+    from tether_gym.registration import GOAL_SCENARIOS
+
+    blocks = ["default"] + [short_name(i) for i in (*SCENARIOS, *GOAL_SCENARIOS)]
     schema = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": f"tether-gym training config ({algo})",
