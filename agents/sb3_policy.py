@@ -284,6 +284,15 @@ class SB3Policy(Policy):
             from tether_gym.agents.classical import ClassicalController  # lazy: optional module
 
             base = ClassicalController(cfg)
+        if cfg is None and meta.get("scenario") is not None:
+            # a goal-conditioned scenario's observation and action sizes need its config
+            # (its pump's action component), which the sidecar names
+            try:
+                sc = cls._scenario_from_metadata(meta, meta_path)
+            except (ValueError, OSError):
+                sc = None
+            if sc is not None and sc.goal.goal_enabled:
+                cfg = sc
         return cls(model, base=base, residual_scale=scale, cfg=cfg, metadata=meta,
                    path=zip_path, **norm)
 

@@ -373,3 +373,49 @@ def test_the_readmes_shield_claims_are_the_results():
 
     assert broken("halo_retrieval_v2") == 0 and broken("halo_stationkeeping_v2") == 0
     assert broken("l2_static_reconfiguration_v2") > 0 and broken("halo_deployment_v2") > 0
+
+
+def test_the_docs_goal_distribution_is_the_committed_measurement():
+    """docs/environments.md's statistics of the goal distribution are bench_goal.py's file,
+    and the file is what the distribution draws now (3000 goals, seed 0)."""
+    import importlib.util
+    import json
+
+    repo = _PATH.parents[1]
+    doc = " ".join((repo / "docs" / "environments.md").read_text(encoding="utf-8").split())
+    res = json.loads((repo / "results" / "benchmark" / "goal" / "distribution.json")
+                     .read_text(encoding="utf-8"))
+    q, sp, b, k = (res["mean_length_factor"], res["spin_over_natural"], res["budget_days"],
+                   res["kinds"])
+    for text in (f"percentiles are {q[1]:.2f}, {q[3]:.2f} and {q[5]:.2f} (extremes "
+                 f"{q[0]:.2f} and {q[6]:.2f})",
+                 f"{100 * res['share_payout_over_3x']:.1f} % of goals pay out and "
+                 f"{100 * res['share_retrieval_over_3x']:.1f} % retrieve by more than 3x",
+                 f"within {100 * (1 - sp[1]):.1f} % / {100 * (sp[5] - 1):.1f} % (5th / 95th",
+                 f"{100 * res['share_spin_change_beyond_tolerance']:.2f} % of goals ask",
+                 f"{b[1]:.0f}, {b[3]:.0f} and {b[5]:.0f} days",
+                 f"{100 * k['deploy']:.0f} % deploy, {100 * k['retrieve']:.0f} % retrieve"):
+        assert text in doc, text
+    spec = importlib.util.spec_from_file_location("bench_goal", _PATH.with_name("bench_goal.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    again = bench.distribution(res["goals"], res["seed"])
+    for key in ("mean_length_factor", "spin_over_natural", "budget_days", "length_range_m"):
+        assert again[key] == pytest.approx(res[key], rel=1e-6), key
+    assert again["kinds"] == pytest.approx(k, abs=2.0 / res["goals"])
+
+
+def test_readme_goal_panel_is_the_committed_panel():
+    """The README's goal panel is bench_goal.py panel's markdown, and in it the classical
+    controller reaches at least 95 % of the held-out goals (the feasibility aim)."""
+    import json
+
+    repo = _PATH.parents[1]
+    res = json.loads((repo / "results" / "benchmark" / "goal" / "panel.json")
+                     .read_text(encoding="utf-8"))
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    start = readme.index("<!-- goal:goal-panel start -->")
+    end = readme.index("<!-- goal:goal-panel end -->")
+    assert readme[start:end].split("\n", 1)[1].strip() == res["markdown"].strip()
+    assert res["policies"]["classical"]["success_rate"] >= 0.95
+    assert res["episodes"] == 100 and res["seed"] == 10_000

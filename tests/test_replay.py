@@ -538,3 +538,28 @@ def test_the_day_timeline_needs_whole_day_steps():
 
     assert day_index([0.0, 1.0, 2.0]).tolist() == [0, 1, 2]
     assert day_index([0.0, 0.5, 1.0]) is None
+
+
+def test_a_goal_episode_draws_its_goal(tmp_path):
+    """A goal-conditioned episode's recording draws each tether's goal length beside its
+    length and the goal spin with its band beside the spins, read from the info."""
+    from tether_gym.agents.goal import GoalController
+    from tether_gym.envs import load_scenario
+
+    path = tmp_path / "goal.rrd"
+    cfg = load_scenario("halo_reconfiguration")
+    summary = record_episode(GoalController(cfg), "TetherGymPreview/HaloReconfiguration-v1",
+                             path, seed=10003, max_steps=20)
+    series = read_series(path)
+    env = gym.make("TetherGymPreview/HaloReconfiguration-v1")
+    _, info = env.reset(seed=10003)
+    for i in range(2):
+        goal = [v[0] for v in series[f"/series/tether_length_m/goal_{i + 1}"]["Scalars:scalars"]]
+        assert len(goal) == summary["steps"] + 1
+        np.testing.assert_allclose(goal, info["goal_lengths_m"][i])
+    spin = [v[0] for v in series["/series/tether_spin_nmean/goal"]["Scalars:scalars"]]
+    np.testing.assert_allclose(spin, info["goal_spin_nmean"])
+    tol = cfg.goal.goal_spin_tolerance
+    upper = series["/series/tether_spin_nmean/goal_band_upper"]["Scalars:scalars"]
+    assert upper[0][0] == pytest.approx((info["goal_spin_nmean"] + 1.0) * (1.0 + tol) - 1.0)
+    assert "/series/tether_length_m/schedule" not in series

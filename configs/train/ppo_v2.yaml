@@ -46,5 +46,7 @@ HaloDeployment:
   total_timesteps: !!float 4e6   # here: seed 0 went from 3 % of its validation episodes at
                                  # 7.5e5 steps to 50 % at 1e6
 HaloReconfigurationFlat:
-  total_timesteps: !!float 3e6   # here: the goal-conditioned task, flat observation; 60 minutes
-                                 # of training on this machine is the goal's budget
+  total_timesteps: !!float 8e6   # here: the goal-conditioned task, flat observation, at ~3,900
+                                 # env steps/s alone on this machine (~35 min; the goal's budget
+                                 # is 60): at 3e6 seed 0 ended at 17 % held out (best model 31 %),
+                                 # its final lengths 1.5-3x the tolerance off

@@ -290,3 +290,19 @@ def test_the_classical_controller_reaches_the_held_out_goals():
         assert result.policies["zero"].success_rate <= 0.05
         kinds = result.policies["classical"].success_by_kind()
         assert set(kinds) == set(goal_mod.GOAL_KINDS)
+
+
+@pytest.mark.parametrize("kind", ["zero", "uniform", "held", "ou"])
+def test_exploration_cannot_slacken_a_tether_on_the_goal_task(kind):
+    """16 episodes each of zero, uniform, held-saturated (pump included) and correlated
+    actions: none ends early and no step violates a constraint (info["cost"] = 0)."""
+    venv = TetherFormationVectorEnv(16, scenario="halo_reconfiguration",
+                                    autoreset_mode="Disabled")
+    venv.reset(seed=20_000)
+    actions = _action_stream(kind, (16, 6), np.random.default_rng(0))
+    done = np.zeros(16, dtype=bool)
+    while not done.all():
+        _, _, term, trunc, info = venv.step(next(actions))
+        assert not term.any(), info["termination_reason"]
+        assert info["cost"][~done].sum() == 0.0
+        done |= trunc
