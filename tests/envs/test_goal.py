@@ -306,3 +306,18 @@ def test_exploration_cannot_slacken_a_tether_on_the_goal_task(kind):
         assert not term.any(), info["termination_reason"]
         assert info["cost"][~done].sum() == 0.0
         done |= trunc
+
+
+def test_compute_reward_through_sb3s_own_vector_env():
+    """SB3's make_vec_env (a DummyVecEnv of gym.make, its wrappers included): env_method
+    reaches compute_reward through them, and it gives the step's rewards."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    venv = make_vec_env(GOAL_ID, n_envs=2, seed=4)
+    obs = venv.reset()
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        obs, rewards, _, infos = venv.step(rng.uniform(-1, 1, (2, 6)).astype(np.float32))
+        got = venv.env_method("compute_reward", obs["achieved_goal"], obs["desired_goal"],
+                              np.array(infos, dtype=object), indices=[0])[0]
+        np.testing.assert_allclose(got, rewards, rtol=1e-6)

@@ -1758,7 +1758,7 @@ class FormationBatch:
                                    for i in idx.tolist()], dtype=object),
         }
         if scalar:
-            d = {k: (v[0] if v.ndim == 1 else v[0]) for k, v in d.items()}
+            d = {k: v[0] for k, v in d.items()}
             for k in ("goal_constraints_held", "goal_at_end", "goal_reached"):
                 d[k] = bool(d[k])
             for k in ("goal_budget_steps",):

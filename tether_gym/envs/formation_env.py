@@ -182,6 +182,9 @@ class TetherFormationEnv(gym.Env):
     | 0..N-1   | commanded reel rate l_i' of tether i       | -1  | 1   | ``max_reel_rate_m_s``  |
     | N..N+2   | parent thrust along x, y, z (rotating S_L) | -1  | 1   | ``max_thrust_newton``  |
 
+    With ``actuators.spin_pump_command: action`` (the goal-conditioned tasks) the action has
+    one more component, N+3, the spin pump's depth and sign.
+
     The thrust vector is clipped to the unit ball (|F| <= ``max_thrust_newton``).  Reel actuator:
     over each control interval (``control_interval_days``) a reel's rate ramps linearly toward
     its command, l'' = clip((command - l')/dt, -``max_reel_inward_accel_m_s2``,
@@ -205,7 +208,12 @@ class TetherFormationEnv(gym.Env):
 
     ``Box(low, high, (10 + 10 N,), float32)``, each component of order one; ``low``/``high``
     are bounds no state can reach (``core.observation_bounds``).  Tether block i starts at
-    index 9 + 10 i (layout and codec: ``tether_gym.envs.observation``).
+    index 9 + 10 i (layout and codec: ``tether_gym.envs.observation``).  Goal-conditioned
+    scenarios (``goal.goal_enabled``) return Gymnasium's goal dict instead, ``observation``
+    (this Box, its last number the share of the goal's budget left), ``achieved_goal`` and
+    ``desired_goal`` ((l_1, ..., l_N, theta') in m and n), and have :attr:`compute_reward`;
+    or, with ``goal_observation: flat``, this Box followed by the goal's encoding
+    (``tether_gym.envs.goal.encode_flat``).
 
     | Index    | Observation                                     | Scaling                    |
     |----------|-------------------------------------------------|----------------------------|
