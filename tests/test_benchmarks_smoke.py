@@ -419,3 +419,19 @@ def test_readme_goal_panel_is_the_committed_panel():
     assert readme[start:end].split("\n", 1)[1].strip() == res["markdown"].strip()
     assert res["policies"]["classical"]["success_rate"] >= 0.95
     assert res["episodes"] == 100 and res["seed"] == 10_000
+
+
+def test_the_docs_goal_agent_numbers_are_the_runs_evaluations():
+    """docs/environments.md's PPO results on the goal task are the committed run's
+    evaluation.csv (final and best validation model, 100 held-out goals)."""
+    import csv
+
+    repo = _PATH.parents[1]
+    doc = " ".join((repo / "docs" / "environments.md").read_text(encoding="utf-8").split())
+    (run,) = (repo / "results" / "benchmark" / "runs_goal_history" / "ppo_flat_8e6").glob(
+        "HaloReconfigurationFlat-v1__ppo__0__*")
+    rows = {r["policy"]: r for r in csv.DictReader((run / "evaluation.csv").open())}
+    final = round(100 * float(rows["ppo"]["success_rate"]))
+    best = round(100 * float(rows["ppo-best"]["success_rate"]))
+    assert f"seed 0: {final} % of the held-out goals after 8e6 steps" in doc
+    assert f"its best validation model {best} %" in doc
