@@ -435,3 +435,6 @@ def test_the_docs_goal_agent_numbers_are_the_runs_evaluations():
     best = round(100 * float(rows["ppo-best"]["success_rate"]))
     assert f"seed 0: {final} % of the held-out goals after 8e6 steps" in doc
     assert f"its best validation model {best} %" in doc
+    readme = " ".join((repo / "README.md").read_text(encoding="utf-8").split())
+    assert (f"the v2 PPO recipe gets {final} % after 8e6 steps (its best validation model "
+            f"{best} %") in readme

@@ -321,3 +321,17 @@ def test_compute_reward_through_sb3s_own_vector_env():
         got = venv.env_method("compute_reward", obs["achieved_goal"], obs["desired_goal"],
                               np.array(infos, dtype=object), indices=[0])[0]
         np.testing.assert_allclose(got, rewards, rtol=1e-6)
+
+
+def test_the_readmes_goal_picture_caption_is_its_episode():
+    """The README's goal picture names its episode's start, goal and budget (seed 10006)."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    env = gym.make(GOAL_ID)
+    obs, info = env.reset(seed=10006)
+    s, g = obs["achieved_goal"], obs["desired_goal"]
+    text = (f"takes a {s[0]:.0f}/{s[1]:.0f} m pair at {s[2]:.0f} n to {g[0]:.0f}/{g[1]:.0f} m "
+            f"and {g[2]:.0f} n within its {info['goal_budget_days']:.0f}-day budget")
+    assert text in readme
+    assert "--seed 10006 --out goal.rrd" in readme
