@@ -100,6 +100,8 @@ def test_compute_reward_is_the_env_reward(kind):
         infos.append(info)
         rewards.append(reward)
         if term or trunc:
+            # the verdict and the bonus agree
+            assert info["is_success"] == (info["reward_success"] > 0)
             break
     batch = env.compute_reward(np.array(ags), np.array(dgs), np.array(infos, dtype=object))
     np.testing.assert_array_equal(batch, np.array(rewards))
@@ -335,3 +337,16 @@ def test_the_readmes_goal_picture_caption_is_its_episode():
             f"and {g[2]:.0f} n within its {info['goal_budget_days']:.0f}-day budget")
     assert text in readme
     assert "--seed 10006 --out goal.rrd" in readme
+
+
+def test_the_failures_name_the_lengths_and_the_spin_each():
+    """An episode that ends with both its lengths and its spin off names both."""
+    env = TetherFormationEnv("halo_reconfiguration")
+    opts = dict(start_lengths_m=[200.0, 200.0], goal_lengths_m=[100.0, 100.0],
+                goal_spin_nmean=200.0, spin_range_nmean=10.0, goal_budget_days=5.0)
+    env.reset(seed=0, options=opts)
+    for _ in range(5):
+        _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+    assert trunc and not term
+    assert "final length" in info["success_failures"] and "spin" in info["success_failures"]
+    assert not info["is_success"]

@@ -1679,7 +1679,6 @@ class FormationBatch:
         out.terms[idx, R_POTENTIAL] = shaping
         out.terms[idx, R_FINAL] = final
         out.terms[idx, R_SUCCESS] = bonus
-        reached = goal_mod.in_tolerance(ag, dg, c)
         ended = at_end | ~ok
         lengths_ok = np.all(np.abs(ag[:, :n] - dg[:, :n]) <= goal_mod.length_tolerance_m(
             dg[:, :n], c.success.length_tolerance_m, c.success.length_tolerance_fraction),
@@ -1687,7 +1686,8 @@ class FormationBatch:
         mask = np.zeros(idx.size, dtype=np.int64)
         mask |= np.where(ok, 0, FAIL_ENDED)
         mask |= np.where(lengths_ok, 0, FAIL_FINAL)
-        mask |= np.where(reached | ~lengths_ok, 0, FAIL_SPIN)
+        spin_ok = goal_mod.spin_within_tolerance(ag, dg, c)
+        mask |= np.where(spin_ok, 0, FAIL_SPIN)
         mask |= np.where(m[:, M_EP_PHI] <= c.success.max_phi_deviation_deg, 0, FAIL_PLANE)
         mask |= np.where(m[:, M_EP_SPACING] <= c.success.max_spacing_error_deg, 0,
                          FAIL_SPACING)

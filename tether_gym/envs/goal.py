@@ -265,6 +265,13 @@ def _log_spin_error(ag, dg) -> np.ndarray:
     return np.abs(np.log(om / om_g))
 
 
+def spin_within_tolerance(achieved_goal, desired_goal, cfg) -> np.ndarray:
+    """Whether each achieved inertial spin is within the goal's relative band."""
+    ag = np.asarray(achieved_goal, dtype=float)
+    dg = np.asarray(desired_goal, dtype=float)
+    return _log_spin_error(ag, dg) <= math.log1p(cfg.goal.goal_spin_tolerance)
+
+
 def in_tolerance(achieved_goal, desired_goal, cfg) -> np.ndarray:
     """Whether each achieved goal is within the success tolerances of its desired goal: every
     length within max(length_tolerance_m, length_tolerance_fraction x goal) and the inertial
@@ -274,8 +281,7 @@ def in_tolerance(achieved_goal, desired_goal, cfg) -> np.ndarray:
     sc = cfg.success
     tol = length_tolerance_m(dg[..., :-1], sc.length_tolerance_m, sc.length_tolerance_fraction)
     lengths_ok = np.all(np.abs(ag[..., :-1] - dg[..., :-1]) <= tol, axis=-1)
-    spin_ok = _log_spin_error(ag, dg) <= math.log1p(cfg.goal.goal_spin_tolerance)
-    return lengths_ok & spin_ok
+    return lengths_ok & spin_within_tolerance(ag, dg, cfg)
 
 
 def badness(achieved_goal, desired_goal, cfg) -> np.ndarray:
