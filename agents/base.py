@@ -32,7 +32,7 @@ __all__ = ["DecodedObservation", "ObservationDecoder", "Policy", "SupportsPredic
 
 def policy_sizes(cfg: ScenarioConfig) -> tuple[int, int]:
     """(D, A): the sizes of the observation a :class:`Policy` acts on and of its action:
-    D = 10 + 10 N, plus the goal's 2 N + 2 on goal-conditioned scenarios (the flat variant's
+    D = 10 + 10 N, plus the goal's 3 N + 3 on goal-conditioned scenarios (the flat variant's
     layout; :meth:`Policy.predict` flattens a goal dict, :func:`flatten_goal_observation`);
     A = N + 3, plus the pump's component with spin_pump_command 'action'."""
     from tether_gym.envs import goal as goal_mod
@@ -118,7 +118,9 @@ class Policy(ABC):
 @functools.lru_cache(maxsize=32)
 def observation_decoder(cfg: ScenarioConfig) -> ObservationDecoder:
     """The (cached) :class:`~tether_gym.envs.observation.ObservationDecoder` of a scenario,
-    built from the env's own scales (``core.env_params(cfg).observation_decoder()``)."""
+    built from the env's own scales (``core.env_params(cfg).observation_decoder()``); not
+    for goal-conditioned scenarios (ValueError: their schedule is each episode's start)."""
+    core._refuse_goal_decoding(cfg)
     return core.env_params(cfg).observation_decoder()
 
 

@@ -25,9 +25,8 @@ actuators:
   reel_target_time_days: 15.0
   spin_pump: true
   spin_pump_command: action   # the pump's depth is the last action component, either sign
-  spin_pump_spacing_gain: 1.0 # the deployment's 4 destabilises the pair above ~70 n at 1-day
-                              # steps (the goal controller's spacing failures, 200 goals: 0 at 1,
-                              # 2 at 0, 4+ at 4; docs/environments.md)
+  spin_pump_spacing_gain: 1.0 # the deployment's 4 destabilised fast pairs at 1-day steps in the
+                              # goal controller's trials (docs/environments.md)
   thrust_frame: tether_line
   thrust_command: hold
   thrust_residual_share: 0.0

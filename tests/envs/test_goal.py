@@ -350,3 +350,31 @@ def test_the_failures_name_the_lengths_and_the_spin_each():
     assert trunc and not term
     assert "final length" in info["success_failures"] and "spin" in info["success_failures"]
     assert not info["is_success"]
+
+
+def test_the_helpers_know_the_episodes_start():
+    """reel_action asks for the member's own schedule (its start): zero rates hold the
+    lengths; the scenario-wide observation decoder refuses a goal scenario by name."""
+    from tether_gym.agents.base import observation_decoder
+
+    env = TetherFormationEnv("halo_reconfiguration")
+    env.reset(seed=10006)
+    np.testing.assert_allclose(env.reel_action([0.0, 0.0]), 0.0, atol=1e-6)
+    with pytest.raises(ValueError, match="achieved_goal"):
+        observation_decoder(env.config)
+
+
+def test_a_goal_option_that_cannot_fit_fails_before_anything_changes():
+    """A goal whose budget rule exceeds the horizon at some start spin the episode may draw
+    is refused at the reset's validation, before any sub-env or stream changes; the reward
+    section's budgets that the goal's replace must be 0."""
+    venv = TetherFormationVectorEnv(2, scenario="halo_reconfiguration")
+    venv.reset(seed=0)
+    before = venv.states.copy()
+    with pytest.raises(ConfigError, match="goal_budget_days"):
+        venv.reset(seed=1, options=dict(start_lengths_m=[500.0, 500.0],
+                                        goal_lengths_m=[50.0, 50.0], goal_spin_nmean=3099.0))
+    np.testing.assert_array_equal(venv.states, before)
+    base = load_scenario("halo_reconfiguration").to_dict()
+    with pytest.raises(ConfigError, match="reward.success_bonus"):
+        build_config({**base, "reward": {**base["reward"], "success_bonus": 10.0}})

@@ -1088,6 +1088,13 @@ class ScenarioConfig(BaseModel):
             if len(sched) != 1:
                 need.append("a constant task.length_schedule (one waypoint, the reference the "
                             "start lengths scale)")
+            rw = self.reward
+            paid = [k for k in ("potential_budget", "final_length_budget", "waypoint_budget",
+                                "success_bonus") if getattr(rw, k) != 0.0]
+            if paid:
+                need.append("reward." + ", reward.".join(paid) + " = 0 (the goal's budgets "
+                            "take their places: goal_potential_budget, goal_reached_budget, "
+                            "goal_success_bonus)")
             if need:
                 raise ConfigError("goal.goal_enabled = true needs " + "; ".join(need))
             lo, hi = g.goal_length_range_m
@@ -1134,15 +1141,14 @@ class ScenarioConfig(BaseModel):
         """The scenario's ranking margin: :attr:`RewardConfig.rank_margin`, and with goal-
         conditioned episodes the same with the goal's budgets (its success bonus, twice its
         potential's range, its pay at the goal) in place of the reward section's (which the
-        goal scenarios set to 0).  Positive: a policy with a success rate 10 points higher
+        goal scenarios must set to 0).  Positive: a policy with a success rate 10 points higher
         always has the higher mean return."""
         rw, g = self.reward, self.goal
         if not g.goal_enabled:
             return rw.rank_margin
-        spread = (rw.quality_budget + 2.0 * (rw.potential_budget + g.goal_potential_budget)
-                  + rw.final_length_budget + rw.waypoint_budget + g.goal_reached_budget
+        spread = (rw.quality_budget + 2.0 * g.goal_potential_budget + g.goal_reached_budget
                   + rw.termination_penalty)
-        return 0.1 * (rw.success_bonus + g.goal_success_bonus) - spread
+        return 0.1 * g.goal_success_bonus - spread
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (lists, floats, strings) that :func:`load_scenario` reads back."""

@@ -1498,6 +1498,7 @@ class FormationBatch:
     def observation_decoder(self) -> ob.ObservationDecoder:
         """The inverse of this batch's observation encoding (SI units)
         (:meth:`EnvParams.observation_decoder`)."""
+        _refuse_goal_decoding(self.cfg)
         return self.env_params.observation_decoder()
 
     # -- reset ---------------------------------------------------------------------------
@@ -1750,7 +1751,8 @@ class FormationBatch:
             "goal_at_end": self.goal_at_end[idx].copy(),
             "goal_budget_steps": self.goal_steps[idx].copy(),
             "goal_reached": goal_mod.in_tolerance(self.goal_achieved[idx],
-                                                  self.goal_desired[idx], self.cfg),
+                                                  _f32(self.goal_desired[idx]), self.cfg)
+            & self.goal_held[idx],
             "goal_lengths_m": self.goal_desired[idx, :n].copy(),
             "goal_spin_nmean": self.goal_desired[idx, n].copy(),
             "goal_budget_days": self.goal_steps[idx] * dt_days,
@@ -1790,7 +1792,19 @@ class FormationBatch:
         length the servo's rate reaches)."""
         t_days = float(units.tau_to_days(self.state.steps[0] * self.dt))
         return reel_actions(self.cfg, np.asarray(rate_m_s, dtype=float)[None],
-                            units.nd_to_m(self.state.l[:1]), np.array([t_days]))[0]
+                            units.nd_to_m(self.state.l[:1]), np.array([t_days]),
+                            self.state.lfac[:1])[0]
+
+
+def _refuse_goal_decoding(cfg: ScenarioConfig) -> None:
+    """The decoder rebuilds the task's schedule and time from the scenario: a goal episode's
+    schedule is its start and its time is the share of its budget, which only the episode
+    knows."""
+    if cfg.goal.goal_enabled:
+        raise ValueError(f"the observation decoder does not apply to the goal-conditioned "
+                         f"scenario {cfg.name!r}: read the lengths and the spin from "
+                         "achieved_goal, the goal from desired_goal and the budget from "
+                         "info['goal_budget_days']")
 
 
 def _f32(x: np.ndarray) -> np.ndarray:
@@ -1809,7 +1823,7 @@ def _mean_g_factor(reference: Reference) -> float:
     return float(g.mean() / 12.0)
 
 
-def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days) -> np.ndarray:
+def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days, lfac=None) -> np.ndarray:
     """The reel actions (B, N) that command reel rates ``rate_m_s`` [m/s] (B, N) of tethers of
     ``length_m`` [m] (B, N) at times ``t_days`` (B,), in the scenario's reel command
     (``actuators.reel_command``): ``rate``, the rate over max_reel_rate_m_s (not clipped);
@@ -1824,8 +1838,11 @@ def reel_actions(cfg: ScenarioConfig, rate_m_s, length_m, t_days) -> np.ndarray:
         * units.SECONDS_PER_DAY
     if act.reel_command == "target":
         return act.action_of_target(target)
-    return act.action_of_target(target, scheduled_length_m(
-        cfg, np.asarray(t_days, dtype=float) + cfg.task.control_interval_days))
+    sched = scheduled_length_m(cfg, np.asarray(t_days, dtype=float)
+                               + cfg.task.control_interval_days)
+    if lfac is not None:  # each formation's scale of the schedule (goal episodes: its start)
+        sched = sched * np.asarray(lfac, dtype=float)
+    return act.action_of_target(target, sched)
 
 
 def scheduled_length_m(cfg: ScenarioConfig, t_days) -> np.ndarray:

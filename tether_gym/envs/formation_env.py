@@ -126,6 +126,22 @@ def check_reset_options(batch: core.FormationBatch, options) -> None:
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     rz = batch.randomization_for(options)
+    if isinstance(options, Mapping) and "goal_lengths_m" in options \
+            and options.get("goal_budget_days") is None:
+        # the budget rule at both ends of the start spin's range: a goal that fits the
+        # horizon must fit it at every start spin the episode (or its autoresets) may draw
+        f = batch.cfg.formation
+        spins = rz.spin_range_nmean if rz.spin_range_nmean is not None else (f.spin_nmean,)
+        for spin in spins:
+            budget, reel, pump = goal_mod.budget_days(
+                batch.cfg, options["start_lengths_m"], options["goal_lengths_m"], float(spin),
+                float(options["goal_spin_nmean"]), batch._g_factor)
+            if budget > batch.cfg.task.horizon_days:
+                raise ConfigError(
+                    f"options: the goal needs a budget of {budget:.0f} days from a start spin "
+                    f"of {spin:g} n (reeling {reel:.0f}, pumping {pump:.0f}), beyond "
+                    f"task.horizon_days = {batch.cfg.task.horizon_days:g}: give "
+                    "options['goal_budget_days'] within it, or a longer horizon_days")
     mrr = rz.mass_ratio_range
     if options and "mass_ratio_range" in options and mrr is not None \
             and mrr[1] * batch.n_tethers >= 1.0:
