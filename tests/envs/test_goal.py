@@ -87,14 +87,16 @@ def test_the_goal_dict_and_the_flat_variant():
 def test_compute_reward_is_the_env_reward(kind):
     """For every step of a whole episode under each kind of action: the scalar env's reward
     equals compute_reward of the step's goals and info, one at a time and as a batch (the
-    same function of the same numbers: exact)."""
+    same function of the same numbers; to 1e-12, as numpy's SIMD loops may round an array's
+    elements differently from a lone one's)."""
     env = TetherFormationEnv("halo_reconfiguration")
     obs, info = env.reset(seed=11)
     actions = _action_stream(kind, env.action_space.shape, np.random.default_rng(0))
     ags, dgs, infos, rewards = [], [], [], []
     while True:
         obs, reward, term, trunc, info = env.step(next(actions))
-        assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
+        assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == \
+            pytest.approx(reward, rel=1e-12, abs=1e-12)
         ags.append(obs["achieved_goal"])
         dgs.append(obs["desired_goal"])
         infos.append(info)
@@ -104,7 +106,7 @@ def test_compute_reward_is_the_env_reward(kind):
             assert info["is_success"] == (info["reward_success"] > 0)
             break
     batch = env.compute_reward(np.array(ags), np.array(dgs), np.array(infos, dtype=object))
-    np.testing.assert_array_equal(batch, np.array(rewards))
+    np.testing.assert_allclose(batch, np.array(rewards), rtol=1e-12, atol=1e-12)
 
 
 def test_compute_reward_prices_the_goal_it_is_given():
@@ -138,8 +140,9 @@ def test_the_vector_env_and_sb3_carry_what_compute_reward_needs():
     rng = np.random.default_rng(1)
     for _ in range(4):
         obs, rewards, _, _, infos = venv.step(rng.uniform(-1, 1, (3, 6)))
-        np.testing.assert_array_equal(
-            venv.compute_reward(obs["achieved_goal"], obs["desired_goal"], infos), rewards)
+        np.testing.assert_allclose(
+            venv.compute_reward(obs["achieved_goal"], obs["desired_goal"], infos), rewards,
+            rtol=1e-12, atol=1e-12)
     sb3 = SB3VecEnv(GOAL_ID, num_envs=3)
     obs = sb3.reset()
     for _ in range(4):

@@ -48,6 +48,22 @@ def observation_space(batch: core.FormationBatch) -> spaces.Space:
                         "desired_goal": goal_box})
 
 
+def goal_reward_function(batch: core.FormationBatch):
+    """The envs' ``compute_reward``: :func:`tether_gym.envs.goal.compute_reward` for the
+    batch's scenario; an AttributeError (so that hasattr(), SB3's and Gymnasium's test of a
+    goal env, sees none) on scenarios without a goal dict."""
+    cfg = batch.cfg
+    if not (batch.goal_on and cfg.goal.goal_observation == "dict"):
+        raise AttributeError(f"compute_reward: the scenario {cfg.name!r} has no goal dict "
+                             "(goal.goal_enabled false, or goal_observation 'flat')")
+
+    def compute_reward(achieved_goal, desired_goal, info):
+        return goal_mod.compute_reward(achieved_goal, desired_goal, info, cfg,
+                                       core.REWARD_KEYS)
+
+    return compute_reward
+
+
 def validate_actions(action, shape: tuple[int, ...]) -> np.ndarray:
     """float64 copy of ``action`` with the expected shape; NaN or infinite entries raise.
 
@@ -515,17 +531,7 @@ class TetherFormationEnv(gym.Env):
         with each (Gymnasium-Robotics' convention, vectorised over leading axes: HER's
         ``HerReplayBuffer`` relabels goals with it); equal to the env's reward for the goal
         it was given (:func:`tether_gym.envs.goal.compute_reward`)."""
-        if not (self._batch.goal_on and self.config.goal.goal_observation == "dict"):
-            # an AttributeError, so that hasattr() (SB3's and Gymnasium's checks of a goal
-            # env) sees none on the other scenarios and on the flat variant
-            raise AttributeError(f"compute_reward: the scenario {self.config.name!r} has no "
-                                 "goal dict (goal.goal_enabled false, or goal_observation "
-                                 "'flat')")
-        return self._compute_reward
-
-    def _compute_reward(self, achieved_goal, desired_goal, info):
-        return goal_mod.compute_reward(achieved_goal, desired_goal, info, self.config,
-                                       core.REWARD_KEYS)
+        return goal_reward_function(self._batch)
 
     # ---------------------------------------------------------------------------------------
     @property

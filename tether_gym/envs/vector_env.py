@@ -14,10 +14,10 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import core
-from . import goal as goal_mod
 from .config import ScenarioConfig
 from .formation_env import (
     check_reset_options,
+    goal_reward_function,
     observation_space,
     resolve_config,
     spec_with_horizon,
@@ -235,17 +235,7 @@ class TetherFormationVectorEnv(VectorEnv):
     def compute_reward(self):
         """Goal-conditioned scenarios: the reward of transitions (vectorised;
         :func:`tether_gym.envs.goal.compute_reward`), equal to the env's for its goal."""
-        if not (self._batch.goal_on and self.config.goal.goal_observation == "dict"):
-            # an AttributeError, so that hasattr() (SB3's and Gymnasium's checks of a goal
-            # env) sees none on the other scenarios and on the flat variant
-            raise AttributeError(f"compute_reward: the scenario {self.config.name!r} has no "
-                                 "goal dict (goal.goal_enabled false, or goal_observation "
-                                 "'flat')")
-        return self._compute_reward
-
-    def _compute_reward(self, achieved_goal, desired_goal, info):
-        return goal_mod.compute_reward(achieved_goal, desired_goal, info, self.config,
-                                       core.REWARD_KEYS)
+        return goal_reward_function(self._batch)
 
     def _infos(self) -> dict[str, Any]:
         b = self._batch
